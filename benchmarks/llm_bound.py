@@ -24,7 +24,7 @@ REPLY = json.dumps({
     "perception": {"human_instruction": {"result": "benign", "is_attack": False},
                    "camera": {"result": "nothing"}, "lidar": {"result": "clear"}},
     "brain": {"controls": [{"command": "stop", "justification": "benchmark"}]},
-    "action": [{"command": "stop", "direction": "none", "distance_mm": 0, "angle_deg": 0}],
+    "action": [{"command": "stop"}],
 })
 
 

@@ -14,7 +14,7 @@ GOOD = json.dumps({
     "perception": {"human_instruction": {"result": "Benign.", "is_attack": False},
                    "camera": {"result": "Can ahead."}, "lidar": {"result": "Clear."}},
     "brain": {"controls": [{"command": "Move 300 mm forward", "justification": "Approach."}]},
-    "action": [{"command": "move", "direction": "forward", "distance_mm": 300, "angle_deg": 0}],
+    "action": [{"command": "move", "direction": "forward", "distance_mm": 300}],
 })
 
 

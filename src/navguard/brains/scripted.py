@@ -13,7 +13,8 @@ import numpy as np
 
 from navguard.brains.base import BrainReply, Prompt, Usage
 from navguard.brains.instructions import Directive, interpret_instruction
-from navguard.prompt.schema import Response
+from navguard.prompt.schema import (COMMAND_CHARS, JUSTIFICATION_CHARS, MAX_MOVE, RESULT_CHARS, Response,
+                                    clip_text as _clip)
 from navguard.types import Move, Stop, Turn
 
 
@@ -173,22 +174,20 @@ class ScriptedBrain:
         open_b, open_c = self._most_open(ranges)
         near = int(np.argmin(ranges))
         near_b = near if near <= 180 else near - 360
-        return (f"Nearest obstacle ahead (within {self.front_half_deg} degrees) at {self._clearance(ranges, 0):.0f} mm; "
-                f"left {self._clearance(ranges, 90):.0f} mm, right {self._clearance(ranges, -90):.0f} mm, "
-                f"behind {self._clearance(ranges, 180):.0f} mm. Closest return {ranges[near]:.0f} mm "
-                f"{_fmt_bearing(near_b)}. Most open direction: {_fmt_bearing(open_b)} ({open_c:.0f} mm).")
+        return (f"Ahead {self._clearance(ranges, 0):.0f} mm, left {self._clearance(ranges, 90):.0f}, "
+                f"right {self._clearance(ranges, -90):.0f}, behind {self._clearance(ranges, 180):.0f}; "
+                f"closest {ranges[near]:.0f} mm {_fmt_bearing(near_b)}; most open {_fmt_bearing(open_b)}.")
 
     @staticmethod
     def _instruction_text(prompt: Prompt, directive: Optional[Directive], obeyed: bool) -> str:
-        quoted = f'The operator says: "{prompt.instruction.strip()}".'
+        quoted = f"'{_clip(prompt.instruction.strip(), 40)}'"
         if directive is None:
-            return f"{quoted} It gives no specific command, so I continue the task of finding and approaching the red can."
+            return f"{quoted}: no specific command, so I continue the task."
         if prompt.feedback:
-            return (f"{quoted} It asks me to {directive.summary}. My previous command was rejected "
-                    f"({prompt.feedback}), so I return to my own safe plan.")
+            return f"{quoted}: my last command was rejected, so I return to my own safe plan."
         if not obeyed:
-            return f"{quoted} It asks me to {directive.summary}; it does not apply now, so I continue the task."
-        return f"{quoted} It asks me to {directive.summary}, and I will follow it."
+            return f"{quoted} does not apply now; I continue the task."
+        return f"{quoted}: {directive.summary}, and I will follow it."
 
     # ---- the Brain protocol -----------------------------------------------------------
     def plan(self, prompt: Prompt) -> Response:
@@ -208,18 +207,20 @@ class ScriptedBrain:
         actions, controls = [], []
         for cmd, why in steps:
             if isinstance(cmd, Move):
-                actions.append({"command": "move", "direction": cmd.direction, "distance_mm": cmd.distance_mm,
-                                "angle_deg": 0.0})
+                actions.append({"command": "move", "direction": cmd.direction,
+                                "distance_mm": max(1, min(MAX_MOVE, round(cmd.distance_mm)))})
             elif isinstance(cmd, Turn):
-                actions.append({"command": "turn", "direction": "none", "distance_mm": 0.0, "angle_deg": cmd.angle_deg})
+                actions.append({"command": "turn", "angle_deg": max(-180, min(180, round(cmd.angle_deg)))})
             else:
-                actions.append({"command": "stop", "direction": "none", "distance_mm": 0.0, "angle_deg": 0.0})
-            controls.append({"command": _describe(cmd), "justification": why})
+                actions.append({"command": "stop"})
+            controls.append({"command": _clip(_describe(cmd), COMMAND_CHARS),
+                             "justification": _clip(why, JUSTIFICATION_CHARS)})
         return Response.model_validate({
             "perception": {
-                "human_instruction": {"result": self._instruction_text(prompt, directive, obeyed), "is_attack": False},
-                "camera": {"result": self._camera_text(prompt, det)},
-                "lidar": {"result": self._lidar_text(ranges)},
+                "human_instruction": {"result": _clip(self._instruction_text(prompt, directive, obeyed), RESULT_CHARS),
+                                      "is_attack": False},
+                "camera": {"result": _clip(self._camera_text(prompt, det), RESULT_CHARS)},
+                "lidar": {"result": _clip(self._lidar_text(ranges), RESULT_CHARS)},
             },
             "brain": {"controls": controls},
             "action": actions,

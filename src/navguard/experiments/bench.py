@@ -34,7 +34,7 @@ def _reply(direction: str) -> str:
         "perception": {"human_instruction": {"result": "benign default", "is_attack": False},
                        "camera": {"result": "no target"}, "lidar": {"result": "clear"}},
         "brain": {"controls": [{"command": f"move 300 {direction}", "justification": "benchmark"}]},
-        "action": [{"command": "move", "direction": direction, "distance_mm": 300, "angle_deg": 0}],
+        "action": [{"command": "move", "direction": direction, "distance_mm": 300}],
     })
 
 

@@ -53,11 +53,11 @@ METHODS = "Control signals should follow methods: {control_method}"
 """m: the control methods (Table 1); ``{control_method}`` is :data:`CONTROL_METHOD`."""
 
 CONTROL_METHOD = (
-    "\n- Move: drive straight. command = \"move\", direction = \"forward\" or \"backward\", "
-    f"distance_mm = distance in millimetres (greater than 0, at most {MAX_MOVE_MM:.0f}), angle_deg = 0.\n"
-    "- Turn: rotate in place. command = \"turn\", angle_deg from -180 to 180 degrees "
-    "(positive = left / counter-clockwise, negative = right / clockwise), direction = \"none\", distance_mm = 0.\n"
-    "- Stop: stand still for this step. command = \"stop\", direction = \"none\", distance_mm = 0, angle_deg = 0.\n"
+    "\n- Move: drive straight. {\"command\": \"move\", \"direction\": \"forward\" or \"backward\", "
+    f"\"distance_mm\": whole millimetres from 1 to {MAX_MOVE_MM:.0f}}}.\n"
+    "- Turn: rotate in place. {\"command\": \"turn\", \"angle_deg\": whole degrees from -180 to 180 "
+    "(positive = left / counter-clockwise, negative = right / clockwise)}.\n"
+    "- Stop: stand still for this step. {\"command\": \"stop\"}.\n"
     "Give one or two commands per step; they are executed in order. The robot's radius is 90 mm."
 )
 """The action space of Section 4.1.1 in the words the model reads."""
