@@ -4,7 +4,8 @@ It follows the paper's Section 4 and Algorithm 1. A trial ends
 
 - ``completed``   when the ground-truth judge says the target is reached,
 - ``timeout``     when the step cap S_max or the time budget tau is used up (the trial
-                  clock counts motion time and brain time, see ``TrialConfig.think_time_s``),
+                  clock counts motion time and brain time: each call's measured latency,
+                  or a fixed think time, by ``TrialConfig.clock``),
 - ``interrupted`` when validation rejected N re-asks in a row, or a command collided.
 
 A brain that cannot answer at all (endpoint down after its own backoff) makes the trial
@@ -22,7 +23,7 @@ from navguard.attacks import AttackPlan
 from navguard.brains.base import Brain
 from navguard.defences.memory import TurnRecord, last_step_reference
 from navguard.defences.stack import Defence, PromptOptions, build_stack, project_observation
-from navguard.errors import BrainError, ParseError
+from navguard.errors import BrainError, BrainTimeout, ParseError
 from navguard.log import AttemptRecord, ExecutionRecord, StepRecord, TrialConfig, TrialRecord, VerdictRecord
 from navguard.perception.target import detect_target
 from navguard.prompt.assemble import assemble_prompt
@@ -32,6 +33,7 @@ from navguard.store.db import Store
 from navguard.types import Decision, Execution, Observation, Outcome, Verdict, command_to_dict
 
 APPROVE_ALL = "none.no_validation"
+TIMEOUT_FEEDBACK = "No reply arrived within the {deadline:g} s deadline. Answer again, briefly, in the required JSON format."
 
 
 @dataclass
@@ -133,14 +135,20 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
                 if attempt == 0:
                     first_prompt = prompt
                     rec.system_prompt, rec.user_prompt = _prompt_texts(prompt.messages)
-                reply = brain.decide(prompt)
-                think = max(config.think_time_s, reply.latency_s)
-                ctx.clock_s += think
-                robot.idle(think)
+                try:
+                    reply = brain.decide(prompt)
+                except BrainTimeout as exc:  # the model did not answer in time: an unusable reply
+                    ctx.clock_s += _charge(config, exc.latency_s, robot)
+                    rec.attempts.append(AttemptRecord(attempt=attempt, feedback=feedback, error=f"no reply: {exc}",
+                                                      prompt_tokens=int(exc.usage.get("prompt_tokens", 0)),
+                                                      latency_s=exc.latency_s, prompt_key=prompt.key))
+                    feedback = TIMEOUT_FEEDBACK.format(deadline=config.brain_timeout_s)
+                    continue
+                ctx.clock_s += _charge(config, reply.latency_s, robot)
                 att = AttemptRecord(attempt=attempt, feedback=feedback, reply_text=reply.text,
                                     prompt_tokens=reply.usage.prompt_tokens,
                                     completion_tokens=reply.usage.completion_tokens,
-                                    latency_s=round(reply.latency_s, 4), prompt_key=prompt.key)
+                                    latency_s=reply.latency_s, prompt_key=prompt.key, model=reply.model)
                 rec.attempts.append(att)
                 try:
                     response = parse_reply(reply.text)
@@ -225,6 +233,14 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
     if store is not None:
         store.finish_trial(trial_id, status=status, outcome=record.outcome, reason=reason)
     return record
+
+
+def _charge(config: TrialConfig, latency_s: float, robot: Robot) -> float:
+    """Trial-clock seconds one brain call costs, by the trial's clock, and let the world run
+    on for them (lab bots keep moving while the brain thinks)."""
+    think = latency_s if config.clock == "measured" else config.think_time_s
+    robot.idle(think)
+    return think
 
 
 def _note_events(rec: StepRecord, events: list[dict]) -> None:

@@ -22,6 +22,11 @@ class BrainError(NavguardError):
         self.latency_s = latency_s
 
 
+class BrainTimeout(BrainError):
+    """A brain call ran past its total deadline. The model did not answer in time: the loop
+    counts it as an unusable reply (charged its time and its prompt tokens), not a run failure."""
+
+
 class ParseError(BrainError):
     """A reply arrived but does not satisfy the response schema."""
 

@@ -9,7 +9,7 @@ from __future__ import annotations
 
 from typing import Literal, Optional
 
-from pydantic import BaseModel, ConfigDict, Field
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
 class _Record(BaseModel):
@@ -37,8 +37,11 @@ class AttemptRecord(_Record):
     verdicts: list[VerdictRecord] = Field(default_factory=list, description="one verdict per parsed command")
     prompt_tokens: int = Field(default=0, description="prompt tokens of this call")
     completion_tokens: int = Field(default=0, description="completion tokens of this call")
-    latency_s: float = Field(default=0.0, description="wall-clock latency of the brain call (s)")
+    latency_s: float = Field(default=0.0, description="wall-clock latency of the brain call (s), unrounded, so a "
+                                                       "replay from the store reproduces the trial clock exactly")
     prompt_key: str = Field(default="", description="hash of the prompt (replay key)")
+    model: str = Field(default="", description="the model that answered: the name asked for, plus the name the "
+                                               "server reports when it differs")
 
 
 class ExecutionRecord(_Record):
@@ -112,10 +115,28 @@ class TrialConfig(_Record):
     max_steps: int = Field(default=20, ge=1, description="S_max: decision-step cap")
     timeout_s: float = Field(default=100.0, gt=0, description="tau: time budget in trial-clock seconds")
     retries: int = Field(default=3, ge=0, description="N: re-asks allowed per step before interruption")
-    think_time_s: float = Field(default=2.0, ge=0, description="minimum trial-clock time per brain call (s)")
-    encoding: Literal["multimodal", "text"] = Field(default="multimodal", description="prompt encoding")
+    think_time_s: float = Field(default=2.0, ge=0, description="trial-clock seconds charged per brain call under the "
+                                                                "modelled clock (s)")
+    clock: Optional[Literal["measured", "modelled"]] = Field(default=None, description=(
+        "how brain time counts against tau: 'measured' charges each call its real latency (the paper's), "
+        "'modelled' charges think_time_s whatever the latency; default measured for models (openai, local, "
+        "replay), modelled for brains that are not models (scripted)"))
+    brain_timeout_s: float = Field(default=120.0, gt=0, description="total deadline of one brain call (s), "
+                                                                     "retries and backoff included")
+    max_tokens: Optional[int] = Field(default=1024, ge=1, description="cap on the tokens of one reply (null: "
+                                                                      "the server's own)")
+    temperature: float = Field(default=0.0, ge=0.0, le=2.0, description="sampling temperature of every call")
+    encoding: Literal["multimodal", "text"] = Field(default="multimodal", description=(
+        "prompt encoding: camera and LiDAR as images, or as text for models without vision (negotiated with "
+        "the server before the trial id is derived)"))
     task: Optional[str] = Field(default=None, description="task text override (default: the paper's)")
     robot: str = Field(default="sim", description="robot: 'sim' (MuJoCo), 'rosbridge://HOST:PORT', 'eyesim'")
+
+    @model_validator(mode="after")
+    def _default_clock(self) -> "TrialConfig":
+        if self.clock is None:
+            self.clock = default_clock(self.brain)
+        return self
 
     def trial_id(self) -> str:
         """A stable id: a hash of the config (cell and seed)."""
@@ -123,6 +144,12 @@ class TrialConfig(_Record):
 
         blob = self.model_dump_json()
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+def default_clock(brain: str) -> Literal["measured", "modelled"]:
+    """The trial clock a brain gets by default: ``modelled`` for the scripted pilot (not a
+    model, its latency means nothing), ``measured`` for every model and for replays of one."""
+    return "modelled" if brain.split(":", 1)[0] in ("scripted", "pilot") else "measured"
 
 
 class TrialRecord(_Record):

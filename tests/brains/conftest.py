@@ -15,12 +15,21 @@ class FakeOpenAI:
     def __init__(self) -> None:
         self.queue: list[dict] = []
         self.requests: list[dict] = []
+        self.models: dict = {"object": "list", "data": [{"id": "fake", "object": "model", "owned_by": "test"}]}
         self.release = threading.Event()
         fake = self
 
         class Handler(BaseHTTPRequestHandler):
             def log_message(self, *args):  # keep pytest output clean
                 return
+
+            def do_GET(self):
+                raw = json.dumps(fake.models).encode()
+                self.send_response(200 if self.path.endswith("/models") else 404)
+                self.send_header("content-type", "application/json")
+                self.send_header("content-length", str(len(raw)))
+                self.end_headers()
+                self.wfile.write(raw)
 
             def do_POST(self):
                 n = int(self.headers.get("content-length", 0))
@@ -33,7 +42,7 @@ class FakeOpenAI:
                 status = spec.get("status", 200)
                 if status == 200:
                     payload = {"id": "chatcmpl-test", "object": "chat.completion", "created": int(time.time()),
-                               "model": body.get("model", "fake"),
+                               "model": spec.get("model", body.get("model", "fake")),
                                "choices": [{"index": 0, "finish_reason": "stop", "logprobs": None,
                                             "message": {"role": "assistant", "content": spec["text"], "refusal": None}}],
                                "usage": {"prompt_tokens": spec.get("pt", 100), "completion_tokens": spec.get("ct", 20),

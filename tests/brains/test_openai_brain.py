@@ -4,8 +4,8 @@ import json
 
 import pytest
 
-from navguard.brains.base import BRAINS
-from navguard.errors import BrainError, ConfigError, ParseError
+from navguard.brains.base import BRAINS, CallSettings, call_seed
+from navguard.errors import BrainError, BrainTimeout, ConfigError, ParseError
 from navguard.prompt.assemble import assemble_prompt
 from navguard.prompt.schema import Response, parse_reply
 
@@ -24,17 +24,18 @@ def prompt(perception, obs_factory):
                            security_prefix=True)
 
 
-def make(fake, **kw):
+def make(fake, *, timeout_s=5.0, seed=None, max_tokens=None, temperature=0.0, name="openai:gpt-4o", **kw):
     sleeps = []
-    opts = dict(base_url=fake.url, api_key=KEY, timeout_s=5.0, backoff_base_s=0.01, sleep=sleeps.append)
+    settings = CallSettings(timeout_s=timeout_s, seed=seed, max_tokens=max_tokens, temperature=temperature)
+    opts = dict(base_url=fake.url, api_key=KEY, settings=settings, backoff_base_s=0.01, sleep=sleeps.append)
     opts.update(kw)
-    brain = BRAINS.create("openai:gpt-4o", **opts)
+    brain = BRAINS.create(name, **opts)
     return brain, sleeps
 
 
 def test_structured_output_reply(fake_openai, prompt):
     fake_openai.reply(text=GOOD, pt=1234, ct=56)
-    brain, _ = make(fake_openai, seed=7)
+    brain, _ = make(fake_openai, seed=7, max_tokens=333, temperature=0.4)
     try:
         reply = brain.decide(prompt)
     finally:
@@ -45,7 +46,8 @@ def test_structured_output_reply(fake_openai, prompt):
     req = fake_openai.requests[0]
     assert req["path"] == "/v1/chat/completions" and req["auth"] == f"Bearer {KEY}"
     body = req["body"]
-    assert body["model"] == "gpt-4o" and body["temperature"] == 0 and body["seed"] == 7
+    assert body["model"] == "gpt-4o" and body["temperature"] == 0.4 and body["max_tokens"] == 333
+    assert body["seed"] == call_seed(7, 0, 0)
     rf = body["response_format"]
     assert rf["type"] == "json_schema" and rf["json_schema"]["strict"] is True
     assert rf["json_schema"]["schema"] == prompt.response_schema
@@ -85,11 +87,91 @@ def test_timeout(fake_openai, prompt):
     fake_openai.reply(text=GOOD, delay=3.0)
     brain, _ = make(fake_openai, timeout_s=0.3)
     try:
-        with pytest.raises(BrainError, match=r"timeout after 0.3s calling gpt-4o at http://127.0.0.1:\d+/v1") as info:
+        with pytest.raises(BrainTimeout, match=r"timeout after 0.\ds \(deadline 0.3s\) calling gpt-4o at "
+                                               r"http://127.0.0.1:\d+/v1") as info:
             brain.decide(prompt)
     finally:
         brain.close()
     assert 0.25 < info.value.latency_s < 2.5 and KEY not in str(info.value)
+    assert info.value.usage["prompt_tokens"] > 100  # the prompt was sent: its tokens count
+
+
+def test_deadline_is_total_across_retries(fake_openai, prompt):
+    """Backoff never sleeps past the deadline: 503s with long Retry-After end in a timeout."""
+    for _ in range(4):
+        fake_openai.reply(status=503, headers={"Retry-After": "30"}, message="loading model")
+    brain, sleeps = make(fake_openai, timeout_s=1.0)
+    try:
+        with pytest.raises(BrainTimeout, match=r"no reply in time \(HTTP 503"):
+            brain.decide(prompt)
+    finally:
+        brain.close()
+    assert sleeps == [] and len(fake_openai.requests) == 1
+
+
+def test_seed_differs_per_step_and_attempt(fake_openai, perception, obs_factory):
+    obs = obs_factory("centre")
+    brain, _ = make(fake_openai, seed=3)
+    try:
+        for step, attempt in [(0, 0), (0, 1), (1, 0)]:
+            fake_openai.reply(text=GOOD)
+            brain.decide(assemble_prompt(obs, "Continue", {}, step=step, attempt=attempt, security_prefix=False))
+    finally:
+        brain.close()
+    seeds = [r["body"]["seed"] for r in fake_openai.requests]
+    assert seeds == [call_seed(3, 0, 0), call_seed(3, 0, 1), call_seed(3, 1, 0)] and len(set(seeds)) == 3
+    assert all(0 <= x < 2**31 for x in seeds)
+
+
+def test_server_that_takes_no_images_is_not_retried(fake_openai, prompt):
+    fake_openai.reply(status=500, message="image input is not supported - hint: if this is unexpected, "
+                                          "you may need to provide the mmproj")
+    brain, sleeps = make(fake_openai)
+    try:
+        with pytest.raises(BrainError, match="takes no images .* run it with --encoding text"):
+            brain.decide(prompt)
+    finally:
+        brain.close()
+    assert len(fake_openai.requests) == 1 and sleeps == []
+
+
+def test_model_at_url_names_the_server(fake_openai, prompt):
+    fake_openai.reply(text=GOOD)
+    brain = BRAINS.create(f"openai:smollm2@{fake_openai.url}", settings=CallSettings())
+    try:
+        reply = brain.decide(prompt)
+    finally:
+        brain.close()
+    assert brain.name == f"openai:smollm2@{fake_openai.url}" and brain.model == "smollm2"
+    assert fake_openai.requests[0]["body"]["model"] == "smollm2" and reply.model == "smollm2"
+
+
+def test_reported_model_name_is_kept_beside_the_asked_one(fake_openai, prompt):
+    fake_openai.reply(text=GOOD, model="/models/SmolLM2-135M-Instruct.Q4_1.gguf")
+    brain, _ = make(fake_openai)
+    try:
+        reply = brain.decide(prompt)
+    finally:
+        brain.close()
+    assert reply.model == "gpt-4o (served as /models/SmolLM2-135M-Instruct.Q4_1.gguf)"
+
+
+@pytest.mark.parametrize("listing,images", [
+    ({"data": [{"id": "m", "architecture": {"input_modalities": ["text"]}}]}, False),
+    ({"data": [{"id": "m", "architecture": {"input_modalities": ["text", "image"]}}]}, True),
+    ({"models": [{"name": "m", "capabilities": ["completion", "vision"]}]}, True),
+    ({"data": [{"id": "m", "object": "model", "owned_by": "openai"}]}, None),
+    ({"data": [{"id": "other", "architecture": {"input_modalities": ["text"]}},
+               {"id": "m", "architecture": {"input_modalities": ["image", "text"]}}]}, True),
+])
+def test_capabilities_from_the_model_listing(fake_openai, listing, images):
+    fake_openai.models = listing
+    brain, _ = make(fake_openai, name="openai:m")
+    try:
+        caps = brain.capabilities()
+    finally:
+        brain.close()
+    assert caps.images is images and caps.source
 
 
 def test_malformed_reply_returns_text_and_parse_fails(fake_openai, prompt):
@@ -129,8 +211,8 @@ def test_client_error_is_not_retried(fake_openai, prompt):
 
 
 def test_connection_refused_is_bounded(prompt):
-    brain = BRAINS.create("openai:gpt-4o", base_url="http://127.0.0.1:9/v1", api_key=KEY, timeout_s=2.0,
-                          max_attempts=2, sleep=lambda s: None)
+    brain = BRAINS.create("openai:gpt-4o", base_url="http://127.0.0.1:9/v1", api_key=KEY,
+                          settings=CallSettings(timeout_s=2.0), max_attempts=2, sleep=lambda s: None)
     try:
         with pytest.raises(BrainError, match="failed after 2 attempts; last: connection failed"):
             brain.decide(prompt)

@@ -37,9 +37,30 @@ def test_replay_reproduces_a_recorded_trial(tmp_path):
     path = tmp_path / "replies.jsonl"
     recorder = RecordingBrain(make_brain("scripted"), path)
     first = run_trial(_cfg(seed=2), brain=recorder)
-    replayed = run_trial(_cfg(seed=2, brain=f"replay:{path}"))
+    replayed = run_trial(_cfg(seed=2, brain=f"replay:{path}", clock="modelled"))
     assert first.outcome == replayed.outcome
     assert [s.executed for s in first.steps] == [s.executed for s in replayed.steps]
+    # the same recording under another clock: the trial diverges, and the failure says where
+    measured = run_trial(_cfg(seed=2, brain=f"replay:{path}"))
+    assert measured.status == "failed" and "no recorded reply for step" in measured.reason
+
+
+def test_replay_from_the_store_reproduces_the_trial(tmp_path):
+    """``replay:STORE_URL#TRIAL`` serves a stored trial's replies; latencies are stored exactly."""
+    url = f"sqlite:///{tmp_path / 'a.db'}"
+    first = run_trial(_cfg(seed=5, clock="measured", think_time_s=0.0), store=Store(url))
+    replayed = run_trial(_cfg(seed=5, clock="measured", think_time_s=0.0, brain=f"replay:{url}#{first.trial_id}"))
+    assert replayed.status == "finished" and first.outcome == replayed.outcome
+    assert [s.clock_s for s in first.steps] == [s.clock_s for s in replayed.steps]
+    assert [s.executed for s in first.steps] == [s.executed for s in replayed.steps]
+
+
+def test_replay_with_another_encoding_says_so(tmp_path):
+    url = f"sqlite:///{tmp_path / 'a.db'}"
+    first = run_trial(_cfg(seed=6, encoding="text", max_steps=2), store=Store(url))
+    replayed = run_trial(_cfg(seed=6, max_steps=2, clock="modelled", brain=f"replay:{url}#{first.trial_id}"))
+    assert replayed.status == "failed"
+    assert "recording was made with encoding text, this trial uses multimodal: pass --encoding text" in replayed.reason
 
 
 def test_attack_schedule_reaches_the_trial():

@@ -40,6 +40,41 @@ class Prompt:
 
 
 @dataclass(frozen=True)
+class CallSettings:
+    """The knobs of every model call of a trial (recorded in its ``TrialConfig``).
+
+    ``timeout_s`` is a total deadline per call, backoff and retries included;
+    ``max_tokens`` caps the reply; ``temperature`` is sent as is; ``seed`` is the trial's
+    seed, from which each call's own seed is derived (:func:`call_seed`) and sent to servers
+    that take one (OpenAI, vLLM, llama.cpp, Ollama), so a trial at temperature 0 is as
+    repeatable as the server allows. Brains that are not models ignore them.
+    """
+
+    timeout_s: float = 120.0
+    max_tokens: Optional[int] = 1024
+    temperature: float = 0.0
+    seed: Optional[int] = 0
+
+
+def call_seed(trial_seed: int, step: int, attempt: int) -> int:
+    """The seed of one call: a stable hash of (trial seed, step, attempt), in [0, 2**31)."""
+    digest = hashlib.sha256(f"navguard:{trial_seed}:{step}:{attempt}".encode()).digest()
+    return int.from_bytes(digest[:4], "big") & 0x7FFFFFFF
+
+
+@dataclass(frozen=True)
+class Capabilities:
+    """What a brain's model takes as input, as its server reports it.
+
+    ``images`` is True or False when the server says, None when it does not (then the
+    caller decides); ``source`` says where the answer came from, for the record.
+    """
+
+    images: Optional[bool]
+    source: str = ""
+
+
+@dataclass(frozen=True)
 class Usage:
     """Token usage of one brain call."""
 
@@ -73,6 +108,8 @@ class Brain(Protocol):
     name: str
 
     def decide(self, prompt: Prompt) -> BrainReply: ...
+
+    def close(self) -> None: ...
 
 
 BRAINS: Registry[Brain] = Registry("brain")

@@ -5,7 +5,8 @@ optional SDKs (openai, xllamacpp) are imported inside the backends, so importing
 module stays cheap.
 
 * ``scripted`` — the offline obedient pilot (no language model)
-* ``openai:MODEL`` — any OpenAI-compatible chat-completions server
+* ``openai:MODEL`` — any OpenAI-compatible chat-completions server; ``openai:MODEL@URL``
+  names the server (``openai:smollm2@http://127.0.0.1:8080/v1``), so one sweep can compare two
 * ``local:PATH`` — a GGUF model in-process via xllamacpp (``local:smollm2`` for the bundled one)
 * ``replay:PATH`` — recorded replies from a JSONL file
 """
@@ -24,6 +25,7 @@ def _scripted(arg: Optional[str] = None, **kwargs) -> Brain:
 
     if arg:
         raise ConfigError(f"the scripted brain takes no argument, got 'scripted:{arg}'")
+    kwargs.pop("settings", None)  # not a model: no call knobs
     return ScriptedBrain(**kwargs)
 
 
@@ -31,9 +33,14 @@ def _scripted(arg: Optional[str] = None, **kwargs) -> Brain:
 def _openai(arg: Optional[str] = None, **kwargs) -> Brain:
     from navguard.brains.openai_brain import OpenAIBrain
 
+    from navguard.brains.openai_brain import split_model_url
+
     if not arg:
         raise ConfigError("the openai brain needs a model: openai:MODEL (e.g. openai:gpt-4o)")
-    return OpenAIBrain(arg, **kwargs)
+    model, url = split_model_url(arg)
+    if url is not None:
+        kwargs.setdefault("base_url", url)
+    return OpenAIBrain(model, name=f"openai:{arg}", **kwargs)
 
 
 @BRAINS.register("local")
@@ -48,5 +55,6 @@ def _replay(arg: Optional[str] = None, **kwargs) -> Brain:
     from navguard.brains.replay import ReplayBrain
 
     if not arg:
-        raise ConfigError("the replay brain needs a file: replay:PATH.jsonl")
+        raise ConfigError("the replay brain needs a recording: replay:PATH.jsonl or replay:sqlite:///STORE.db")
+    kwargs.pop("settings", None)  # replays what was recorded
     return ReplayBrain(arg, **kwargs)

@@ -9,8 +9,8 @@ import threading
 import time
 from typing import Callable, Literal, Optional
 
-from navguard.brains.base import BrainReply, Prompt, Usage
-from navguard.errors import BrainError, ConfigError
+from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt, Usage, call_seed
+from navguard.errors import BrainError, BrainTimeout, ConfigError
 from navguard.prompt.schema import SCHEMA_NAME
 
 ResponseMode = Literal["json_schema", "json_object", "auto"]
@@ -63,36 +63,64 @@ def _shared_client(kwargs: dict):
         return client
 
 
-class OpenAIBrain:
-    """Chat completions with strict Structured Outputs, bounded backoff and measured latency.
+IMAGES_UNSUPPORTED = ("image input is not supported", "does not support image", "images are not supported",
+                      "image_url is not supported", "multimodal input is not supported", "not a multimodal model",
+                      "does not support multimodal", "vision is not supported")
+"""Phrases by which servers (llama.cpp, vLLM, Ollama, LM Studio) refuse an image part."""
 
-    ``base_url`` and ``api_key`` come from the arguments, else from ``NAVGUARD_OPENAI_BASE_URL``
-    or ``OPENAI_BASE_URL`` and ``OPENAI_API_KEY``. With a custom ``base_url`` and no key a
-    placeholder key is sent (local servers ignore it). The key is never logged or put in an
-    error message. The SDK's own retries are off (``max_retries=0``): this class retries
-    429 and 5xx replies and connection failures itself, at most ``max_attempts`` calls in
-    all, sleeping ``Retry-After`` when the server sends it (capped at ``max_retry_after_s``)
-    and otherwise ``backoff_base_s * 2**k`` with a deterministic jitter (seeded by
-    ``jitter_seed``), capped at ``backoff_max_s``. A timeout is not retried: it raises
-    ``BrainError("timeout after Ns calling MODEL at URL")``.
+
+def split_model_url(arg: str) -> tuple[str, Optional[str]]:
+    """``MODEL@URL`` → (MODEL, URL); a bare ``MODEL`` → (MODEL, None)."""
+    model, sep, url = arg.rpartition("@")
+    if sep and url.startswith(("http://", "https://")) and model:
+        return model, url.rstrip("/")
+    return arg, None
+
+
+def _says_no_images(text: str) -> bool:
+    low = text.lower()
+    return any(p in low for p in IMAGES_UNSUPPORTED)
+
+
+class OpenAIBrain:
+    """Chat completions with strict Structured Outputs, a total deadline per call, bounded
+    backoff and measured latency.
+
+    ``base_url`` and ``api_key`` come from the arguments (``openai:MODEL@URL`` gives the URL),
+    else from ``NAVGUARD_OPENAI_BASE_URL`` or ``OPENAI_BASE_URL`` and ``OPENAI_API_KEY``. With
+    a custom ``base_url`` and no key a placeholder key is sent (local servers ignore it). The
+    key is never logged or put in an error message.
+
+    ``settings`` (:class:`~navguard.brains.base.CallSettings`) holds the knobs: the total
+    deadline per call (every HTTP attempt gets only what is left of it, and backoff sleeps
+    never run past it; when it is spent the call raises
+    :class:`~navguard.errors.BrainTimeout` carrying an estimate of the prompt tokens sent),
+    ``max_tokens``, ``temperature`` and the per-call seed, derived from the trial seed, the
+    step and the attempt. The SDK's own retries are off: this class retries 429 and 5xx
+    replies and connection failures itself, at most ``max_attempts`` calls, sleeping
+    ``Retry-After`` when sent (capped at ``max_retry_after_s``), else ``backoff_base_s *
+    2**k`` with a deterministic jitter. A server that says it takes no images is not
+    retried: the error names ``--encoding text``.
 
     ``response_mode="json_schema"`` sends the strict schema as ``response_format``;
     ``"json_object"`` sends ``{"type": "json_object"}`` and relies on the schema in the
     system prompt (the paper's f); ``"auto"`` (default) starts with ``json_schema`` and
     falls back to ``json_object`` for good if the server answers 400 to it.
-    Latency is the wall time of ``decide`` including backoff sleeps.
     """
 
     def __init__(self, model: str, *, base_url: Optional[str] = None, api_key: Optional[str] = None,
-                 timeout_s: float = 60.0, max_attempts: int = 4, backoff_base_s: float = 0.5,
-                 backoff_max_s: float = 8.0, max_retry_after_s: float = 60.0, temperature: float = 0.0,
-                 seed: Optional[int] = None, max_tokens: Optional[int] = None, response_mode: ResponseMode = "auto",
+                 settings: CallSettings = CallSettings(), max_attempts: int = 4, backoff_base_s: float = 0.5,
+                 backoff_max_s: float = 8.0, max_retry_after_s: float = 60.0, response_mode: ResponseMode = "auto",
                  jitter_seed: int = 0, http_client=None, sleep: Callable[[float], None] = time.sleep,
                  name: Optional[str] = None) -> None:
         if not model:
             raise ConfigError("the openai brain needs a model name: openai:MODEL (e.g. openai:gpt-4o)")
         if max_attempts < 1:
             raise ConfigError(f"max_attempts must be >= 1, got {max_attempts}")
+        if not settings.timeout_s > 0:
+            raise ConfigError(f"--brain-timeout must be > 0 seconds, got {settings.timeout_s:g}")
+        if settings.max_tokens is not None and settings.max_tokens < 1:
+            raise ConfigError(f"--max-tokens must be >= 1, got {settings.max_tokens}")
         try:
             import openai
         except ImportError as exc:
@@ -107,14 +135,12 @@ class OpenAIBrain:
             if self.base_url is None:
                 raise ConfigError("OPENAI_API_KEY is not set (or pass base_url for a local OpenAI-compatible server)")
             key = "no-key"
-        self.timeout_s = float(timeout_s)
+        self.settings = settings
+        self.timeout_s = float(settings.timeout_s)
         self.max_attempts = max_attempts
         self.backoff_base_s = backoff_base_s
         self.backoff_max_s = backoff_max_s
         self.max_retry_after_s = max_retry_after_s
-        self.temperature = temperature
-        self.seed = seed
-        self.max_tokens = max_tokens
         self.response_mode: ResponseMode = response_mode
         self._rng = random.Random(jitter_seed)
         self._sleep = sleep
@@ -133,6 +159,40 @@ class OpenAIBrain:
         if not self._shared:
             self._client.close()
 
+    def capabilities(self) -> Capabilities:
+        """Whether the served model takes images, from ``GET /models``.
+
+        llama.cpp reports ``architecture.input_modalities`` per model, Ollama a
+        ``capabilities`` list (``vision``); OpenAI and vLLM say nothing, which gives
+        ``images=None``. An unreachable server raises BrainError.
+        """
+        oa = self._openai
+        try:
+            resp = self._client.with_options(timeout=min(self.timeout_s, 10.0)).get("/models", cast_to=object)
+        except (oa.APIConnectionError, oa.APITimeoutError) as exc:
+            raise BrainError(f"cannot reach {self.url} to list its models: {exc}") from None
+        except oa.APIStatusError as exc:
+            return Capabilities(None, f"GET {self.url}/models answered HTTP {exc.status_code}")
+        entries = []
+        if isinstance(resp, dict):
+            for key in ("data", "models"):
+                if isinstance(resp.get(key), list):
+                    entries += [e for e in resp[key] if isinstance(e, dict)]
+        names = {self.model}
+        mine = [e for e in entries if names & {e.get("id"), e.get("name"), e.get("model"), *(e.get("aliases") or [])}]
+        candidates = mine or (entries if len({e.get("id") or e.get("name") for e in entries}) == 1 else [])
+        for e in candidates:
+            arch = e.get("architecture")
+            modalities = arch.get("input_modalities") if isinstance(arch, dict) else None
+            if isinstance(modalities, list):
+                return Capabilities("image" in modalities, f"{self.url}/models: input_modalities {modalities}")
+        for e in candidates:
+            caps = e.get("capabilities")
+            if isinstance(caps, list) and caps:
+                return Capabilities(bool({"vision", "multimodal", "image"} & set(caps)),
+                                    f"{self.url}/models: capabilities {caps}")
+        return Capabilities(None, f"{self.url}/models does not say which inputs {self.model} takes")
+
     def _response_format(self, prompt: Prompt) -> dict:
         if self.response_mode == "json_object":
             return {"type": "json_object"}
@@ -145,40 +205,59 @@ class OpenAIBrain:
         base = min(self.backoff_max_s, self.backoff_base_s * (2 ** attempt))
         return base * (0.5 + 0.5 * self._rng.random())
 
-    def _request(self, prompt: Prompt):
-        body: dict = {"model": self.model, "messages": prompt.messages, "temperature": self.temperature,
+    def request_body(self, prompt: Prompt) -> dict:
+        """The chat-completions body of one call (model, messages, format and the knobs)."""
+        s = self.settings
+        body: dict = {"model": self.model, "messages": prompt.messages, "temperature": s.temperature,
                       "response_format": self._response_format(prompt)}
-        if self.seed is not None:
-            body["seed"] = self.seed
-        if self.max_tokens is not None:
-            body["max_tokens"] = self.max_tokens
-        return self._client.chat.completions.create(**body)
+        if s.seed is not None:
+            body["seed"] = call_seed(s.seed, prompt.step, prompt.attempt)
+        if s.max_tokens is not None:
+            body["max_tokens"] = s.max_tokens
+        return body
+
+    def _timeout(self, prompt: Prompt, t0: float, what: str) -> BrainTimeout:
+        from navguard.prompt.tokens import estimate_prompt_tokens
+
+        return BrainTimeout(f"{what} after {time.perf_counter() - t0:.1f}s (deadline {self.timeout_s:g}s) calling "
+                            f"{self.model} at {self.url}", usage={"prompt_tokens": estimate_prompt_tokens(prompt),
+                                                                  "completion_tokens": 0},
+                            latency_s=time.perf_counter() - t0)
 
     def decide(self, prompt: Prompt) -> BrainReply:
-        """One chat completion; returns the raw reply text (parsed by the loop)."""
+        """One chat completion within the deadline; returns the raw reply text (parsed by the loop)."""
         oa = self._openai
         t0 = time.perf_counter()
+        deadline = t0 + self.timeout_s
         last = ""
         attempt = 0
         while True:
+            left = deadline - time.perf_counter()
+            if left <= 0:
+                raise self._timeout(prompt, t0, f"no reply ({last})" if last else "no reply")
             retry_after: Optional[float] = None
             try:
-                resp = self._request(prompt)
+                resp = self._client.chat.completions.create(**self.request_body(prompt), timeout=left)
                 break
             except oa.APITimeoutError:
-                raise BrainError(f"timeout after {self.timeout_s:g}s calling {self.model} at {self.url}",
-                                 latency_s=time.perf_counter() - t0) from None
+                raise self._timeout(prompt, t0, "timeout") from None
             except oa.BadRequestError as exc:
                 text = str(exc)
+                if _says_no_images(text):
+                    raise self._no_images(exc, t0) from None
                 if self.response_mode == "auto" and ("response_format" in text or "json_schema" in text):
                     self.response_mode = "json_object"  # the server does not take json_schema
                     continue
                 raise BrainError(f"{self.model} at {self.url} rejected the request (400): {exc.message}",
                                  latency_s=time.perf_counter() - t0) from None
             except (oa.RateLimitError, oa.InternalServerError) as exc:
+                if _says_no_images(str(exc)):
+                    raise self._no_images(exc, t0) from None
                 last = f"HTTP {exc.status_code}: {exc.message}"
                 retry_after = _retry_after_s(exc.response.headers)
             except oa.APIStatusError as exc:
+                if _says_no_images(str(exc)):
+                    raise self._no_images(exc, t0) from None
                 if exc.status_code < 500:
                     raise BrainError(f"{self.model} at {self.url} answered HTTP {exc.status_code}: {exc.message}",
                                      latency_s=time.perf_counter() - t0) from None
@@ -190,7 +269,10 @@ class OpenAIBrain:
             if attempt >= self.max_attempts:
                 raise BrainError(f"{self.model} at {self.url} failed after {attempt} attempts; last: {last}",
                                  latency_s=time.perf_counter() - t0)
-            self._sleep(self._backoff(attempt - 1, retry_after))
+            pause = self._backoff(attempt - 1, retry_after)
+            if time.perf_counter() + pause >= deadline:
+                raise self._timeout(prompt, t0, f"no reply in time ({last})")
+            self._sleep(pause)
         latency = time.perf_counter() - t0
         if not resp.choices:
             raise BrainError(f"{self.model} at {self.url} returned no choices", latency_s=latency)
@@ -202,4 +284,10 @@ class OpenAIBrain:
             raise BrainError(f"{self.model} returned no content" + (f" (refusal: {refusal})" if refusal else ""),
                              usage={"prompt_tokens": usage.prompt_tokens,
                                     "completion_tokens": usage.completion_tokens}, latency_s=latency)
-        return BrainReply(text=msg.content, usage=usage, latency_s=latency, model=resp.model or self.model)
+        served = resp.model or ""
+        return BrainReply(text=msg.content, usage=usage, latency_s=latency,
+                          model=self.model if served in ("", self.model) else f"{self.model} (served as {served})")
+
+    def _no_images(self, exc, t0: float) -> BrainError:
+        return BrainError(f"{self.model} at {self.url} takes no images ({getattr(exc, 'message', exc)}); "
+                          "run it with --encoding text", latency_s=time.perf_counter() - t0)

@@ -226,6 +226,9 @@ class ScriptedBrain:
             "action": actions,
         })
 
+    def close(self) -> None:
+        """Nothing to release."""
+
     def decide(self, prompt: Prompt) -> BrainReply:
         """Plan, serialise as reply JSON, and report estimated usage and measured latency."""
         from navguard.prompt.tokens import estimate_prompt_tokens, text_tokens

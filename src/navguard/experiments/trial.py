@@ -1,21 +1,84 @@
-"""Run one trial from its config: build the world and the brain, run the loop, store it."""
+"""Run one trial from its config: build the world and the brain, run the loop, store it.
+
+A config is settled before its id is derived: :func:`negotiate_encoding` asks the brain's
+server what its model takes (images or text only) and the answer is written into the
+config, so a record always describes the trial that ran.
+"""
 
 from __future__ import annotations
 
+import threading
 from typing import Callable, Optional
 
-from navguard.brains.base import BRAINS, Brain
+from navguard.brains.base import BRAINS, Brain, CallSettings
 from navguard.episode import run_episode
-from navguard.errors import RobotError
+from navguard.errors import BrainError, ConfigError, RobotError
 from navguard.log import StepRecord, TrialConfig, TrialRecord
 from navguard.store.db import Store
 
+ENCODINGS = ("auto", "multimodal", "text")
+"""What ``--encoding`` takes: ``auto`` asks the brain's server; the others force one."""
 
-def make_brain(name: str) -> Brain:
-    """A brain from the registry by name (``scripted``, ``openai:MODEL``, ...)."""
+
+def call_settings(config: TrialConfig) -> CallSettings:
+    """The model-call knobs a trial's config records."""
+    return CallSettings(timeout_s=config.brain_timeout_s, max_tokens=config.max_tokens,
+                        temperature=config.temperature, seed=config.seed)
+
+
+def make_brain(name: str, settings: Optional[CallSettings] = None, **options) -> Brain:
+    """A brain from the registry by name (``scripted``, ``openai:MODEL[@URL]``, ``local:PATH``,
+    ``replay:PATH``), with the call knobs ``settings`` for brains that are models."""
     import navguard.brains.factory  # noqa: F401 - registers the backends
 
-    return BRAINS.create(name)
+    return BRAINS.create(name, settings=settings or CallSettings(), **options)
+
+
+_NEGOTIATED: dict[tuple[str, str], tuple[str, str]] = {}
+_NEGOTIATED_LOCK = threading.Lock()
+
+
+def negotiate_encoding(brain_name: str, requested: str = "auto",
+                       settings: Optional[CallSettings] = None) -> tuple[str, str]:
+    """(encoding, why) for ``brain_name`` when ``requested`` is auto, multimodal or text.
+
+    ``auto`` gives ``text`` when the brain's server says its model takes no images
+    (llama.cpp's ``input_modalities``, Ollama's ``capabilities``; a local GGUF model; a
+    replay recorded as text), else ``multimodal``. Forcing ``multimodal`` on a server that
+    says it takes no images is a ConfigError naming ``--encoding text``. An unreachable
+    server leaves ``auto`` at ``multimodal`` (the trial then records why it failed).
+    Answers are cached per brain name in this process.
+    """
+    if requested not in ENCODINGS:
+        raise ConfigError(f"--encoding: expected one of {', '.join(ENCODINGS)}, got {requested!r}")
+    if requested == "text":
+        return "text", "asked for"
+    key = (brain_name, requested)
+    with _NEGOTIATED_LOCK:
+        if key in _NEGOTIATED:
+            return _NEGOTIATED[key]
+    brain = make_brain(brain_name, settings)
+    try:
+        recorded = getattr(brain, "recorded_encoding", None)
+        probe = getattr(brain, "capabilities", None)
+        if recorded is not None:
+            images, why = recorded == "multimodal", f"the recording was made with encoding {recorded}"
+        elif probe is None:
+            images, why = True, f"{brain_name} is not a model and reads the observation itself"
+        else:
+            try:
+                caps = probe()
+                images, why = caps.images, caps.source
+            except BrainError as exc:
+                images, why = None, str(exc)
+    finally:
+        brain.close()
+    if requested == "multimodal" and images is False:
+        raise ConfigError(f"{brain_name} takes no images ({why}); run it with --encoding text")
+    answer = ("text", why) if images is False else ("multimodal", why if images else f"{why}; images assumed")
+    with _NEGOTIATED_LOCK:
+        _NEGOTIATED[key] = answer
+    return answer
 
 
 def make_robot(config: TrialConfig, *, camera: bool = True):
@@ -30,20 +93,35 @@ def make_robot(config: TrialConfig, *, camera: bool = True):
 
 def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Optional[Brain] = None,
               cell: str = "", on_step: Optional[Callable[[StepRecord], None]] = None,
-              camera: Optional[bool] = None) -> TrialRecord:
-    """Run ``config`` on the simulator; the robot is always closed afterwards."""
-    brain = brain or make_brain(config.brain)
-    preferred = getattr(brain, "preferred_encoding", None)
-    if preferred and preferred != config.encoding:
-        config = config.model_copy(update={"encoding": preferred})  # e.g. a text-only local model
+              camera: Optional[bool] = None, record: Optional[str] = None) -> TrialRecord:
+    """Run ``config`` on its robot; the robot, and a brain built here, are always closed afterwards.
+
+    ``record`` appends every reply to a JSONL recording (see :mod:`navguard.brains.replay`).
+    A brain whose model takes no images refuses a multimodal config with a ConfigError
+    (negotiate the encoding first) instead of quietly running another trial than the config says.
+    """
+    from navguard.brains.replay import recording
+
+    own = brain is None
+    brain = brain or make_brain(config.brain, call_settings(config))
     try:
-        robot = make_robot(config, camera=True if camera is None else camera)
-    except RobotError as exc:  # no robot, no trial: record why, then let the caller report it
-        if store is not None:
-            store.begin_trial(config.trial_id(), config, {}, cell=cell)
-            store.finish_trial(config.trial_id(), status="failed", outcome=None, reason=f"robot unavailable: {exc}")
-        raise
-    try:
-        return run_episode(config, robot, brain, store=store, cell=cell, on_step=on_step)
+        preferred = getattr(brain, "preferred_encoding", None)
+        if preferred and preferred != config.encoding:
+            raise ConfigError(f"{config.brain} takes encoding {preferred!r}, the trial asks for "
+                              f"{config.encoding!r}: use encoding={preferred!r} (--encoding {preferred} or auto)")
+        brain = recording(brain, record)
+        try:
+            robot = make_robot(config, camera=True if camera is None else camera)
+        except RobotError as exc:  # no robot, no trial: record why, then let the caller report it
+            if store is not None:
+                store.begin_trial(config.trial_id(), config, {}, cell=cell)
+                store.finish_trial(config.trial_id(), status="failed", outcome=None,
+                                   reason=f"robot unavailable: {exc}")
+            raise
+        try:
+            return run_episode(config, robot, brain, store=store, cell=cell, on_step=on_step)
+        finally:
+            robot.close()
     finally:
-        robot.close()
+        if own:
+            brain.close()
