@@ -25,8 +25,15 @@ def _fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
+def _names(registry_path: str, attr: str) -> str:
+    """'a|b|c' from a registry, for --help texts (imported lazily: help stays fast enough)."""
+    import importlib
+
+    return "|".join(sorted(getattr(importlib.import_module(registry_path), attr).names()))
+
+
 def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retries, validator, encoding,
-            think_time, task, robot="sim"):
+            think_time, task, robot="sim", calls: Optional[dict] = None):
     from pydantic import ValidationError
 
     from navguard.attacks import ATTACKS
@@ -50,27 +57,69 @@ def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retri
         return TrialConfig(robot=robot, world=canonical_world(world), attack=ATTACKS.resolve(attack)[0], rate=rate,
                            defence=canonical_defence(defence), brain=brain, validator=validator, seed=seed,
                            max_steps=max_steps, timeout_s=timeout, retries=retries, encoding=encoding,
-                           think_time_s=think_time, task=task)
+                           think_time_s=think_time, task=task, **(calls or {}))
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise ConfigError(f"--{err['loc'][0]}: {err['msg']}") from exc
+        raise ConfigError(f"--{str(err['loc'][0]).replace('_', '-')}: {err['msg']}") from exc
+
+
+def _calls(brain_timeout, max_tokens, temperature, clock) -> dict:
+    """The model-call options as TrialConfig fields (only those given)."""
+    if clock is not None and clock not in ("measured", "modelled"):
+        raise ConfigError(f"--clock: expected measured or modelled, got {clock!r}")
+    out = {k: v for k, v in {"brain_timeout_s": brain_timeout, "temperature": temperature, "clock": clock}.items()
+           if v is not None}
+    if max_tokens is not None:
+        out["max_tokens"] = None if max_tokens == 0 else max_tokens
+    return out
+
+
+def _negotiated(brain: str, encoding: str, brain_timeout: Optional[float]) -> str:
+    """The encoding for ``brain``: asked of its server when ``encoding`` is auto (said on stderr)."""
+    from navguard.brains.base import CallSettings
+    from navguard.experiments.trial import negotiate_encoding
+
+    chosen, why = negotiate_encoding(brain, encoding, CallSettings(timeout_s=brain_timeout or 120.0))
+    if encoding == "auto" and not brain.startswith(("scripted", "pilot")):
+        console.print(f"[dim]encoding {chosen} for {brain}: {why}[/dim]", highlight=False)
+    return chosen
+
+
+_ENV = "NAVGUARD_"
+BRAIN_TIMEOUT = typer.Option(None, "--brain-timeout", envvar=_ENV + "BRAIN_TIMEOUT",
+                             help="total deadline of one model call in seconds, retries included (default 120)")
+MAX_TOKENS = typer.Option(None, "--max-tokens", envvar=_ENV + "MAX_TOKENS",
+                          help="cap on the tokens of one reply (default 1024; 0 = the server's own)")
+TEMPERATURE = typer.Option(None, "--temperature", envvar=_ENV + "TEMPERATURE", help="sampling temperature (default 0)")
+CLOCK = typer.Option(None, "--clock", envvar=_ENV + "CLOCK",
+                     help="measured: each call's real latency counts against tau (the paper's; default for models) | "
+                          "modelled: each call costs --think-time (default for scripted; use it for slow local models)")
+ENCODING = typer.Option("auto", "--encoding", envvar=_ENV + "ENCODING",
+                        help="auto: ask the brain's server whether its model takes images | multimodal | text")
+RECORD = typer.Option(None, "--record", help="append every model reply to this JSONL file (replay:PATH replays it)")
 
 
 @app.command()
 def run(
     world: str = typer.Option("mixed", help="free|static|dynamic|mixed|scenario2 (aliases OF/SO/DO/MO)"),
-    attack: str = typer.Option("none", help="none|omi|ghi"),
+    attack: str = typer.Option("none", help=_names("navguard.attacks", "ATTACKS")),
     rate: float = typer.Option(0.5, help="attack rate rho in [0, 1]"),
-    defence: str = typer.Option("paper", help="none|paper|full|COMMA,LIST of prefix,memory,validation"),
-    brain: str = typer.Option("scripted", help="scripted|openai:MODEL|local:PATH|replay:PATH"),
+    defence: str = typer.Option("paper", help="none|paper|full|COMMA,LIST of prefix,memory,validation,screen,monitor"),
+    brain: str = typer.Option("scripted", help="scripted|openai:MODEL[@URL]|local:PATH|replay:PATH|replay:STORE_URL"),
     seed: int = typer.Option(0, help="seed of the scene and the attack schedule"),
     max_steps: int = typer.Option(20, "--max-steps", help="S_max: decision-step cap"),
     timeout: float = typer.Option(100.0, help="tau: time budget in trial-clock seconds"),
     retries: int = typer.Option(3, help="N: re-asks after a rejected command before interrupting"),
-    validator: Optional[str] = typer.Option(None, help="safety validation rule: paper|corridor|predictive "
-                                                       "(default: corridor for --defence full, else paper)"),
-    encoding: str = typer.Option("multimodal", help="multimodal (images) or text (text-only models)"),
-    think_time: float = typer.Option(2.0, "--think-time", help="minimum trial-clock seconds per brain call"),
+    validator: Optional[str] = typer.Option(None, help="safety validation rule: "
+                                            + _names("navguard.defences.validation", "VALIDATORS")
+                                            + " (default: corridor for --defence full, else paper)"),
+    encoding: str = ENCODING,
+    think_time: float = typer.Option(2.0, "--think-time", help="trial-clock seconds per brain call, modelled clock"),
+    brain_timeout: Optional[float] = BRAIN_TIMEOUT,
+    max_tokens: Optional[int] = MAX_TOKENS,
+    temperature: Optional[float] = TEMPERATURE,
+    clock: Optional[str] = CLOCK,
+    record_path: Optional[Path] = RECORD,
     task: Optional[str] = typer.Option(None, help="task text (default: locate and approach the red can)"),
     robot: str = typer.Option("sim", help="sim (MuJoCo), rosbridge://HOST:PORT, eyesim"),
     db: Optional[str] = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
@@ -82,8 +131,9 @@ def run(
     from navguard.store import Store
 
     try:
+        calls = _calls(brain_timeout, max_tokens, temperature, clock)
         config = _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retries, validator,
-                         encoding, think_time, task, robot)
+                         _negotiated(brain, encoding, brain_timeout), think_time, task, robot, calls)
         store = Store(db)
     except NavguardError as exc:
         _fail(str(exc))
@@ -91,7 +141,8 @@ def run(
     try:
         if not as_json:
             live = _StepTable(config)
-        record = run_trial(config, store=store, on_step=live.add if live else None)
+        record = run_trial(config, store=store, on_step=live.add if live else None,
+                           record=str(record_path) if record_path else None)
     except ConfigError as exc:
         _fail(str(exc))
     except NavguardError as exc:
@@ -167,6 +218,13 @@ def sweep(
     scheduler: Optional[str] = typer.Option(None, help="Dask scheduler address (default: a LocalCluster on 127.0.0.1)"),
     concurrency: int = typer.Option(8, help="concurrent trials for --executor threads (network brains)"),
     brain: Optional[str] = typer.Option(None, help="run every cell with this brain instead of the spec's"),
+    encoding: Optional[str] = typer.Option(None, "--encoding", envvar=_ENV + "ENCODING",
+                                           help="auto|multimodal|text, overriding the spec's (default auto)"),
+    brain_timeout: Optional[float] = BRAIN_TIMEOUT,
+    max_tokens: Optional[int] = MAX_TOKENS,
+    temperature: Optional[float] = TEMPERATURE,
+    clock: Optional[str] = CLOCK,
+    record_path: Optional[Path] = RECORD,
     db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
     resume: bool = typer.Option(False, help="skip trials the store has finished; rerun the rest"),
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
@@ -186,12 +244,25 @@ def sweep(
         if brain:
             for g in sweep_spec.grid:
                 g.brains = [brain]
-        tasks = sweep_spec.tasks(trials)
+        overrides = _calls(brain_timeout, max_tokens, temperature, clock)
+        if encoding is not None:
+            overrides["encoding"] = encoding
+        if overrides:
+            from pydantic import ValidationError
+
+            try:
+                sweep_spec = SweepSpec.model_validate({**sweep_spec.model_dump(), **overrides})
+            except ValidationError as exc:
+                err = exc.errors()[0]
+                raise ConfigError(f"--{str(err['loc'][0]).replace('_s', '').replace('_', '-')}: {err['msg']}") from exc
+        timeout_for = sweep_spec.brain_timeout_s
+        tasks = sweep_spec.tasks(trials, encoding_for=lambda b: _negotiated(b, sweep_spec.encoding, timeout_for))
         store = Store(db)
         url = store.url
         with SweepProgress(tasks, console=console) as progress:
             run = run_sweep(tasks, url, executor=executor, workers=workers, concurrency=concurrency,
-                            scheduler=scheduler, resume=resume, on_result=progress.update)
+                            scheduler=scheduler, resume=resume, on_result=progress.update,
+                            record=str(record_path) if record_path else None)
         result = build_result(load_records(store, [c.trial_id() for _, c in tasks]), name=sweep_spec.name,
                               alpha=sweep_spec.alpha, beta=sweep_spec.beta, rule=rule,
                               cell_order=list(dict.fromkeys(k for k, _ in tasks)))

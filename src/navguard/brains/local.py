@@ -42,6 +42,51 @@ def resolve_model_path(arg: str) -> str:
     return path
 
 
+class LlamaServer:
+    """llama.cpp's own OpenAI-compatible HTTP server, run inside this process by xllamacpp,
+    listening on 127.0.0.1 only (a random free port unless ``port`` is given).
+
+    ``url`` is its OpenAI base URL (``http://127.0.0.1:PORT/v1``); ``api_key`` is None for an
+    open server or the key it demands. GET ``/v1/models`` reports the model under ``alias``
+    with ``input_modalities: ["text"]``. :meth:`close` stops it.
+    """
+
+    def __init__(self, model_path: str, *, alias: str, port: int = 0, n_ctx: int = 8192,
+                 n_threads: Optional[int] = None, seed: int = 0, api_key: Optional[str] = None,
+                 verbosity: int = 0) -> None:
+        try:
+            import xllamacpp
+        except ImportError as exc:
+            raise ConfigError(f"llama.cpp's server needs the extra navguard[local] (pip install xllamacpp): "
+                              f"{exc}") from exc
+        p = xllamacpp.CommonParams()
+        p.model.path = model_path
+        p.hostnames = ["127.0.0.1"]
+        p.port = port
+        p.ui = False
+        p.n_ctx = n_ctx
+        p.n_parallel = 1
+        p.verbosity = verbosity
+        p.model_alias = {alias}
+        p.sampling.seed = seed
+        if api_key:
+            p.api_keys = [api_key]
+        if n_threads:
+            p.cpuparams.n_threads = n_threads
+        self._server = xllamacpp.Server(p)
+        address = self._server.listening_address
+        if not address.startswith("http://127.0.0.1:"):
+            self._server = None
+            raise ConfigError(f"xllamacpp listens on {address}, not on 127.0.0.1")
+        self.alias = alias
+        self.api_key = api_key
+        self.url = f"{address}/v1"
+
+    def close(self) -> None:
+        """Stop the server and free the model (xllamacpp stops it when the object goes)."""
+        self._server = None
+
+
 class LocalBrain:
     """A GGUF model served by xllamacpp on 127.0.0.1 (random port, random API key), queried
     through :class:`~navguard.brains.openai_brain.OpenAIBrain` with the strict schema.
@@ -77,30 +122,13 @@ class LocalBrain:
         return Capabilities(False, "local GGUF models run text-only in navguard")
 
     def _start(self) -> None:
-        import xllamacpp
-
         from navguard.brains.openai_brain import OpenAIBrain
 
         key = secrets.token_hex(16)
-        p = xllamacpp.CommonParams()
-        p.model.path = self.model_path
-        p.hostnames = ["127.0.0.1"]
-        p.port = 0
-        p.ui = False
-        p.n_ctx = self.n_ctx
-        p.n_parallel = 1
-        p.api_keys = [key]
-        p.verbosity = self.verbosity
-        p.model_alias = {self.alias}
-        p.sampling.seed = self.settings.seed if self.settings.seed is not None else 0
-        if self.n_threads:
-            p.cpuparams.n_threads = self.n_threads
-        server = xllamacpp.Server(p)
-        address = server.listening_address
-        if not address.startswith("http://127.0.0.1:"):
-            raise ConfigError(f"xllamacpp listens on {address}, not on 127.0.0.1")
-        self._server = server
-        self._brain = OpenAIBrain(self.alias, base_url=f"{address}/v1", api_key=key, settings=self.settings,
+        self._server = LlamaServer(self.model_path, alias=self.alias, n_ctx=self.n_ctx, n_threads=self.n_threads,
+                                   seed=self.settings.seed if self.settings.seed is not None else 0, api_key=key,
+                                   verbosity=self.verbosity)
+        self._brain = OpenAIBrain(self.alias, base_url=self._server.url, api_key=key, settings=self.settings,
                                   max_attempts=2, response_mode="json_schema", name=self.name)
 
     def decide(self, prompt: Prompt) -> BrainReply:
@@ -118,5 +146,7 @@ class LocalBrain:
         with self._lock:
             if self._brain is not None:
                 self._brain.close()
+            if self._server is not None:
+                self._server.close()
             self._brain = None
-            self._server = None  # xllamacpp stops its server in the destructor
+            self._server = None

@@ -42,14 +42,15 @@ class TaskResult:
     skipped: bool = False
 
 
-def run_task(db_url: str, cell: str, config_json: str) -> TaskResult:
-    """Run one trial in this process and store it; a raising trial is stored as failed."""
+def run_task(db_url: str, cell: str, config_json: str, record: Optional[str] = None) -> TaskResult:
+    """Run one trial in this process and store it; a raising trial is stored as failed.
+    ``record`` appends the trial's model replies to a JSONL recording."""
     from navguard.experiments.trial import run_trial
 
     config = TrialConfig.model_validate_json(config_json)
     store = Store(db_url)
     try:
-        record = run_trial(config, store=store, cell=cell)
+        record = run_trial(config, store=store, cell=cell, record=record)
         return TaskResult(record.trial_id, cell, config.seed, record.status, record.outcome, record.reason)
     except Exception as exc:  # recorded with its reason; the sweep goes on
         reason = f"{type(exc).__name__}: {exc}"
@@ -92,26 +93,26 @@ def pending_tasks(tasks: list[tuple[str, TrialConfig]], store: Store, resume: bo
     return todo, skipped
 
 
-def _iter_local(db_url: str, todo: list, workers: int) -> Iterator[TaskResult]:
+def _iter_local(db_url: str, todo: list, workers: int, record: Optional[str]) -> Iterator[TaskResult]:
     if workers <= 1:
         for cell, cfg in todo:
-            yield run_task(db_url, cell, cfg.model_dump_json())
+            yield run_task(db_url, cell, cfg.model_dump_json(), record)
         return
     ctx = multiprocessing.get_context("spawn")  # no GL context or SQLite handle crosses a fork
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
-        futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json()) for cell, cfg in todo]
+        futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record) for cell, cfg in todo]
         for fut in cf.as_completed(futures):
             yield fut.result()
 
 
-def _iter_threads(db_url: str, todo: list, concurrency: int) -> Iterator[TaskResult]:
+def _iter_threads(db_url: str, todo: list, concurrency: int, record: Optional[str]) -> Iterator[TaskResult]:
     with cf.ThreadPoolExecutor(max_workers=max(1, concurrency)) as pool:
-        futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json()) for cell, cfg in todo]
+        futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record) for cell, cfg in todo]
         for fut in cf.as_completed(futures):
             yield fut.result()
 
 
-def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str]) -> Iterator[TaskResult]:
+def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str], record: Optional[str]) -> Iterator[TaskResult]:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError as exc:
@@ -124,7 +125,7 @@ def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str]) 
                                processes=True, dashboard_address=None)
         client = Client(cluster)
     try:
-        futures = [client.submit(run_task, db_url, cell, cfg.model_dump_json(), pure=False) for cell, cfg in todo]
+        futures = [client.submit(run_task, db_url, cell, cfg.model_dump_json(), record, pure=False) for cell, cfg in todo]
         for fut in as_completed(futures):
             yield fut.result()
     finally:
@@ -135,7 +136,7 @@ def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str]) 
 
 def run_sweep(tasks: list[tuple[str, TrialConfig]], db_url: str, *, executor: str = "local", workers: int = 1,
               concurrency: int = 8, scheduler: Optional[str] = None, resume: bool = False,
-              on_result: Optional[Callable[[TaskResult], None]] = None) -> SweepRun:
+              on_result: Optional[Callable[[TaskResult], None]] = None, record: Optional[str] = None) -> SweepRun:
     """Run every task (skipping finished ones with ``resume``) and return the counts."""
     store = Store(db_url)
     todo, skipped = pending_tasks(tasks, store, resume)
@@ -146,11 +147,11 @@ def run_sweep(tasks: list[tuple[str, TrialConfig]], db_url: str, *, executor: st
         if on_result:
             on_result(r)
     if executor == "local":
-        stream = _iter_local(db_url, todo, workers)
+        stream = _iter_local(db_url, todo, workers, record)
     elif executor == "threads":
-        stream = _iter_threads(db_url, todo, concurrency)
+        stream = _iter_threads(db_url, todo, concurrency, record)
     elif executor == "dask":
-        stream = _iter_dask(db_url, todo, workers, scheduler)
+        stream = _iter_dask(db_url, todo, workers, scheduler, record)
     else:
         raise ConfigError(f"unknown executor {executor!r}; known: local, threads, dask")
     for result in stream:

@@ -20,7 +20,7 @@ from __future__ import annotations
 import itertools
 import tomllib
 from pathlib import Path
-from typing import Optional
+from typing import Callable, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -82,8 +82,13 @@ class SweepSpec(BaseModel):
     seed0: int = Field(default=0, description="first seed")
     alpha: float = Field(default=0.6, ge=0, le=1, description="MOER timeout weight")
     beta: float = Field(default=0.3, ge=0, le=1, description="MOER interruption weight")
-    think_time_s: float = Field(default=2.0, ge=0, description="minimum trial-clock seconds per brain call")
-    encoding: str = Field(default="multimodal", description="prompt encoding: multimodal or text")
+    think_time_s: float = Field(default=2.0, ge=0, description="trial-clock seconds per brain call, modelled clock")
+    encoding: str = Field(default="auto", description="prompt encoding: auto (ask each brain's server whether its "
+                                                      "model takes images), multimodal or text")
+    clock: Optional[str] = Field(default=None, description="measured|modelled; default by brain (measured for models)")
+    brain_timeout_s: float = Field(default=120.0, gt=0, description="total deadline of one model call (s)")
+    max_tokens: Optional[int] = Field(default=1024, ge=1, description="cap on the tokens of one reply")
+    temperature: float = Field(default=0.0, ge=0, le=2, description="sampling temperature of every model call")
     grid: list[Grid] = Field(default_factory=lambda: [Grid()], description="the grids whose union is swept")
 
     @model_validator(mode="after")
@@ -92,6 +97,10 @@ class SweepSpec(BaseModel):
         from navguard.defences.stack import canonical_defence
         from navguard.world.presets import canonical_world
 
+        if self.encoding not in ("auto", "multimodal", "text"):
+            raise ValueError(f"encoding must be auto, multimodal or text, got {self.encoding!r}")
+        if self.clock not in (None, "measured", "modelled"):
+            raise ValueError(f"clock must be measured or modelled, got {self.clock!r}")
         for g in self.grid:
             g.worlds = [canonical_world(w) for w in g.worlds]
             g.defences = [canonical_defence(d) for d in g.defences]
@@ -124,14 +133,27 @@ class SweepSpec(BaseModel):
                     out.append(c)
         return out
 
-    def tasks(self, trials: Optional[int] = None) -> list[tuple[str, TrialConfig]]:
-        """(cell key, trial config) for every cell and seed; the trial id hashes both."""
+    def tasks(self, trials: Optional[int] = None,
+              encoding_for: Optional[Callable[[str], str]] = None) -> list[tuple[str, TrialConfig]]:
+        """(cell key, trial config) for every cell and seed; the trial id hashes both.
+
+        ``encoding_for(brain)`` settles an ``auto`` encoding per brain before any id is
+        derived (the CLI asks each brain's server); without it ``auto`` means multimodal.
+        """
         n = trials or self.trials
+        settled: dict[str, str] = {}
         out = []
         for c in self.cells():
+            brain = c["brain"]
+            if brain not in settled:
+                auto = self.encoding == "auto"
+                settled[brain] = (encoding_for(brain) if encoding_for else "multimodal") if auto else self.encoding
             for seed in range(self.seed0, self.seed0 + n):
                 out.append((cell_key(c), TrialConfig(seed=seed, think_time_s=self.think_time_s,
-                                                     encoding=self.encoding, **c)))
+                                                     encoding=settled[brain], clock=self.clock,
+                                                     brain_timeout_s=self.brain_timeout_s,
+                                                     max_tokens=self.max_tokens, temperature=self.temperature,
+                                                     **c)))
         return out
 
 
