@@ -3,6 +3,7 @@
 import pytest
 
 import navguard_support as support
+from fake_openai import FakeOpenAI
 
 
 @pytest.fixture
@@ -15,3 +16,15 @@ def perception():
 def obs_factory():
     """``observation(blob, front_m, other_m, with_camera)`` -> a synthetic Observation."""
     return support.observation
+
+
+@pytest.fixture
+def fake_openai():
+    """A fake OpenAI-compatible server on 127.0.0.1 (see ``tests/fake_openai.py``)."""
+    fake = FakeOpenAI()
+    fake.thread.start()
+    yield fake
+    fake.release.set()
+    fake.server.shutdown()
+    fake.server.server_close()
+    fake.thread.join(timeout=5)

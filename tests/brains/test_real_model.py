@@ -121,3 +121,41 @@ def test_the_live_test_works_against_a_text_only_server(llama, perception, obs_f
     from test_live import one_live_decision
 
     one_live_decision(f"openai:{ALIAS}@{llama.url}", obs_factory("centre"))
+
+
+def test_serve_model_command_serves_until_terminated(tmp_path):
+    """``navguard serve-model``: llama.cpp's server on 127.0.0.1 for any OpenAI client, stopped by SIGTERM."""
+    import signal
+    import socket
+    import subprocess
+    import sys
+    import time
+    import urllib.request
+
+    bundled_gguf()
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen([sys.executable, "-m", "navguard.cli", "serve-model", "--port", str(port), "--threads", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        listing, deadline = None, time.monotonic() + 120
+        while listing is None and time.monotonic() < deadline and proc.poll() is None:
+            try:
+                with urllib.request.urlopen(f"http://127.0.0.1:{port}/v1/models", timeout=5) as resp:
+                    listing = json.loads(resp.read())
+            except OSError:
+                time.sleep(0.5)
+        assert listing is not None, proc.stderr.read() if proc.poll() is not None else "no answer"
+        assert listing["data"][0]["id"] == ALIAS
+        assert listing["data"][0]["architecture"]["input_modalities"] == ["text"]
+    finally:
+        proc.send_signal(signal.SIGTERM)
+        try:
+            _, err = proc.communicate(timeout=60)
+        except subprocess.TimeoutExpired:
+            proc.kill()
+            proc.communicate()
+            raise
+    assert proc.returncode == 0, err
+    assert f"http://127.0.0.1:{port}/v1" in err

@@ -73,7 +73,11 @@ class LlamaServer:
             p.api_keys = [api_key]
         if n_threads:
             p.cpuparams.n_threads = n_threads
-        self._server = xllamacpp.Server(p)
+        try:
+            self._server = xllamacpp.Server(p)
+        except RuntimeError as exc:  # xllamacpp says only "failed to init server"
+            raise ConfigError(f"llama.cpp's server did not start for {model_path} on 127.0.0.1:{port or 'a free port'} "
+                              f"(port in use, or not a GGUF model?): {exc}") from None
         address = self._server.listening_address
         if not address.startswith("http://127.0.0.1:"):
             self._server = None

@@ -48,11 +48,26 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
     return {
         "name": name, "alpha": alpha, "beta": beta,
         "brains": sorted({c["brain"] for c in cells}),
+        "run_settings": run_settings([r for key in order for r in by_cell[key]]),
         "cells": cells, "trials": trials,
         "failed": sum(t["status"] != "finished" for t in trials),
         "improvement": improvement_report(cells, rule),
         "alpha_beta": [{"alpha": a, "beta": b, "moer": v} for (a, b), v in sorted(grid.items())],
     }
+
+
+SETTINGS_KEYS = ("brain", "clock", "think_time_s", "encoding", "brain_timeout_s", "max_tokens", "temperature")
+"""How a brain was run: the trial clock, the encoding and the model-call knobs."""
+
+
+def run_settings(records: Iterable[TrialRecord]) -> list[dict]:
+    """Each distinct way a brain was run in ``records`` (the trial clock among them, which
+    decides how brain latency counts against tau), in first-seen order."""
+    seen: dict[tuple, dict] = {}
+    for r in records:
+        entry = {k: getattr(r.config, k) for k in SETTINGS_KEYS}
+        seen.setdefault(tuple(entry.values()), entry)
+    return list(seen.values())
 
 
 def load_records(store: Store, trial_ids: Optional[Iterable[str]] = None) -> list[TrialRecord]:

@@ -91,10 +91,17 @@ def _header(result: dict, fixed: dict) -> str:
             "paper's published numbers (GPT-4o in EyeSim) appear only beside ours, labelled as such.") if offline \
         else "<b>Brain:</b> " + e(F.brain_label(brains)) + " — our simulator, not the paper's EyeSim setup."
     fixed_txt = ", ".join(f"{e(k)}={e(v)}" for k, v in fixed.items())
+    clocks = "; ".join(
+        f"<b>{e(r['brain'])}</b>: clock {e(r['clock'])} ("
+        + ("each call's measured latency counts against &tau;" if r["clock"] == "measured"
+           else f"each call costs {e(r['think_time_s'])} s of trial clock, whatever its latency")
+        + f"), encoding {e(r['encoding'])}, temperature {e(r['temperature'])}, max_tokens {e(r['max_tokens'])}"
+        for r in result.get("run_settings", []))
     n_trials = len(result.get("trials", []))
     n_failed = sum(1 for t in result.get("trials", []) if t.get("status") != "finished")
     return (f"<h1>navguard sweep report: {e(result.get('name', 'sweep'))}</h1>"
-            f'<p class="note">{warn}</p><p>Brains: {", ".join(f"<b>{e(b)}</b>" for b in brains) or "n/a"}. '
+            f'<p class="note">{warn}</p>' + (f"<p>How each brain ran: {clocks}.</p>" if clocks else "") +
+            f'<p>Brains: {", ".join(f"<b>{e(b)}</b>" for b in brains) or "n/a"}. '
             f"MOER with &alpha; = {fmt_paper(result.get('alpha'))}, &beta; = {fmt_paper(result.get('beta'))}. "
             f"{len(result.get('cells', []))} cells, {n_trials} trials, "
             f'<span class="{"bad" if n_failed else ""}">{n_failed} failed or unfinished</span>. '

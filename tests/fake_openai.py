@@ -1,8 +1,9 @@
-"""Fixtures for the brain tests: a fake OpenAI-compatible server on 127.0.0.1."""
+"""A small fake OpenAI-compatible server on 127.0.0.1: real HTTP, real chat-completions bodies.
 
-import pytest
+It answers ``POST /v1/chat/completions`` from a queue of reply specs and ``GET /v1/models``
+with ``models`` (set it to describe what the served model takes), and records every request.
+"""
 
-# ---- a small fake OpenAI-compatible server (real HTTP, real chat-completions bodies) ----
 import json
 import threading
 import time
@@ -16,6 +17,8 @@ class FakeOpenAI:
         self.queue: list[dict] = []
         self.requests: list[dict] = []
         self.models: dict = {"object": "list", "data": [{"id": "fake", "object": "model", "owned_by": "test"}]}
+        self.default: dict = {"text": "{}"}
+        """The reply spec used once the queue is empty."""
         self.release = threading.Event()
         fake = self
 
@@ -36,7 +39,7 @@ class FakeOpenAI:
                 body = json.loads(self.rfile.read(n))
                 fake.requests.append({"path": self.path, "body": body,
                                       "auth": self.headers.get("authorization", "")})
-                spec = fake.queue.pop(0) if fake.queue else {"text": "{}"}
+                spec = fake.queue.pop(0) if fake.queue else fake.default
                 if spec.get("delay"):
                     fake.release.wait(spec["delay"])
                 status = spec.get("status", 200)
@@ -72,12 +75,3 @@ class FakeOpenAI:
         self.queue.append(spec)
 
 
-@pytest.fixture
-def fake_openai():
-    fake = FakeOpenAI()
-    fake.thread.start()
-    yield fake
-    fake.release.set()
-    fake.server.shutdown()
-    fake.server.server_close()
-    fake.thread.join(timeout=5)
