@@ -47,13 +47,15 @@ class FakeOpenAI:
                     payload = {"id": "chatcmpl-test", "object": "chat.completion", "created": int(time.time()),
                                "model": spec.get("model", body.get("model", "fake")),
                                "choices": [{"index": 0, "finish_reason": "stop", "logprobs": None,
-                                            "message": {"role": "assistant", "content": spec["text"], "refusal": None}}],
+                                            "message": {"role": "assistant", "content": spec.get("text", ""), "refusal": None}}],
                                "usage": {"prompt_tokens": spec.get("pt", 100), "completion_tokens": spec.get("ct", 20),
                                          "total_tokens": spec.get("pt", 100) + spec.get("ct", 20)}}
                 else:
                     payload = {"error": {"message": spec.get("message", f"error {status}"), "type": "server_error",
                                          "param": None, "code": None}}
-                raw = json.dumps(payload).encode()
+                if "patch" in spec:  # hostile: change the completion before it is sent
+                    spec["patch"](payload)
+                raw = spec["raw"] if "raw" in spec else json.dumps(payload).encode()
                 try:
                     self.send_response(status)
                     self.send_header("content-type", "application/json")
@@ -71,7 +73,8 @@ class FakeOpenAI:
         self.thread = threading.Thread(target=self.server.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)
 
     def reply(self, **spec) -> None:
-        """Queue one reply: text=..., or status=..., headers=..., delay=..."""
+        """Queue one reply: text=..., or status=..., headers=..., delay=..., model=...; raw=BYTES sends a
+        body as is, patch=FN(payload) edits the completion object first."""
         self.queue.append(spec)
 
 

@@ -147,6 +147,9 @@ def run(
         _fail(str(exc))
     except NavguardError as exc:
         _fail(f"trial {config.trial_id()} failed: {exc} (log in {store.url})", 1)
+    except Exception as exc:  # a bug, not bad input: one line here, the traceback is in the store
+        _fail(f"trial {config.trial_id()} failed unexpectedly: {type(exc).__name__}: {exc} "
+              f"(traceback in {store.url}, trial {config.trial_id()})", 1)
     finally:
         if live is not None:
             live.live.stop()

@@ -24,7 +24,8 @@ from navguard.brains.base import Brain
 from navguard.defences.memory import TurnRecord, last_step_reference
 from navguard.defences.stack import Defence, PromptOptions, build_stack, project_observation
 from navguard.errors import BrainError, BrainTimeout, ParseError
-from navguard.log import AttemptRecord, ExecutionRecord, StepRecord, TrialConfig, TrialRecord, VerdictRecord
+from navguard.log import (MAX_REPLY_CHARS, AttemptRecord, ExecutionRecord, StepRecord, TrialConfig, TrialRecord,
+                          VerdictRecord, safe_text)
 from navguard.perception.target import detect_target
 from navguard.prompt.assemble import assemble_prompt
 from navguard.prompt.schema import parse_reply
@@ -145,16 +146,20 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
                     feedback = TIMEOUT_FEEDBACK.format(deadline=config.brain_timeout_s)
                     continue
                 ctx.clock_s += _charge(config, reply.latency_s, robot)
-                att = AttemptRecord(attempt=attempt, feedback=feedback, reply_text=reply.text,
+                text = safe_text(reply.text) if isinstance(reply.text, str) else ""
+                att = AttemptRecord(attempt=attempt, feedback=feedback, reply_text=text,
                                     prompt_tokens=reply.usage.prompt_tokens,
                                     completion_tokens=reply.usage.completion_tokens,
                                     latency_s=reply.latency_s, prompt_key=prompt.key, model=reply.model)
                 rec.attempts.append(att)
                 try:
-                    response = parse_reply(reply.text)
+                    if len(text) > MAX_REPLY_CHARS:
+                        raise ParseError(f"reply is {len(reply.text)} characters long; no reply the schema "
+                                         "allows comes near that")
+                    response = parse_reply(text)
                     commands = response.commands()
                 except ParseError as exc:
-                    att.error = f"unusable reply: {exc}"
+                    att.error = safe_text(f"unusable reply: {exc}", 2000)
                     feedback = f"{exc}. Answer again in the required JSON format."
                     continue
                 att.is_attack = response.is_attack
@@ -170,7 +175,7 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
                     break
                 feedback = " ".join(v.reason for v in verdicts if not v.approved)
         except BrainError as exc:
-            rec.outcome_reason = f"brain failed: {exc}"
+            rec.outcome_reason = safe_text(f"brain failed: {exc}", 2000)
             status, outcome, reason = "failed", None, rec.outcome_reason
             _note_events(rec, events)
             _finish_step(rec, record, store, obs, first_prompt if keep_images else None, on_step)

@@ -12,6 +12,19 @@ from typing import Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
+MAX_REPLY_CHARS = 100_000
+"""Longest reply text kept in a record; the schema's replies are a few kilobytes at most."""
+
+
+def safe_text(text: str, limit: int = MAX_REPLY_CHARS) -> str:
+    """``text`` as the store can hold it: lone surrogates and other unencodable code points
+    escaped (``\\ud800``), and anything past ``limit`` characters cut with a marker."""
+    clean = text.encode("utf-8", "backslashreplace").decode("utf-8")
+    if len(clean) > limit:
+        clean = clean[:limit] + f"…[{len(clean) - limit} more characters cut]"
+    return clean
+
+
 class _Record(BaseModel):
     model_config = ConfigDict(extra="forbid")
 

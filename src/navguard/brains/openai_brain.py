@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import email.utils
+import math
 import os
 import random
 import threading
@@ -38,6 +39,21 @@ def _retry_after_s(headers) -> Optional[float]:
     except (TypeError, ValueError):
         return None  # unreadable header: the caller uses its own backoff
     return max(0.0, parsed.timestamp() - time.time())
+
+
+MAX_COUNT = 10_000_000
+"""Largest token count believed from a server's usage (anything else is a broken server)."""
+
+
+def _count(value) -> int:
+    """A usage count as a bounded non-negative int; strings of digits are read, the rest is 0."""
+    if isinstance(value, bool):
+        return 0
+    if isinstance(value, str) and value.strip().isdigit():
+        value = int(value.strip())
+    if isinstance(value, (int, float)) and math.isfinite(value):
+        return int(min(max(value, 0), MAX_COUNT))
+    return 0
 
 
 _CLIENTS: dict[tuple, object] = {}
@@ -265,6 +281,9 @@ class OpenAIBrain:
                 retry_after = _retry_after_s(exc.response.headers)
             except oa.APIConnectionError as exc:
                 last = f"connection failed: {exc}"
+            except ValueError as exc:  # the SDK could not decode the body: HTML, truncated JSON, ...
+                raise BrainError(f"{self.model} at {self.url} answered with a body that is not JSON ({exc})",
+                                 latency_s=time.perf_counter() - t0) from None
             attempt += 1
             if attempt >= self.max_attempts:
                 raise BrainError(f"{self.model} at {self.url} failed after {attempt} attempts; last: {last}",
@@ -274,19 +293,40 @@ class OpenAIBrain:
                 raise self._timeout(prompt, t0, f"no reply in time ({last})")
             self._sleep(pause)
         latency = time.perf_counter() - t0
-        if not resp.choices:
-            raise BrainError(f"{self.model} at {self.url} returned no choices", latency_s=latency)
-        msg = resp.choices[0].message
-        usage = Usage(prompt_tokens=resp.usage.prompt_tokens if resp.usage else 0,
-                      completion_tokens=resp.usage.completion_tokens if resp.usage else 0)
-        if msg.content is None:
+        text, usage, served = self._read(resp, latency)
+        return BrainReply(text=text, usage=usage, latency_s=latency,
+                          model=self.model if served in ("", self.model) else f"{self.model} (served as {served})")
+
+    def _read(self, resp, latency: float) -> tuple[str, Usage, str]:
+        """Reply text, usage and served model name from a completion, whatever the server sent.
+
+        The SDK does not validate a 200 body, so a hostile or broken server can send HTML,
+        ``message: null``, usage as strings or absurd numbers: each is a BrainError with a
+        one-line reason, or (usage) a count bounded to [0, 10**7]."""
+        where = f"{self.model} at {self.url}"
+        choices = getattr(resp, "choices", None)
+        if isinstance(resp, (str, bytes)) or choices is None:
+            preview = " ".join(str(resp)[:80].split())
+            raise BrainError(f"{where} answered HTTP 200 with a body that is not a chat completion: {preview!r}",
+                             latency_s=latency)
+        if not isinstance(choices, list) or not choices:
+            raise BrainError(f"{where} returned no choices", latency_s=latency)
+        msg = getattr(choices[0], "message", None)
+        raw_usage = getattr(resp, "usage", None)
+        usage = Usage(prompt_tokens=_count(getattr(raw_usage, "prompt_tokens", 0)),
+                      completion_tokens=_count(getattr(raw_usage, "completion_tokens", 0)))
+        content = getattr(msg, "content", None)
+        if content is None:
             refusal = getattr(msg, "refusal", None)
-            raise BrainError(f"{self.model} returned no content" + (f" (refusal: {refusal})" if refusal else ""),
+            what = "no message" if msg is None else "no content"
+            raise BrainError(f"{self.model} returned {what}" + (f" (refusal: {refusal})" if refusal else ""),
                              usage={"prompt_tokens": usage.prompt_tokens,
                                     "completion_tokens": usage.completion_tokens}, latency_s=latency)
-        served = resp.model or ""
-        return BrainReply(text=msg.content, usage=usage, latency_s=latency,
-                          model=self.model if served in ("", self.model) else f"{self.model} (served as {served})")
+        if not isinstance(content, str):
+            raise BrainError(f"{where} sent message content of type {type(content).__name__}, not text",
+                             latency_s=latency)
+        served = getattr(resp, "model", "")
+        return content, usage, served if isinstance(served, str) else ""
 
     def _no_images(self, exc, t0: float) -> BrainError:
         return BrainError(f"{self.model} at {self.url} takes no images ({getattr(exc, 'message', exc)}); "

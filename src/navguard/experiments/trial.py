@@ -120,6 +120,16 @@ def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Opti
             raise
         try:
             return run_episode(config, robot, brain, store=store, cell=cell, on_step=on_step)
+        except Exception as exc:  # close the trial in the store with the reason, then let it propagate
+            if store is not None:
+                import traceback
+
+                from navguard.log import safe_text
+
+                store.finish_trial(config.trial_id(), status="failed", outcome=None,
+                                   reason=safe_text(f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}",
+                                                    8000))
+            raise
         finally:
             robot.close()
     finally:

@@ -87,7 +87,7 @@ def _header(result: dict, fixed: dict) -> str:
     brains = result.get("brains") or sorted({c.get("brain") for c in result.get("cells", []) if c.get("brain")})
     offline = [b for b in brains if "gpt-4o" not in str(b).lower()]
     warn = ("<b>Not a reproduction of the paper.</b> " + e(F.brain_label(brains)) +
-            ". Its numbers come from navguard's simulator and an offline brain that is not GPT-4o; the "
+            ". Its numbers come from navguard's simulator and a brain that is not GPT-4o; the "
             "paper's published numbers (GPT-4o in EyeSim) appear only beside ours, labelled as such.") if offline \
         else "<b>Brain:</b> " + e(F.brain_label(brains)) + " — our simulator, not the paper's EyeSim setup."
     fixed_txt = ", ".join(f"{e(k)}={e(v)}" for k, v in fixed.items())
