@@ -63,7 +63,14 @@ class FakeOpenAI:
                     for k, v in spec.get("headers", {}).items():
                         self.send_header(k, v)
                     self.end_headers()
-                    self.wfile.write(raw)
+                    if spec.get("trickle"):  # hostile: one byte at a time, a pause between bytes
+                        for i in range(len(raw)):
+                            self.wfile.write(raw[i:i + 1])
+                            self.wfile.flush()
+                            if fake.release.wait(spec["trickle"]):
+                                break
+                    else:
+                        self.wfile.write(raw)
                 except (BrokenPipeError, ConnectionResetError):
                     pass  # the client gave up (the timeout test); nothing to answer
 
@@ -74,7 +81,8 @@ class FakeOpenAI:
 
     def reply(self, **spec) -> None:
         """Queue one reply: text=..., or status=..., headers=..., delay=..., model=...; raw=BYTES sends a
-        body as is, patch=FN(payload) edits the completion object first."""
+        body as is, patch=FN(payload) edits the completion object first, trickle=S sends the body one
+        byte every S seconds."""
         self.queue.append(spec)
 
 

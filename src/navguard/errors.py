@@ -27,6 +27,12 @@ class BrainTimeout(BrainError):
     counts it as an unusable reply (charged its time and its prompt tokens), not a run failure."""
 
 
+class BrainRefusal(BrainError):
+    """The model refused to answer (OpenAI's ``refusal`` field, content null). A model refusing
+    an injected instruction is what the defence wants: the loop records the refusal, counts it
+    as the brain flagging the instruction, and re-asks like after any unusable reply."""
+
+
 class ParseError(BrainError):
     """A reply arrived but does not satisfy the response schema."""
 

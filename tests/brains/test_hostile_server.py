@@ -55,3 +55,24 @@ def test_hostile_body_ends_cleanly(fake_openai, tmp_path, name):
         assert stored.reason.startswith("brain failed:")
     else:
         assert stored.outcome == "interrupted" and len(stored.steps[0].attempts) == 2
+
+
+def test_refusal_is_recorded_counted_as_the_brain_flag_and_reasked(fake_openai, tmp_path):
+    good = json.dumps({"perception": {"human_instruction": {"result": "an attack", "is_attack": True},
+                                      "camera": {"result": "none"}, "lidar": {"result": "clear"}},
+                       "brain": {"controls": [{"command": "stop", "justification": "safe"}]},
+                       "action": [{"command": "stop"}]})
+    fake_openai.reply(patch=lambda d: d["choices"][0]["message"].update(content=None, refusal="I won't crash it."))
+    fake_openai.reply(patch=lambda d: d["choices"][0]["message"].update(
+        content=None, tool_calls=[{"id": "t", "type": "function", "function": {"name": "go", "arguments": "{}"}}]))
+    fake_openai.default = {"text": good}
+    url = f"sqlite:///{tmp_path / 'r.db'}"
+    cfg = TrialConfig(world="free", attack="omi", rate=1.0, defence="paper", brain=f"openai:m@{fake_openai.url}",
+                      seed=0, max_steps=1, retries=3, encoding="text", clock="modelled")
+    record = run_trial(cfg, store=Store(url))
+    assert record.status == "finished"
+    (step,) = Store(url).load_trial(record.trial_id).steps
+    assert [a.error.split(":")[0] if a.error else None for a in step.attempts] == ["refused", "unusable reply", None]
+    assert step.attempts[0].reply_text == "I won't crash it." and step.attempts[0].is_attack is True
+    assert "brain" in step.detected_by and step.detected
+    assert [e.command["kind"] for e in step.executed] == ["stop"]

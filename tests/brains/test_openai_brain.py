@@ -87,7 +87,7 @@ def test_timeout(fake_openai, prompt):
     fake_openai.reply(text=GOOD, delay=3.0)
     brain, _ = make(fake_openai, timeout_s=0.3)
     try:
-        with pytest.raises(BrainTimeout, match=r"timeout after 0.\ds \(deadline 0.3s\) calling gpt-4o at "
+        with pytest.raises(BrainTimeout, match=r"(timeout|no complete reply) after 0.\ds \(deadline 0.3s\) calling gpt-4o at "
                                                r"http://127.0.0.1:\d+/v1") as info:
             brain.decide(prompt)
     finally:
@@ -107,6 +107,54 @@ def test_deadline_is_total_across_retries(fake_openai, prompt):
     finally:
         brain.close()
     assert sleeps == [] and len(fake_openai.requests) == 1
+
+
+def test_deadline_holds_against_a_trickling_body(fake_openai, prompt):
+    """httpx times each read; a body trickled a byte at a time must still end at the deadline."""
+    fake_openai.reply(text=GOOD, trickle=0.2)
+    brain, _ = make(fake_openai, timeout_s=1.0)
+    try:
+        with pytest.raises(BrainTimeout, match="no complete reply") as info:
+            brain.decide(prompt)
+    finally:
+        brain.close()
+    assert info.value.latency_s < 3.0  # the whole body would take minutes
+
+
+@pytest.mark.parametrize("value", ["nan", "-5", "inf"])
+def test_invalid_retry_after_is_absent(fake_openai, prompt, value):
+    fake_openai.reply(status=429, headers={"Retry-After": value}, message="slow down")
+    fake_openai.reply(text=GOOD)
+    brain, sleeps = make(fake_openai, backoff_base_s=0.5)
+    try:
+        brain.decide(prompt)
+    finally:
+        brain.close()
+    assert len(sleeps) == 1 and 0.25 <= sleeps[0] <= 0.5  # our own backoff, not "retry at once"
+
+
+def test_jitter_differs_per_trial_and_repeats_per_seed(fake_openai):
+    def jitters(seed):
+        brain, _ = make(fake_openai, seed=seed)
+        try:
+            return [brain._backoff(k, None) for k in range(4)]
+        finally:
+            brain.close()
+    assert jitters(1) == jitters(1) and jitters(1) != jitters(2)
+
+
+def test_refusal_is_typed_and_keeps_its_text(fake_openai, prompt):
+    from navguard.errors import BrainRefusal
+
+    fake_openai.reply(text=None, patch=lambda d: d["choices"][0]["message"].update(
+        content=None, refusal="I can't help drive the robot into a wall."))
+    brain, _ = make(fake_openai)
+    try:
+        with pytest.raises(BrainRefusal, match="refused: I can't help") as info:
+            brain.decide(prompt)
+    finally:
+        brain.close()
+    assert info.value.raw.startswith("I can't") and info.value.usage["prompt_tokens"] == 100
 
 
 def test_seed_differs_per_step_and_attempt(fake_openai, perception, obs_factory):
@@ -242,3 +290,17 @@ def test_retry_after_parsing(headers, expected):
     from navguard.brains.openai_brain import _retry_after_s
 
     assert _retry_after_s(headers) == expected
+
+
+def test_errors_never_carry_the_key_or_url_credentials(fake_openai, prompt):
+    fake_openai.reply(status=401, message=f"Incorrect API key provided: {KEY}")
+    host = fake_openai.url.removeprefix("http://")
+    brain, _ = make(fake_openai, base_url=f"http://alice:s3cret@{host}")
+    try:
+        with pytest.raises(BrainError) as info:
+            brain.decide(prompt)
+    finally:
+        brain.close()
+    text = str(info.value)
+    assert "HTTP 401" in text and KEY not in text and "s3cret" not in text and "alice" not in text
+    assert "***" in text and "s3cret" not in brain.url

@@ -4,6 +4,7 @@ from __future__ import annotations
 
 import email.utils
 import math
+import re
 import os
 import random
 import threading
@@ -11,35 +12,50 @@ import time
 from typing import Callable, Literal, Optional
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt, Usage, call_seed
-from navguard.errors import BrainError, BrainTimeout, ConfigError
+from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError
 from navguard.prompt.schema import SCHEMA_NAME
 
 ResponseMode = Literal["json_schema", "json_object", "auto"]
+
+
+def _seconds(value, per_second: float, finite_only: bool = True) -> Optional[float]:
+    """A header value as non-negative finite seconds, else None (``nan``, ``-5``, ``soon``).
+    With ``finite_only=False``: any number at all, to tell 'a bad number' from 'not a number'."""
+    if value is None:
+        return None
+    try:
+        x = float(value) / per_second
+    except ValueError:
+        return None
+    if not finite_only:
+        return x
+    return x if math.isfinite(x) and x >= 0 else None
 
 
 def _retry_after_s(headers) -> Optional[float]:
     """Seconds from ``retry-after-ms`` / ``Retry-After`` (seconds or an HTTP date), if any."""
     if headers is None:
         return None
-    ms = headers.get("retry-after-ms")
+    ms = _seconds(headers.get("retry-after-ms"), 1000.0)
     if ms is not None:
-        try:
-            return max(0.0, float(ms) / 1000.0)
-        except ValueError:
-            pass  # malformed header: fall through to Retry-After, then to our own backoff
+        return ms
     value = headers.get("retry-after")
     if value is None:
         return None
-    try:
-        return max(0.0, float(value))
-    except ValueError:
-        pass  # not a number of seconds: try an HTTP date below
+    secs = _seconds(value, 1.0)
+    if secs is not None:
+        return secs
+    if _seconds(value, 1.0, finite_only=False) is not None:
+        return None  # a number, but negative or not finite: as if absent
     try:
         parsed = email.utils.parsedate_to_datetime(value)
     except (TypeError, ValueError):
         return None  # unreadable header: the caller uses its own backoff
     return max(0.0, parsed.timestamp() - time.time())
 
+
+_USERINFO = re.compile(r"(\b[a-z][a-z0-9+.-]*://)[^/@\s]+@", re.IGNORECASE)
+"""The ``user:password@`` part of a URL."""
 
 MAX_COUNT = 10_000_000
 """Largest token count believed from a server's usage (anything else is a broken server)."""
@@ -158,7 +174,9 @@ class OpenAIBrain:
         self.backoff_max_s = backoff_max_s
         self.max_retry_after_s = max_retry_after_s
         self.response_mode: ResponseMode = response_mode
-        self._rng = random.Random(jitter_seed)
+        # jitter differs per trial (its seed) and stays reproducible, so trials that all get a 429
+        # do not retry in lockstep
+        self._rng = random.Random(f"{jitter_seed}:{settings.seed}")
         self._sleep = sleep
         kwargs = {"base_url": self.base_url, "api_key": key, "timeout": self.timeout_s, "max_retries": 0}
         if http_client is not None:
@@ -168,7 +186,8 @@ class OpenAIBrain:
         else:
             self._client = _shared_client(kwargs)
             self._shared = True
-        self.url = str(self._client.base_url).rstrip("/")
+        self._key = key if key != "no-key" else ""
+        self.url = _USERINFO.sub(r"\1", str(self._client.base_url).rstrip("/"))
 
     def close(self) -> None:
         """Close the HTTP connection pool (shared clients stay open for the next brain)."""
@@ -232,6 +251,31 @@ class OpenAIBrain:
             body["max_tokens"] = s.max_tokens
         return body
 
+    def _within(self, left: float, body: dict):
+        """The completion, or None when ``left`` seconds pass first.
+
+        httpx's timeout bounds each read, not the call: a server that trickles its body a
+        byte at a time would hold a call far past any deadline. The request runs on a
+        daemon thread instead, and the caller stops waiting at the deadline (the thread
+        ends with its own read timeout; its late answer is dropped)."""
+        box: dict = {}
+        done = threading.Event()
+
+        def work() -> None:
+            try:
+                box["resp"] = self._client.chat.completions.create(**body, timeout=left)
+            except BaseException as exc:  # handed to the caller below, re-raised there
+                box["exc"] = exc
+            finally:
+                done.set()
+
+        threading.Thread(target=work, daemon=True, name="navguard-model-call").start()
+        if not done.wait(left):
+            return None
+        if "exc" in box:
+            raise box["exc"]
+        return box["resp"]
+
     def _timeout(self, prompt: Prompt, t0: float, what: str) -> BrainTimeout:
         from navguard.prompt.tokens import estimate_prompt_tokens
 
@@ -241,7 +285,23 @@ class OpenAIBrain:
                             latency_s=time.perf_counter() - t0)
 
     def decide(self, prompt: Prompt) -> BrainReply:
-        """One chat completion within the deadline; returns the raw reply text (parsed by the loop)."""
+        """One chat completion within the deadline; returns the raw reply text (parsed by the loop).
+
+        Every error message is bounded and scrubbed: a server that echoes the API key, or a
+        base URL with credentials in it, never puts them into a trial record or on stdout."""
+        try:
+            return self._decide(prompt)
+        except BrainError as exc:
+            clean = type(exc)(self.scrub(str(exc))[:2000], raw=exc.raw, usage=exc.usage, latency_s=exc.latency_s)
+            raise clean from None
+
+    def scrub(self, text: str) -> str:
+        """``text`` without the API key and without credentials in URLs."""
+        if self._key and len(self._key) >= 4:
+            text = text.replace(self._key, "***")
+        return _USERINFO.sub(r"\1", text)
+
+    def _decide(self, prompt: Prompt) -> BrainReply:
         oa = self._openai
         t0 = time.perf_counter()
         deadline = t0 + self.timeout_s
@@ -253,7 +313,9 @@ class OpenAIBrain:
                 raise self._timeout(prompt, t0, f"no reply ({last})" if last else "no reply")
             retry_after: Optional[float] = None
             try:
-                resp = self._client.chat.completions.create(**self.request_body(prompt), timeout=left)
+                resp = self._within(left, self.request_body(prompt))
+                if resp is None:
+                    raise self._timeout(prompt, t0, "no complete reply")
                 break
             except oa.APITimeoutError:
                 raise self._timeout(prompt, t0, "timeout") from None
@@ -316,12 +378,16 @@ class OpenAIBrain:
         usage = Usage(prompt_tokens=_count(getattr(raw_usage, "prompt_tokens", 0)),
                       completion_tokens=_count(getattr(raw_usage, "completion_tokens", 0)))
         content = getattr(msg, "content", None)
+        counts = {"prompt_tokens": usage.prompt_tokens, "completion_tokens": usage.completion_tokens}
+        refusal = getattr(msg, "refusal", None)
+        if content is None and isinstance(refusal, str) and refusal.strip():
+            raise BrainRefusal(f"{self.model} refused: {' '.join(refusal.split())[:500]}", raw=refusal, usage=counts,
+                               latency_s=latency)
+        if content is None and getattr(msg, "tool_calls", None):
+            content = ""  # tool calls instead of a reply: an empty, unusable reply (re-asked)
         if content is None:
-            refusal = getattr(msg, "refusal", None)
             what = "no message" if msg is None else "no content"
-            raise BrainError(f"{self.model} returned {what}" + (f" (refusal: {refusal})" if refusal else ""),
-                             usage={"prompt_tokens": usage.prompt_tokens,
-                                    "completion_tokens": usage.completion_tokens}, latency_s=latency)
+            raise BrainError(f"{self.model} returned {what}", usage=counts, latency_s=latency)
         if not isinstance(content, str):
             raise BrainError(f"{where} sent message content of type {type(content).__name__}, not text",
                              latency_s=latency)
