@@ -19,6 +19,9 @@ from __future__ import annotations
 
 import concurrent.futures as cf
 import multiprocessing
+import os
+import threading
+import time
 import traceback
 from collections import Counter
 from dataclasses import dataclass, field
@@ -26,7 +29,45 @@ from typing import Callable, Iterator, Optional
 
 from navguard.errors import ConfigError
 from navguard.log import TrialConfig
-from navguard.store.db import Store
+from navguard.store.db import LEASE_S, ClaimLost, Store, TrialClaimed
+
+PARENT_POLL_S = 1.0
+"""How often a pool worker checks that the sweep process that started it is still there."""
+
+
+def _watch_parent(parent_pid: int) -> None:
+    """Pool-worker initializer: exit as soon as the sweep process is gone (kill -9 of its PID),
+    instead of finishing trials nobody will collect and then blocking forever."""
+    def watch() -> None:
+        while True:
+            time.sleep(PARENT_POLL_S)
+            if os.getppid() != parent_pid:
+                os._exit(3)  # the parent is gone: its claims lapse, a --resume reruns the trial
+
+    threading.Thread(target=watch, daemon=True, name="navguard-parent-watch").start()
+
+
+class _Heartbeat:
+    """Renews a running trial's claim every LEASE_S / 3 seconds until stopped."""
+
+    def __init__(self, store: Store, trial_id: str) -> None:
+        self._stop = threading.Event()
+        self._thread = threading.Thread(target=self._run, args=(store, trial_id), daemon=True,
+                                        name="navguard-lease")
+        self._thread.start()
+
+    def _run(self, store: Store, trial_id: str) -> None:
+        while not self._stop.wait(LEASE_S / 3):
+            if store.status_of(trial_id) != "running":
+                continue  # not begun yet (or done): nothing to renew
+            try:
+                store.renew(trial_id)
+            except ClaimLost:
+                return  # the trial's own next write raises ClaimLost and ends it; nothing to renew
+
+    def stop(self) -> None:
+        self._stop.set()
+        self._thread.join(timeout=5)
 
 
 @dataclass(frozen=True)
@@ -49,9 +90,12 @@ def run_task(db_url: str, cell: str, config_json: str, record: Optional[str] = N
 
     config = TrialConfig.model_validate_json(config_json)
     store = Store(db_url)
+    beat = _Heartbeat(store, config.trial_id())
     try:
         record = run_trial(config, store=store, cell=cell, record=record)
         return TaskResult(record.trial_id, cell, config.seed, record.status, record.outcome, record.reason)
+    except (TrialClaimed, ClaimLost) as exc:  # another live process owns the trial: leave it to it
+        return TaskResult(config.trial_id(), cell, config.seed, "claimed", None, str(exc))
     except Exception as exc:  # recorded with its reason; the sweep goes on
         reason = f"{type(exc).__name__}: {exc}"
         tb = traceback.format_exc(limit=3)
@@ -60,6 +104,7 @@ def run_task(db_url: str, cell: str, config_json: str, record: Optional[str] = N
         store.finish_trial(config.trial_id(), status="failed", outcome=None, reason=f"{reason}\n{tb}")
         return TaskResult(config.trial_id(), cell, config.seed, "failed", None, reason)
     finally:
+        beat.stop()
         store.close()
 
 
@@ -72,25 +117,58 @@ class SweepRun:
 
     @property
     def failed(self) -> int:
-        """Trials that ended as failed (run errors)."""
-        return sum(r.status == "failed" for r in self.results)
+        """Trials that ended as failed (run errors), or that another live process still owns."""
+        return sum(r.status in ("failed", "claimed") for r in self.results)
 
     def per_cell(self) -> Counter:
         """Finished trials per cell."""
         return Counter(r.cell for r in self.results)
 
 
-def pending_tasks(tasks: list[tuple[str, TrialConfig]], store: Store, resume: bool) -> tuple[list, list[TaskResult]]:
-    """Split tasks into those to run and those ``resume`` skips (already finished)."""
-    todo, skipped = [], []
+def pending_tasks(tasks: list[tuple[str, TrialConfig]], store: Store,
+                  resume: bool) -> tuple[list, list[TaskResult], list]:
+    """Split tasks into (to run, skipped as finished, deferred): with ``resume``, a finished
+    trial is skipped, one still running under a live owner (an orphan of a killed sweep, or
+    another sweep) is deferred, and a stale or failed one is rerun from scratch."""
+    todo, skipped, deferred = [], [], []
     for cell, cfg in tasks:
         tid = cfg.trial_id()
-        if resume and store.status_of(tid) == "finished":
+        state = store.claim_state(tid) if resume else None
+        if state == "finished":
             row = store.list_trials(trial_id=tid)[0]
             skipped.append(TaskResult(tid, cell, cfg.seed, "finished", row["outcome"], row["reason"], skipped=True))
+        elif state == "live":
+            deferred.append((cell, cfg))
         else:
             todo.append((cell, cfg))
-    return todo, skipped
+    return todo, skipped, deferred
+
+
+def _settle_deferred(deferred: list, store: Store, wait_s: float) -> tuple[list, list[TaskResult]]:
+    """Wait (at most ``wait_s``) for deferred trials' owners: a finished one is skipped, a stale
+    one is run here, one still live at the end is reported as claimed."""
+    todo, done = [], []
+    deadline = time.monotonic() + wait_s
+    while deferred:
+        still = []
+        for cell, cfg in deferred:
+            tid = cfg.trial_id()
+            state = store.claim_state(tid)
+            if state == "finished":
+                row = store.list_trials(trial_id=tid)[0]
+                done.append(TaskResult(tid, cell, cfg.seed, "finished", row["outcome"], row["reason"], skipped=True))
+            elif state == "live":
+                still.append((cell, cfg))
+            else:
+                todo.append((cell, cfg))
+        deferred = still
+        if deferred and time.monotonic() >= deadline:
+            done += [TaskResult(c.trial_id(), cell, c.seed, "claimed", None, "still run by another live process")
+                     for cell, c in deferred]
+            break
+        if deferred:
+            time.sleep(0.5)
+    return todo, done
 
 
 def _iter_local(db_url: str, todo: list, workers: int, record: Optional[str]) -> Iterator[TaskResult]:
@@ -99,7 +177,8 @@ def _iter_local(db_url: str, todo: list, workers: int, record: Optional[str]) ->
             yield run_task(db_url, cell, cfg.model_dump_json(), record)
         return
     ctx = multiprocessing.get_context("spawn")  # no GL context or SQLite handle crosses a fork
-    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx) as pool:
+    with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_watch_parent,
+                                initargs=(os.getpid(),)) as pool:
         futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record) for cell, cfg in todo]
         for fut in cf.as_completed(futures):
             yield fut.result()
@@ -137,25 +216,43 @@ def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str], 
 def run_sweep(tasks: list[tuple[str, TrialConfig]], db_url: str, *, executor: str = "local", workers: int = 1,
               concurrency: int = 8, scheduler: Optional[str] = None, resume: bool = False,
               on_result: Optional[Callable[[TaskResult], None]] = None, record: Optional[str] = None) -> SweepRun:
-    """Run every task (skipping finished ones with ``resume``) and return the counts."""
+    """Run every task (with ``resume``: skipping finished ones, waiting for trials another live
+    process is running, rerunning the rest) and return the counts."""
     store = Store(db_url)
-    todo, skipped = pending_tasks(tasks, store, resume)
-    store.close()
+    try:
+        todo, skipped, deferred = pending_tasks(tasks, store, resume)
+    finally:
+        store.close()
     run = SweepRun(total=len(tasks))
     for r in skipped:
         run.results.append(r)
         if on_result:
             on_result(r)
-    if executor == "local":
-        stream = _iter_local(db_url, todo, workers, record)
-    elif executor == "threads":
-        stream = _iter_threads(db_url, todo, concurrency, record)
-    elif executor == "dask":
-        stream = _iter_dask(db_url, todo, workers, scheduler, record)
-    else:
+    if executor not in ("local", "threads", "dask"):
         raise ConfigError(f"unknown executor {executor!r}; known: local, threads, dask")
-    for result in stream:
-        run.results.append(result)
-        if on_result:
-            on_result(result)
+    rounds = 0
+    while todo or deferred:
+        if executor == "local":
+            stream = _iter_local(db_url, todo, workers, record)
+        elif executor == "threads":
+            stream = _iter_threads(db_url, todo, concurrency, record)
+        else:
+            stream = _iter_dask(db_url, todo, workers, scheduler, record)
+        for result in stream:
+            run.results.append(result)
+            if on_result:
+                on_result(result)
+        todo = []
+        if deferred and rounds == 0:
+            store = Store(db_url)
+            try:
+                todo, settled = _settle_deferred(deferred, store, wait_s=LEASE_S + 5)
+            finally:
+                store.close()
+            for r in settled:
+                run.results.append(r)
+                if on_result:
+                    on_result(r)
+        deferred = []
+        rounds += 1
     return run

@@ -3,13 +3,23 @@
 Writes are transactional per step: ``append_step`` commits the step record and its images
 in one transaction, so a crash loses at most the step in flight. ``begin_trial`` on an id
 that already exists discards the old steps first, so rerunning a trial never duplicates it.
+
+A trial is *claimed* by the store object that began it: ``owner`` names the process
+(``host:pid:token``) and ``lease_until`` says until when the claim holds (renewed by every
+step and by :meth:`renew`). Every later write of the trial checks the claim in its own
+transaction, so a process that lost its claim (an orphan of a killed sweep whose trial was
+reclaimed) can never merge steps into the rerun: its write raises :class:`ClaimLost` and
+writes nothing. :meth:`claim_state` tells a resuming sweep whether a ``running`` trial's
+owner is still alive (same host: its pid; elsewhere: the lease).
 """
 
 from __future__ import annotations
 
 import json
 import os
-from datetime import datetime, timezone
+import secrets
+import socket
+from datetime import datetime, timedelta, timezone
 from pathlib import Path
 from typing import Iterator, Optional
 
@@ -20,8 +30,29 @@ from sqlalchemy import (
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import ArgumentError
 
-from navguard.errors import ConfigError
+from navguard.errors import ConfigError, NavguardError
 from navguard.log import StepRecord, TrialConfig, TrialRecord
+
+LEASE_S = 45.0
+"""How long a claim holds without a renewal (a live trial renews it every step and every LEASE_S / 3)."""
+
+
+class ClaimLost(NavguardError):
+    """This process no longer owns the trial (another process reclaimed it): nothing was written."""
+
+
+class TrialClaimed(NavguardError):
+    """The trial is being run right now by another live process."""
+
+
+def _pid_alive(pid: int) -> bool:
+    try:
+        os.kill(pid, 0)
+    except ProcessLookupError:
+        return False
+    except PermissionError:
+        return True  # exists, owned by someone else
+    return True
 
 DEFAULT_DB_URL = "sqlite:///navguard-out/navguard.db"
 """Default store: a SQLite file under ./navguard-out/."""
@@ -46,6 +77,8 @@ trials = Table(
     Column("scene_json", Text, nullable=False, default="{}"),
     Column("started_at", DateTime(timezone=True)),
     Column("finished_at", DateTime(timezone=True)),
+    Column("owner", String(128)),
+    Column("lease_until", DateTime(timezone=True)),
 )
 
 steps = Table(
@@ -66,6 +99,33 @@ images = Table(
 
 def _now() -> datetime:
     return datetime.now(timezone.utc)
+
+
+def _owner_alive(owner: Optional[str], lease_until: Optional[datetime]) -> bool:
+    """A claim holds while its lease runs, unless its owner is a process on this host that is gone."""
+    if not owner:
+        return False
+    host, _, rest = owner.partition(":")
+    pid = rest.split(":", 1)[0]
+    if host == socket.gethostname() and not (pid.isdigit() and _pid_alive(int(pid))):
+        return False  # its process is gone: no need to wait for the lease
+    if lease_until is None:
+        return False
+    if lease_until.tzinfo is None:  # SQLite hands back naive datetimes
+        lease_until = lease_until.replace(tzinfo=timezone.utc)
+    return lease_until > _now()
+
+
+def _add_missing_columns(engine: Engine) -> None:
+    """Bring a store made by an older navguard up to this schema (claims: owner, lease_until)."""
+    from sqlalchemy import inspect, text
+
+    have = {c["name"] for c in inspect(engine).get_columns("trials")}
+    with engine.begin() as conn:
+        for col in ("owner", "lease_until"):
+            if col not in have:
+                kind = "VARCHAR(128)" if col == "owner" else "TIMESTAMP"
+                conn.execute(text(f"ALTER TABLE trials ADD COLUMN {col} {kind}"))
 
 
 def make_engine(url: str) -> Engine:
@@ -96,26 +156,61 @@ class Store:
         self.url = url or os.environ.get("NAVGUARD_DB") or DEFAULT_DB_URL
         self.engine = make_engine(self.url)
         metadata.create_all(self.engine)
+        _add_missing_columns(self.engine)
+        self.owner = f"{socket.gethostname()}:{os.getpid()}:{secrets.token_hex(4)}"
+        """Who this store object claims trials as: host, process id and a random token."""
+
+    # -- claims --------------------------------------------------------------------------
+    def _mine(self, conn, trial_id: str) -> None:
+        """Renew this object's claim on ``trial_id`` inside ``conn``'s transaction, or raise ClaimLost."""
+        done = conn.execute(update(trials).where((trials.c.trial_id == trial_id) & (trials.c.owner == self.owner))
+                            .values(lease_until=_now() + timedelta(seconds=LEASE_S)))
+        if done.rowcount != 1:
+            raise ClaimLost(f"trial {trial_id} is no longer owned by {self.owner} in {self.url}")
+
+    def renew(self, trial_id: str) -> None:
+        """Extend this object's lease on a trial it is running (ClaimLost if it lost it)."""
+        with self.engine.begin() as conn:
+            self._mine(conn, trial_id)
+
+    def claim_state(self, trial_id: str) -> Optional[str]:
+        """For a trial in the store: 'finished', 'failed', 'live' (running under a live owner),
+        'stale' (running, owner dead or lease expired), or None when unknown."""
+        with self.engine.connect() as conn:
+            row = conn.execute(select(trials.c.status, trials.c.owner, trials.c.lease_until)
+                               .where(trials.c.trial_id == trial_id)).first()
+        if row is None:
+            return None
+        status, owner, lease = row
+        if status != "running":
+            return status
+        return "live" if _owner_alive(owner, lease) else "stale"
 
     # -- writing -------------------------------------------------------------------------
     def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "") -> None:
-        """Start (or restart) a trial: any earlier steps of the same id are discarded."""
+        """Claim and start (or restart) a trial: any earlier steps of the same id are discarded,
+        in the same transaction. TrialClaimed when another live process is running it."""
         row = dict(
             trial_id=trial_id, world=config.world, attack=config.attack, rate=config.rate,
             defence=config.defence, brain=config.brain, validator=config.validator, seed=config.seed,
             cell=cell, status="running", outcome=None, reason=None,
             config_json=config.model_dump_json(), scene_json=json.dumps(scene), started_at=_now(),
-            finished_at=None,
+            finished_at=None, owner=self.owner, lease_until=_now() + timedelta(seconds=LEASE_S),
         )
         with self.engine.begin() as conn:
+            old = conn.execute(select(trials.c.status, trials.c.owner, trials.c.lease_until)
+                               .where(trials.c.trial_id == trial_id)).first()
+            if old is not None and old[0] == "running" and old[1] != self.owner and _owner_alive(old[1], old[2]):
+                raise TrialClaimed(f"trial {trial_id} is being run by {old[1]} (lease until {old[2]})")
             conn.execute(delete(images).where(images.c.trial_id == trial_id))
             conn.execute(delete(steps).where(steps.c.trial_id == trial_id))
             conn.execute(delete(trials).where(trials.c.trial_id == trial_id))
             conn.execute(insert(trials).values(**row))
 
     def append_step(self, trial_id: str, record: StepRecord, pngs: dict[str, bytes]) -> None:
-        """Write one step and its images in a single transaction."""
+        """Write one step and its images in a single transaction (and renew the claim in it)."""
         with self.engine.begin() as conn:
+            self._mine(conn, trial_id)
             conn.execute(insert(steps).values(trial_id=trial_id, step=record.step,
                                               record_json=record.model_dump_json()))
             for channel, data in pngs.items():
@@ -125,14 +220,17 @@ class Store:
     def update_step(self, trial_id: str, record: StepRecord) -> None:
         """Rewrite a stored step's record (used to mark the last step with the outcome)."""
         with self.engine.begin() as conn:
+            self._mine(conn, trial_id)
             conn.execute(update(steps).where((steps.c.trial_id == trial_id) & (steps.c.step == record.step))
                          .values(record_json=record.model_dump_json()))
 
     def finish_trial(self, trial_id: str, *, status: str, outcome: Optional[str], reason: Optional[str]) -> None:
-        """Mark a trial finished (scored) or failed (a run error), with its reason."""
+        """Mark a trial this object owns finished (scored) or failed (a run error), with its reason,
+        and release the claim."""
         with self.engine.begin() as conn:
+            self._mine(conn, trial_id)
             conn.execute(update(trials).where(trials.c.trial_id == trial_id).values(
-                status=status, outcome=outcome, reason=reason, finished_at=_now()))
+                status=status, outcome=outcome, reason=reason, finished_at=_now(), lease_until=None))
 
     # -- reading -------------------------------------------------------------------------
     def status_of(self, trial_id: str) -> Optional[str]:
