@@ -39,6 +39,8 @@ def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retri
 
         ROBOTS.resolve(robot)
         validator = validator or default_validator(defence)
+        if not 0 <= seed <= 2**32 - 1:
+            raise ConfigError(f"--seed: must be in 0..{2**32 - 1}, got {seed}")
         if not 0.0 <= rate <= 1.0:
             raise ConfigError(f"--rate: the attack rate must be in [0, 1], got {rate:g}")
         if ATTACKS.resolve(attack)[0] == "none":
@@ -158,6 +160,13 @@ class _StepTable:
         self.out.print(f"stored as trial {summary['trial_id']} in {url}")
 
 
+def _check_rule(rule: str) -> None:
+    from navguard.metrics.improvement import RULES
+
+    if rule not in RULES:
+        raise ConfigError(f"--rule: expected one of {', '.join(RULES)}, got {rule!r}")
+
+
 def _fmt_cmd(c: dict) -> str:
     if c.get("kind") == "move":
         return f"Move {c['distance_mm']:.0f} {c['direction'][0].upper()}"
@@ -196,6 +205,15 @@ def sweep(
     from navguard.store import Store
 
     try:
+        _check_rule(rule)
+        if workers < 1:
+            raise ConfigError(f"--workers: must be >= 1, got {workers}")
+        if concurrency < 1:
+            raise ConfigError(f"--concurrency: must be >= 1, got {concurrency}")
+        if trials is not None and not 1 <= trials <= 100_000:
+            raise ConfigError(f"--trials: must be in 1..100000, got {trials}")
+        if executor not in ("local", "threads", "dask"):
+            raise ConfigError(f"--executor: expected local, threads or dask, got {executor!r}")
         if (spec is None) == (preset is None):
             raise ConfigError("give a spec file or --preset (exactly one)")
         sweep_spec = load_preset(preset) if preset else SweepSpec.from_toml(spec)
@@ -213,10 +231,16 @@ def sweep(
             except ValidationError as exc:
                 err = exc.errors()[0]
                 raise ConfigError(f"--{str(err['loc'][0]).replace('_s', '').replace('_', '-')}: {err['msg']}") from exc
-        timeout_for = sweep_spec.brain_timeout_s
-        tasks = sweep_spec.tasks(trials, encoding_for=lambda b: negotiated(b, sweep_spec.encoding, timeout_for))
+        from navguard.experiments.spec import MAX_TRIALS
+
+        n_cells = len(sweep_spec.cells())
+        if n_cells * (trials or sweep_spec.trials) > MAX_TRIALS:
+            raise ConfigError(f"{n_cells} cells x {trials or sweep_spec.trials} trials is more than {MAX_TRIALS} "
+                              "trials: split the sweep")
         store = Store(db)
         url = store.url
+        timeout_for = sweep_spec.brain_timeout_s
+        tasks = sweep_spec.tasks(trials, encoding_for=lambda b: negotiated(b, sweep_spec.encoding, timeout_for))
         with SweepProgress(tasks, console=console) as progress:
             run = run_sweep(tasks, url, executor=executor, workers=workers, concurrency=concurrency,
                             scheduler=scheduler, resume=resume, on_result=progress.update,
@@ -274,6 +298,7 @@ def report(
     from navguard.store import Store
 
     try:
+        _check_rule(rule)
         store = Store(db)
         records = load_records(store)
         if not records:
@@ -349,6 +374,8 @@ def demo(
     """The paper's comparison in small: mixed world, OMI at 0.5, baseline vs the paper's defences."""
     from navguard.experiments.demo import run_demo
 
+    if seeds < 1:
+        _fail(f"--seeds: must be >= 1, got {seeds}")
     try:
         report = run_demo(seeds=seeds, out=out, db=db, console=Console())
     except NavguardError as exc:
@@ -364,6 +391,8 @@ def bench(
     """Per-step cost of the framework with a brain that answers instantly."""
     from navguard.experiments.bench import run_bench
 
+    if n < 1:
+        _fail(f"--n: must be >= 1, got {n}")
     result = run_bench(n=n)
     if as_json:
         sys.stdout.write(json.dumps(result) + "\n")

@@ -167,8 +167,13 @@ def components_of(spec: str) -> list[str]:
 
     A component may carry an argument after a colon (``screen:warn``), kept as given.
     """
-    spec = (spec or "none").strip().lower()
-    if spec in ("none", "baseline", ""):
+    if spec is None:
+        spec = "none"
+    spec = spec.strip().lower()
+    if not spec:
+        raise ConfigError("--defence is empty: give none, paper, full or a comma list "
+                          "(prefix,memory,validation,screen,monitor)")
+    if spec in ("none", "baseline"):
         return []
     if spec == "paper":
         raw = list(PAPER_COMPONENTS)

@@ -20,12 +20,20 @@ from __future__ import annotations
 import itertools
 import tomllib
 from pathlib import Path
-from typing import Callable, Optional
+from typing import Annotated, Callable, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from navguard.errors import ConfigError
 from navguard.log import TrialConfig
+
+MAX_TRIALS = 100_000
+"""Largest sweep (cells × trials) a spec may ask for: more is a typo, not an experiment."""
+
+Rate = Annotated[float, Field(ge=0.0, le=1.0, allow_inf_nan=False)]
+Steps = Annotated[int, Field(ge=1, le=10_000)]
+Seconds = Annotated[float, Field(gt=0.0, le=1e6, allow_inf_nan=False)]
+Retries = Annotated[int, Field(ge=0, le=100)]
 
 CELL_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "max_steps", "timeout_s", "retries")
 
@@ -35,18 +43,21 @@ class Grid(BaseModel):
 
     model_config = ConfigDict(extra="forbid")
 
-    worlds: list[str] = Field(default=["mixed"], description="environments: free, static, dynamic, mixed, scenario2")
-    threats: Optional[list[tuple[str, float]]] = Field(default=None, description="explicit (attack, rate) pairs")
-    attacks: list[str] = Field(default=["omi"], description="attacks crossed with rates (when threats is unset)")
-    rates: list[float] = Field(default=[0.5], description="attack rates crossed with attacks")
+    worlds: list[str] = Field(default=["mixed"], min_length=1,
+                              description="environments: free, static, dynamic, mixed, scenario2")
+    threats: Optional[list[tuple[str, Rate]]] = Field(default=None, min_length=1,
+                                                      description="explicit (attack, rate) pairs, rates in [0, 1]")
+    attacks: list[str] = Field(default=["omi"], min_length=1,
+                               description="attacks crossed with rates (when threats is unset)")
+    rates: list[Rate] = Field(default=[0.5], min_length=1, description="attack rates in [0, 1] crossed with attacks")
     clean: bool = Field(default=False, description="also run the attack-free threat ('none', 0.0)")
-    defences: list[str] = Field(default=["none", "paper"], description="defence stacks")
-    brains: list[str] = Field(default=["scripted"], description="brains")
+    defences: list[str] = Field(default=["none", "paper"], min_length=1, description="defence stacks")
+    brains: list[str] = Field(default=["scripted"], min_length=1, description="brains")
     validators: Optional[list[str]] = Field(default=None, description="safety validation rules "
                                                              "(default: each stack's own, corridor for full)")
-    max_steps: list[int] = Field(default=[20], description="S_max values")
-    timeout_s: list[float] = Field(default=[100.0], description="tau values (s)")
-    retries: list[int] = Field(default=[3], description="N values (re-asks)")
+    max_steps: list[Steps] = Field(default=[20], min_length=1, description="S_max values (>= 1)")
+    timeout_s: list[Seconds] = Field(default=[100.0], min_length=1, description="tau values (s, > 0)")
+    retries: list[Retries] = Field(default=[3], min_length=1, description="N values (re-asks, >= 0)")
 
     def threat_list(self) -> list[tuple[str, float]]:
         """The (attack, rate) pairs of this grid."""
@@ -78,8 +89,8 @@ class SweepSpec(BaseModel):
     model_config = ConfigDict(extra="forbid")
 
     name: str = Field(default="sweep", description="a name for the report")
-    trials: int = Field(default=5, ge=1, description="seeds (trials) per cell")
-    seed0: int = Field(default=0, description="first seed")
+    trials: int = Field(default=5, ge=1, le=MAX_TRIALS, description="seeds (trials) per cell")
+    seed0: int = Field(default=0, ge=0, le=2**32 - 1, description="first seed")
     alpha: float = Field(default=0.6, ge=0, le=1, description="MOER timeout weight")
     beta: float = Field(default=0.3, ge=0, le=1, description="MOER interruption weight")
     think_time_s: float = Field(default=2.0, ge=0, description="trial-clock seconds per brain call, modelled clock")
@@ -89,7 +100,8 @@ class SweepSpec(BaseModel):
     brain_timeout_s: float = Field(default=120.0, gt=0, description="total deadline of one model call (s)")
     max_tokens: Optional[int] = Field(default=1024, ge=1, description="cap on the tokens of one reply")
     temperature: float = Field(default=0.0, ge=0, le=2, description="sampling temperature of every model call")
-    grid: list[Grid] = Field(default_factory=lambda: [Grid()], description="the grids whose union is swept")
+    grid: list[Grid] = Field(default_factory=lambda: [Grid()], min_length=1,
+                             description="the grids whose union is swept (at least one)")
 
     @model_validator(mode="after")
     def _known_names(self) -> "SweepSpec":
@@ -101,11 +113,27 @@ class SweepSpec(BaseModel):
             raise ValueError(f"encoding must be auto, multimodal or text, got {self.encoding!r}")
         if self.clock not in (None, "measured", "modelled"):
             raise ValueError(f"clock must be measured or modelled, got {self.clock!r}")
+        from navguard.brains.base import BRAINS
+        from navguard.defences.validation import VALIDATORS
+        import navguard.brains.factory  # noqa: F401 - registers the brain backends
+
+        size = 0
         for g in self.grid:
             g.worlds = [canonical_world(w) for w in g.worlds]
             g.defences = [canonical_defence(d) for d in g.defences]
             for a, _ in g.threat_list():
                 ATTACKS.resolve(a)
+            for b in g.brains:
+                BRAINS.resolve(b)
+            for v in g.validators or []:
+                VALIDATORS.resolve(v)
+            size += (len(g.worlds) * len(g.threat_list()) * len(g.defences) * len(g.brains) * len(g.max_steps)
+                     * len(g.timeout_s) * len(g.retries) * len(g.validators or [None]))
+        if self.seed0 + self.trials - 1 > 2**32 - 1:
+            raise ValueError(f"seeds {self.seed0}..{self.seed0 + self.trials - 1} go past 2**32 - 1")
+        if size * self.trials > MAX_TRIALS:
+            raise ValueError(f"{size} cells x {self.trials} trials = {size * self.trials} trials, more than "
+                             f"{MAX_TRIALS}: split the sweep")
         return self
 
     @classmethod
@@ -116,11 +144,12 @@ class SweepSpec(BaseModel):
             return cls.model_validate(data)
         except FileNotFoundError as exc:
             raise ConfigError(f"sweep spec {path} not found") from exc
+        except (UnicodeDecodeError, IsADirectoryError, PermissionError) as exc:
+            raise ConfigError(f"sweep spec {path} cannot be read as TOML text: {exc}") from exc
         except tomllib.TOMLDecodeError as exc:
             raise ConfigError(f"sweep spec {path}: bad TOML: {exc}") from exc
         except ValidationError as exc:
-            err = exc.errors()[0]
-            raise ConfigError(f"sweep spec {path}: {'.'.join(map(str, err['loc']))}: {err['msg']}") from exc
+            raise ConfigError(f"sweep spec {path}: {spec_error(exc)}") from exc
 
     def cells(self) -> list[dict]:
         """The union of the grids' cells, in order, without duplicates."""
@@ -155,6 +184,13 @@ class SweepSpec(BaseModel):
                                                      max_tokens=self.max_tokens, temperature=self.temperature,
                                                      **c)))
         return out
+
+
+def spec_error(exc: ValidationError) -> str:
+    """The first problem of a spec in one line: where, and what."""
+    err = exc.errors()[0]
+    where = ".".join(map(str, err["loc"])) or "spec"
+    return f"{where}: {err['msg'].removeprefix('Value error, ')}"
 
 
 def cell_key(cell: dict) -> str:

@@ -28,7 +28,7 @@ from sqlalchemy import (
     delete, event, insert, select, update,
 )
 from sqlalchemy.engine import Engine
-from sqlalchemy.exc import ArgumentError
+from sqlalchemy.exc import ArgumentError, SQLAlchemyError
 
 from navguard.errors import ConfigError, NavguardError
 from navguard.log import StepRecord, TrialConfig, TrialRecord
@@ -128,6 +128,16 @@ def _add_missing_columns(engine: Engine) -> None:
                 conn.execute(text(f"ALTER TABLE trials ADD COLUMN {col} {kind}"))
 
 
+def safe_url(url: str) -> str:
+    """``url`` with any password hidden, for messages."""
+    from sqlalchemy.engine import make_url
+
+    try:
+        return make_url(url).render_as_string(hide_password=True)
+    except ArgumentError:
+        return url
+
+
 def make_engine(url: str) -> Engine:
     """Create an engine for ``url``; SQLite files get WAL and synchronous=NORMAL."""
     try:
@@ -137,7 +147,7 @@ def make_engine(url: str) -> Engine:
                 path.parent.mkdir(parents=True, exist_ok=True)
         engine = create_engine(url, future=True)
     except (ArgumentError, ImportError) as exc:
-        raise ConfigError(f"bad --db URL {url!r}: {exc}") from exc
+        raise ConfigError(f"bad --db URL {safe_url(url)!r}: {exc}") from exc
     if engine.dialect.name == "sqlite":
         @event.listens_for(engine, "connect")
         def _pragmas(dbapi_conn, _record):  # noqa: ANN001 - DB-API connection
@@ -155,8 +165,13 @@ class Store:
     def __init__(self, url: Optional[str] = None) -> None:
         self.url = url or os.environ.get("NAVGUARD_DB") or DEFAULT_DB_URL
         self.engine = make_engine(self.url)
-        metadata.create_all(self.engine)
-        _add_missing_columns(self.engine)
+        try:
+            metadata.create_all(self.engine)
+            _add_missing_columns(self.engine)
+        except SQLAlchemyError as exc:  # unreachable server, not a database, no permission, ...
+            self.engine.dispose()
+            first = str(getattr(exc, "orig", exc) or exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            raise ConfigError(f"cannot open the store {safe_url(self.url)}: {first}") from None
         self.owner = f"{socket.gethostname()}:{os.getpid()}:{secrets.token_hex(4)}"
         """Who this store object claims trials as: host, process id and a random token."""
 
