@@ -8,6 +8,7 @@ step by step; ``#step-N`` or ``?step=N`` opens a step). JSON under ``/api``; ima
 
 from __future__ import annotations
 
+import logging
 from contextlib import asynccontextmanager
 from pathlib import Path
 from typing import Optional
@@ -24,6 +25,9 @@ from navguard.viewer.mapdraw import png_bytes, render_trial_map
 STATIC = Path(__file__).parent / "static"
 CHANNELS = ("camera", "lidar")
 MAX_LIMIT = 5000
+MAX_OFFSET = 10**9
+"""Largest list offset (a bigger one is a 422, not a database overflow)."""
+log = logging.getLogger("navguard.viewer")
 
 _CSP = ("default-src 'self'; img-src 'self'; script-src 'self'; style-src 'self'; connect-src 'self'; "
         "object-src 'none'; base-uri 'none'; form-action 'self'; frame-ancestors 'none'")
@@ -63,7 +67,11 @@ def create_app(db_url: str) -> FastAPI:
 
     @app.middleware("http")
     async def _headers(request: Request, call_next):
-        resp = await call_next(request)
+        try:
+            resp = await call_next(request)
+        except Exception:  # logged with its traceback; the answer is a plain 500 with the same headers
+            log.exception("viewer request %s failed", request.url.path)
+            resp = JSONResponse({"detail": "internal error: see the viewer's log"}, status_code=500)
         resp.headers["Content-Security-Policy"] = _CSP
         resp.headers["X-Content-Type-Options"] = "nosniff"
         resp.headers["Referrer-Policy"] = "no-referrer"
@@ -99,7 +107,7 @@ def create_app(db_url: str) -> FastAPI:
                     defence: Optional[str] = None, brain: Optional[str] = None, validator: Optional[str] = None,
                     status: Optional[str] = None, outcome: Optional[str] = None, cell: Optional[str] = None,
                     seed: Optional[int] = None, limit: int = Query(500, ge=1, le=MAX_LIMIT),
-                    offset: int = Query(0, ge=0)) -> dict:
+                    offset: int = Query(0, ge=0, le=MAX_OFFSET)) -> dict:
         """Trials matching the filters, with per-trial figures."""
         return data.trial_rows(filters(world, attack, rate, defence, brain, validator, status, outcome, cell,
                                        seed), limit=limit, offset=offset)

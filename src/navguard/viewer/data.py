@@ -47,25 +47,20 @@ def _iso(v) -> Optional[str]:
     return v.isoformat() if v is not None else None
 
 
-def parse_reply(text: Optional[str]) -> Optional[Any]:
-    """The brain's reply as JSON (fenced code blocks and surrounding prose tolerated), or None."""
-    if not text:
+def parsed_reply(attempt: dict) -> Optional[Any]:
+    """The reply as JSON when the loop accepted it (no ``error``), else None.
+
+    The viewer shows what the loop parsed, never a second, lenient reading of a reply the loop
+    rejected (that would show as parsed what was never executed). One linear ``json.loads``;
+    a stored reply nested too deeply for it is shown raw.
+    """
+    text = attempt.get("reply_text")
+    if not text or attempt.get("error"):
         return None
-    s = text.strip()
-    m = re.search(r"```(?:json)?\s*(.*?)```", s, re.DOTALL)
-    if m:
-        s = m.group(1).strip()
     try:
-        return json.loads(s)
-    except ValueError:
-        pass
-    a, b = s.find("{"), s.rfind("}")
-    if 0 <= a < b:
-        try:
-            return json.loads(s[a:b + 1])
-        except ValueError:
-            return None
-    return None
+        return json.loads(text)
+    except (ValueError, RecursionError):
+        return None
 
 
 def rejected(step: StepRecord) -> list[dict]:
@@ -279,7 +274,7 @@ def step_detail(s: StepRecord, n_steps: int) -> dict:
     """Everything about one step, with each reply parsed (``reply``; None when it is not JSON)."""
     d = s.model_dump()
     for a in d["attempts"]:
-        a["reply"] = parse_reply(a.get("reply_text"))
+        a["reply"] = parsed_reply(a)
         a["tokens"] = a["prompt_tokens"] + a["completion_tokens"]
     d.update(tokens=s.tokens, latency_s=round(s.latency_s, 4), retries=s.retries, flags=step_flags(s),
              rejected=rejected(s), n_steps=n_steps,
