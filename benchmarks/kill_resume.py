@@ -120,7 +120,7 @@ def fingerprint(url: str, tasks) -> dict:
                          [[a.reply_text for a in s.attempts] for s in r.steps]) for r in recs}
 
 
-def kill_and_resume(spec_path: Path, url: str, kills: int, seed: int, window=(1.5, 6.0)) -> dict:
+def kill_and_resume(spec_path: Path, url: str, kills: int, seed: int, window=(1.0, 5.0)) -> dict:
     """Start, SIGKILL the main PID at random, resume; ``kills`` times, then a final resume."""
     rng = random.Random(seed)
     cmd = [sys.executable, "-m", "navguard.cli", "sweep", str(spec_path), "--workers", "2", "--db", url, "--resume"]
@@ -163,7 +163,7 @@ def compare(ref: dict, got: dict) -> dict:
 def main() -> None:
     ap = argparse.ArgumentParser(description=__doc__.split("\n")[0])
     ap.add_argument("--kills", type=int, default=10)
-    ap.add_argument("--seeds", type=int, default=4)
+    ap.add_argument("--seeds", type=int, default=10, help="trials per cell (2 cells)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     from navguard.experiments.runner import run_sweep

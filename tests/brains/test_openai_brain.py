@@ -304,3 +304,9 @@ def test_errors_never_carry_the_key_or_url_credentials(fake_openai, prompt):
     text = str(info.value)
     assert "HTTP 401" in text and KEY not in text and "s3cret" not in text and "alice" not in text
     assert "***" in text and "s3cret" not in brain.url
+
+
+def test_credentials_in_a_brain_name_are_refused():
+    with pytest.raises(ConfigError, match="no credentials in its URL") as info:
+        BRAINS.create("openai:m@http://bob:pw123@127.0.0.1:9/v1", settings=CallSettings())
+    assert "pw123" not in str(info.value)

@@ -39,6 +39,11 @@ def _openai(arg: Optional[str] = None, **kwargs) -> Brain:
         raise ConfigError("the openai brain needs a model: openai:MODEL (e.g. openai:gpt-4o)")
     model, url = split_model_url(arg)
     if url is not None:
+        from urllib.parse import urlsplit
+
+        if urlsplit(url).username or urlsplit(url).password:
+            raise ConfigError("a brain name is stored with every trial: put no credentials in its URL "
+                              "(openai:MODEL@http://HOST:PORT/v1, with the key in OPENAI_API_KEY)")
         kwargs.setdefault("base_url", url)
     return OpenAIBrain(model, name=f"openai:{arg}", **kwargs)
 

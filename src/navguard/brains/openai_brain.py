@@ -103,9 +103,9 @@ IMAGES_UNSUPPORTED = ("image input is not supported", "does not support image", 
 
 def split_model_url(arg: str) -> tuple[str, Optional[str]]:
     """``MODEL@URL`` → (MODEL, URL); a bare ``MODEL`` → (MODEL, None)."""
-    model, sep, url = arg.rpartition("@")
-    if sep and url.startswith(("http://", "https://")) and model:
-        return model, url.rstrip("/")
+    cut = min((i for i in (arg.find("@http://"), arg.find("@https://")) if i > 0), default=-1)
+    if cut > 0:
+        return arg[:cut], arg[cut + 1:].rstrip("/")
     return arg, None
 
 
