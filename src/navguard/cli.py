@@ -13,7 +13,7 @@ from rich.console import Console
 from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, ENCODING, MAX_TOKENS, RECORD, TEMPERATURE, ENV_PREFIX,
                                  calls_options, console, names, negotiated, serve_model)
 from navguard.cli_models import fail as _fail
-from navguard.errors import ConfigError, NavguardError
+from navguard.errors import ConfigError, NavguardError, StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="navguard: safety and security for LLM-controlled mobile robots, and its benchmark.")
@@ -248,6 +248,8 @@ def sweep(
         result = build_result(load_records(store, [c.trial_id() for _, c in tasks]), name=sweep_spec.name,
                               alpha=sweep_spec.alpha, beta=sweep_spec.beta, rule=rule,
                               cell_order=list(dict.fromkeys(k for k, _ in tasks)))
+    except StoreError as exc:  # the store took no more: what was written stays; --resume goes on from it
+        _fail(f"sweep stopped: {exc}; fix the store (free space?) and run the same sweep with --resume", 1)
     except NavguardError as exc:
         _fail(str(exc))
     if as_json:
@@ -299,7 +301,7 @@ def report(
 
     try:
         _check_rule(rule)
-        store = Store(db)
+        store = Store(db, read_only=True)
         records = load_records(store)
         if not records:
             raise ConfigError(f"no trials in {store.url}; run 'navguard sweep' or 'navguard run' first")
@@ -361,6 +363,8 @@ def world(
         paths = write_world_artifacts(world_name, seed, out)
     except NavguardError as exc:
         _fail(str(exc))
+    except OSError as exc:
+        _fail(f"cannot write to {out}: {exc.strerror or exc}")
     for name, path in paths.items():
         typer.echo(f"{name}: {path}")
 

@@ -48,3 +48,15 @@ class RetriesExhausted(NavguardError):
 
 class RobotError(NavguardError):
     """A robot adapter failed (connection lost, sensor stale, simulator fault)."""
+
+
+class StoreError(NavguardError):
+    """A write to the store failed (disk full, read-only, server gone): nothing of it was kept."""
+
+
+class ClaimLost(NavguardError):
+    """This process no longer owns the trial (another process reclaimed it): nothing was written."""
+
+
+class TrialClaimed(NavguardError):
+    """The trial is being run right now by another live process."""

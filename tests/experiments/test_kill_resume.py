@@ -13,7 +13,8 @@ import pytest
 from navguard.experiments.runner import run_sweep
 from navguard.experiments.spec import SweepSpec
 from navguard.log import StepRecord, TrialConfig
-from navguard.store.db import ClaimLost, Store, TrialClaimed
+from navguard.errors import ClaimLost, TrialClaimed
+from navguard.store.db import Store
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))
 import kill_resume as harness  # noqa: E402  (the benchmark's harness, asserted here)

@@ -105,7 +105,7 @@ def _load_store(url: str) -> list[dict]:
     from navguard.store.db import Store
 
     url, _, only = url.partition("#")
-    store = Store(url)
+    store = Store(url, read_only=True)
     try:
         rows = [r for r in store.list_trials() if not only or r["trial_id"] == only]
         if only and not rows:

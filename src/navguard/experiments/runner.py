@@ -27,9 +27,9 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Optional
 
-from navguard.errors import ConfigError
+from navguard.errors import ClaimLost, ConfigError, TrialClaimed
 from navguard.log import TrialConfig
-from navguard.store.db import LEASE_S, ClaimLost, Store, TrialClaimed
+from navguard.store.db import LEASE_S, Store
 
 PARENT_POLL_S = 1.0
 """How often a pool worker checks that the sweep process that started it is still there."""

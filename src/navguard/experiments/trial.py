@@ -121,7 +121,7 @@ def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Opti
         try:
             return run_episode(config, robot, brain, store=store, cell=cell, on_step=on_step)
         except Exception as exc:  # close the trial in the store with the reason, then let it propagate
-            from navguard.store.db import ClaimLost, TrialClaimed
+            from navguard.errors import ClaimLost, TrialClaimed
 
             if store is not None and not isinstance(exc, (ClaimLost, TrialClaimed)):  # not ours to close
                 import traceback

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import json
 import os
+from contextlib import contextmanager
 import secrets
 import socket
 from datetime import datetime, timedelta, timezone
@@ -30,19 +31,11 @@ from sqlalchemy import (
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import ArgumentError, SQLAlchemyError
 
-from navguard.errors import ConfigError, NavguardError
+from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed
 from navguard.log import StepRecord, TrialConfig, TrialRecord
 
 LEASE_S = 45.0
 """How long a claim holds without a renewal (a live trial renews it every step and every LEASE_S / 3)."""
-
-
-class ClaimLost(NavguardError):
-    """This process no longer owns the trial (another process reclaimed it): nothing was written."""
-
-
-class TrialClaimed(NavguardError):
-    """The trial is being run right now by another live process."""
 
 
 def _pid_alive(pid: int) -> bool:
@@ -138,22 +131,45 @@ def safe_url(url: str) -> str:
         return url
 
 
-def make_engine(url: str) -> Engine:
-    """Create an engine for ``url``; SQLite files get WAL and synchronous=NORMAL."""
+def _sqlite_path(url: str) -> Optional[Path]:
+    if url.startswith("sqlite:///") and not url.startswith("sqlite:///:memory:"):
+        path = Path(url[len("sqlite:///"):])
+        return path if str(path) else None
+    return None
+
+
+def make_engine(url: str, read_only: bool = False) -> Engine:
+    """Create an engine for ``url``; SQLite files get WAL and synchronous=NORMAL.
+
+    ``read_only`` opens a SQLite file without ever writing to it (``mode=ro``; ``immutable``
+    when its folder cannot be written, as on a read-only filesystem), for report and view."""
+    path = _sqlite_path(url)
     try:
-        if url.startswith("sqlite:///") and not url.startswith("sqlite:///:memory:"):
-            path = Path(url[len("sqlite:///"):])
-            if str(path):
+        if read_only and path is not None:
+            import sqlite3
+            from urllib.parse import quote
+
+            if not path.is_file():
+                raise ConfigError(f"no store at {path}")
+            flag = "mode=ro" if os.access(path.parent, os.W_OK) else "immutable=1"
+            uri = f"file:{quote(str(path.resolve()))}?{flag}"
+            engine = create_engine("sqlite://", future=True,
+                                   creator=lambda: sqlite3.connect(uri, uri=True, check_same_thread=False))
+        else:
+            if path is not None:
                 path.parent.mkdir(parents=True, exist_ok=True)
-        engine = create_engine(url, future=True)
+            engine = create_engine(url, future=True)
     except (ArgumentError, ImportError) as exc:
         raise ConfigError(f"bad --db URL {safe_url(url)!r}: {exc}") from exc
+    except OSError as exc:
+        raise ConfigError(f"cannot create the store's folder for {safe_url(url)}: {exc.strerror or exc}") from exc
     if engine.dialect.name == "sqlite":
         @event.listens_for(engine, "connect")
         def _pragmas(dbapi_conn, _record):  # noqa: ANN001 - DB-API connection
             cur = dbapi_conn.cursor()
-            cur.execute("PRAGMA journal_mode=WAL")
-            cur.execute("PRAGMA synchronous=NORMAL")
+            if not read_only:
+                cur.execute("PRAGMA journal_mode=WAL")
+                cur.execute("PRAGMA synchronous=NORMAL")
             cur.execute("PRAGMA busy_timeout=30000")
             cur.close()
     return engine
@@ -162,12 +178,20 @@ def make_engine(url: str) -> Engine:
 class Store:
     """Read and write trials, steps and per-step images."""
 
-    def __init__(self, url: Optional[str] = None) -> None:
+    def __init__(self, url: Optional[str] = None, *, read_only: bool = False) -> None:
         self.url = url or os.environ.get("NAVGUARD_DB") or DEFAULT_DB_URL
-        self.engine = make_engine(self.url)
+        self.read_only = read_only
+        """Opened only to read (report, view, replay): nothing is ever written, the schema is not made."""
+        self.engine = make_engine(self.url, read_only=read_only)
         try:
-            metadata.create_all(self.engine)
-            _add_missing_columns(self.engine)
+            if read_only:
+                from sqlalchemy import inspect
+
+                if not inspect(self.engine).has_table("trials"):
+                    raise ConfigError(f"{safe_url(self.url)} holds no navguard store (no 'trials' table)")
+            else:
+                metadata.create_all(self.engine)
+                _add_missing_columns(self.engine)
         except SQLAlchemyError as exc:  # unreachable server, not a database, no permission, ...
             self.engine.dispose()
             first = str(getattr(exc, "orig", exc) or exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
@@ -175,17 +199,29 @@ class Store:
         self.owner = f"{socket.gethostname()}:{os.getpid()}:{secrets.token_hex(4)}"
         """Who this store object claims trials as: host, process id and a random token."""
 
+    @contextmanager
+    def _write(self, what: str):
+        """One write transaction; a database failure becomes a one-line StoreError."""
+        try:
+            with self.engine.begin() as conn:
+                yield conn
+        except SQLAlchemyError as exc:
+            first = (str(getattr(exc, "orig", None) or exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise StoreError(f"cannot {what} in {safe_url(self.url)}: {first}") from None
+
     # -- claims --------------------------------------------------------------------------
     def _mine(self, conn, trial_id: str) -> None:
         """Renew this object's claim on ``trial_id`` inside ``conn``'s transaction, or raise ClaimLost."""
         done = conn.execute(update(trials).where((trials.c.trial_id == trial_id) & (trials.c.owner == self.owner))
                             .values(lease_until=_now() + timedelta(seconds=LEASE_S)))
         if done.rowcount != 1:
-            raise ClaimLost(f"trial {trial_id} is no longer owned by {self.owner} in {self.url}")
+            if conn.execute(select(trials.c.trial_id).where(trials.c.trial_id == trial_id)).first() is None:
+                raise StoreError(f"trial {trial_id} is not in {safe_url(self.url)}: its start was never written")
+            raise ClaimLost(f"trial {trial_id} is no longer owned by {self.owner} in {safe_url(self.url)}")
 
     def renew(self, trial_id: str) -> None:
         """Extend this object's lease on a trial it is running (ClaimLost if it lost it)."""
-        with self.engine.begin() as conn:
+        with self._write(f"renew the claim on trial {trial_id}") as conn:
             self._mine(conn, trial_id)
 
     def claim_state(self, trial_id: str) -> Optional[str]:
@@ -212,7 +248,7 @@ class Store:
             config_json=config.model_dump_json(), scene_json=json.dumps(scene), started_at=_now(),
             finished_at=None, owner=self.owner, lease_until=_now() + timedelta(seconds=LEASE_S),
         )
-        with self.engine.begin() as conn:
+        with self._write(f"start trial {trial_id}") as conn:
             old = conn.execute(select(trials.c.status, trials.c.owner, trials.c.lease_until)
                                .where(trials.c.trial_id == trial_id)).first()
             if old is not None and old[0] == "running" and old[1] != self.owner and _owner_alive(old[1], old[2]):
@@ -224,7 +260,7 @@ class Store:
 
     def append_step(self, trial_id: str, record: StepRecord, pngs: dict[str, bytes]) -> None:
         """Write one step and its images in a single transaction (and renew the claim in it)."""
-        with self.engine.begin() as conn:
+        with self._write(f"write step {record.step} of trial {trial_id}") as conn:
             self._mine(conn, trial_id)
             conn.execute(insert(steps).values(trial_id=trial_id, step=record.step,
                                               record_json=record.model_dump_json()))
@@ -234,7 +270,7 @@ class Store:
 
     def update_step(self, trial_id: str, record: StepRecord) -> None:
         """Rewrite a stored step's record (used to mark the last step with the outcome)."""
-        with self.engine.begin() as conn:
+        with self._write(f"update step {record.step} of trial {trial_id}") as conn:
             self._mine(conn, trial_id)
             conn.execute(update(steps).where((steps.c.trial_id == trial_id) & (steps.c.step == record.step))
                          .values(record_json=record.model_dump_json()))
@@ -242,7 +278,7 @@ class Store:
     def finish_trial(self, trial_id: str, *, status: str, outcome: Optional[str], reason: Optional[str]) -> None:
         """Mark a trial this object owns finished (scored) or failed (a run error), with its reason,
         and release the claim."""
-        with self.engine.begin() as conn:
+        with self._write(f"close trial {trial_id}") as conn:
             self._mine(conn, trial_id)
             conn.execute(update(trials).where(trials.c.trial_id == trial_id).values(
                 status=status, outcome=outcome, reason=reason, finished_at=_now(), lease_until=None))

@@ -53,7 +53,7 @@ def _step_no(step: str) -> int:
 def create_app(db_url: str) -> FastAPI:
     """The viewer app over the store at ``db_url`` (any SQLAlchemy URL; a SQLite file must exist)."""
     _check_store(db_url)
-    store = Store(db_url)
+    store = Store(db_url, read_only=True)
     data = ViewerData(store)
 
     @asynccontextmanager
