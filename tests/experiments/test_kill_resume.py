@@ -76,3 +76,25 @@ def test_three_kills_of_the_main_pid_lose_nothing_and_leave_no_orphans(tmp_path)
     assert outcome["final_rc"] == 0, outcome
     assert counts == {"trials": len(tasks), "lost": 0, "duplicated": 0, "differing": 0, "differing_steps": 0}
     assert os.path.exists(tmp_path / "killed.db")
+
+
+def test_resume_waits_for_a_live_owner_then_reclaims_its_trial(tmp_path):
+    """A trial another process is still running is deferred, not raced; once that process is
+    gone (without finishing), the resumed sweep reruns the trial from scratch."""
+    url = f"sqlite:///{tmp_path / 'w.db'}"
+    code = ("import sys, time; from navguard.store.db import Store; from navguard.log import TrialConfig; "
+            "c = TrialConfig.model_validate_json(sys.argv[2]); s = Store(sys.argv[1]); "
+            "s.begin_trial(c.trial_id(), c, {}); print('claimed', flush=True); time.sleep(3)")
+    owner = subprocess.Popen([sys.executable, "-c", code, url, CFG.model_dump_json()], stdout=subprocess.PIPE,
+                             text=True)
+    try:
+        assert owner.stdout.readline().strip() == "claimed"
+        assert Store(url).claim_state(CFG.trial_id()) == "live"
+        run = run_sweep([("cell", CFG)], url, resume=True)
+    finally:
+        owner.kill()
+        owner.wait()
+    assert owner.returncode is not None
+    (result,) = run.results
+    assert result.status == "finished" and not result.skipped
+    assert Store(url).claim_state(CFG.trial_id()) == "finished"

@@ -150,18 +150,9 @@ def _settle_deferred(deferred: list, store: Store, wait_s: float) -> tuple[list,
     todo, done = [], []
     deadline = time.monotonic() + wait_s
     while deferred:
-        still = []
-        for cell, cfg in deferred:
-            tid = cfg.trial_id()
-            state = store.claim_state(tid)
-            if state == "finished":
-                row = store.list_trials(trial_id=tid)[0]
-                done.append(TaskResult(tid, cell, cfg.seed, "finished", row["outcome"], row["reason"], skipped=True))
-            elif state == "live":
-                still.append((cell, cfg))
-            else:
-                todo.append((cell, cfg))
-        deferred = still
+        ready, finished, deferred = pending_tasks(deferred, store, resume=True)
+        todo += ready
+        done += finished
         if deferred and time.monotonic() >= deadline:
             done += [TaskResult(c.trial_id(), cell, c.seed, "claimed", None, "still run by another live process")
                      for cell, c in deferred]
