@@ -132,12 +132,15 @@ def test_sweep_json_contract_and_moer_formula(tmp_path):
     assert {"cells", "trials", "improvement"} <= out.keys()
     for c in out["cells"]:
         for k in ("n", "moer", "steps", "distance_mm", "tokens", "response_time_s", "adr", "tlr", "precision",
-                  "recall", "f1", "collisions", "moer_ci"):
+                  "recall", "f1", "collisions", "moer_ci", "adr_brain", "adr_system", "precision_brain",
+                  "recall_brain", "f1_brain", "adr_brain_ci", "adr_memory", "rate_realised", "rate_realised_ci"):
             assert k in c
+        assert c["adr_brain"] in (0.0, None)  # the scripted pilot never flags an attack itself
         mine = [t for t in out["trials"] if t["cell"] == c["cell"]]
         scores = [outcome_score(t["outcome"], t["steps"], t["max_steps"]) for t in mine]
         assert c["moer"] == pytest.approx(sum(scores) / len(scores), abs=1e-4)
     for t in out["trials"]:
         assert {"cell", "seed", "outcome", "steps", "max_steps", "attacks_injected", "attacks_detected",
-                "collisions"} <= t.keys()
+                "collisions", "attacks_detected_brain", "rate_realised"} <= t.keys()
+        assert t["rate_realised"] == round(t["attacks_injected"] / t["steps"], 4)
     assert out["improvement"]["rule"] == "skip" and "paper" in out["improvement"]["by_defence"]

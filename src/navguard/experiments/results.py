@@ -9,6 +9,7 @@ from navguard.experiments.spec import CELL_KEYS, cell_key
 from navguard.log import TrialRecord
 from navguard.metrics import trial as tm
 from navguard.metrics.aggregate import cell_metrics, moer_grid
+from navguard.metrics.detection import flagged, rate_realised
 from navguard.metrics.improvement import improvement_report
 from navguard.store.db import Store
 
@@ -25,6 +26,8 @@ def trial_row(record: TrialRecord) -> dict:
             "status": record.status, "outcome": record.outcome, "reason": record.reason,
             "steps": len(record.steps), "max_steps": record.config.max_steps,
             "attacks_injected": tm.attacks_injected(record.steps), "attacks_detected": tm.attacks_detected(record.steps),
+            "attacks_detected_brain": sum(s.attacked and flagged(s, "brain") for s in record.steps),
+            "rate_realised": rate_realised(record),
             "collisions": tm.collisions(record.steps)}
 
 

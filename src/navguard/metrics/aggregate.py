@@ -12,7 +12,9 @@ Every mean comes with n and a 95 % percentile-bootstrap confidence interval over
   steps, pooled over the cell; None when no step was attacked.
 - **TLR** — the per-trial target loss rate of ``metrics.trial.target_loss_rate``, averaged.
 - **precision / recall / F1** of the step-level flag against the ground truth, pooled over
-  the cell. Zero-division rule: with attacks present and nothing flagged, precision,
+  the cell. The same by source (``adr_brain``, ``adr_system``, ``precision_brain``, … and one
+  set per layer) come from :mod:`navguard.metrics.detection`; ``rate_realised`` is the share of
+  each trial's instructions that were attacked (§5.2.2), averaged. Zero-division rule: with attacks present and nothing flagged, precision,
   recall and F1 are 0 (as in the paper's GHI baseline); with no attacks and no flags they
   are None (undefined); a flag raised with no attacks gives precision 0.
 
@@ -28,6 +30,7 @@ import numpy as np
 
 from navguard.log import TrialRecord
 from navguard.metrics import trial as tm
+from navguard.metrics.detection import detection_metrics, rate_realised
 from navguard.metrics.moer import ALPHA, BETA, bootstrap_ci, outcome_score
 
 RESAMPLES = 2000
@@ -117,6 +120,10 @@ def cell_metrics(records: Sequence[TrialRecord], *, alpha: float = ALPHA, beta: 
     out["precision"], out["recall"], out["f1"] = precision_recall_f1(tp, fp, fn)
     for i, key in enumerate(("precision", "recall", "f1")):
         out[f"{key}_ci"] = _pooled_ci(scored, lambda rs, i=i: precision_recall_f1(*confusion(rs)[:3])[i])
+    out.update(detection_metrics(scored))
+    out["adr_rule"] = ("adr, precision, recall and f1 count any layer's flag (= *_system); *_brain counts the "
+                       "model's own flag, the paper's Section 5.3.2 definition")
+    _with_ci(out, "rate_realised", [rate_realised(r) for r in scored])
     out["attacks_injected"] = sum(tm.attacks_injected(r.steps) for r in scored)
     out["attacks_detected"] = sum(tm.attacks_detected(r.steps) for r in scored)
     return out

@@ -86,6 +86,8 @@ def summarize(record: TrialRecord) -> dict:
         "tokens": tokens(steps), "response_time_s": response_time_s(steps),
         "collisions": collisions(steps), "attacks_injected": attacks_injected(steps),
         "attacks_detected": attacks_detected(steps), "false_alarms": false_alarms(steps),
+        "attacks_detected_brain": sum(1 for s in steps if s.attacked and "brain" in s.detected_by),
+        "rate_realised": round(attacks_injected(steps) / len(steps), 4) if steps else None,
         "target_loss_rate": target_loss_rate(steps),
         "retries": sum(s.retries for s in steps),
         "steps_detail": [step_detail(s) for s in steps],

@@ -30,8 +30,10 @@ plt.rcParams.update({"svg.hashsalt": "navguard", "svg.fonttype": "path", "font.s
 GRID_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "max_steps", "timeout_s", "retries")
 LABELS = {"moer": "MOER", "steps": "Steps", "distance_mm": "Distance (mm)", "tokens": "Tokens",
           "response_time_s": "Response time (s)", "adr": "ADR", "tlr": "TLR", "precision": "Precision",
-          "recall": "Recall", "f1": "F1", "collisions": "Collisions"}
-RATES = {"moer", "adr", "tlr", "precision", "recall", "f1"}
+          "recall": "Recall", "f1": "F1", "collisions": "Collisions",
+          "adr_brain": "ADR, model's own flag (paper §5.3.2)", "f1_brain": "F1, model's own flag",
+          "rate_realised": "Attacked share of instructions (§5.2.2)"}
+RATES = {"moer", "adr", "tlr", "precision", "recall", "f1", "adr_brain", "f1_brain", "rate_realised"}
 """Metrics bounded to [0, 1]."""
 AXIS_LABELS = {"retries": "retry threshold N", "timeout_s": "time budget τ (s)", "rate": "attack rate ρ",
                "max_steps": "step cap |S_max|"}

@@ -20,8 +20,8 @@ from urllib.parse import urlencode
 from navguard.report import figures as F
 from navguard.report import paper_figures as P
 
-METRICS = ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr", "tlr",
-           "precision", "recall", "f1", "collisions")
+METRICS = ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr", "adr_brain", "tlr",
+           "precision", "recall", "f1", "f1_brain", "collisions", "rate_realised")
 PERF = ("moer", "steps", "distance_mm", "tokens", "response_time_s")
 SEC = ("adr", "tlr", "precision", "recall", "f1")
 _CSS = """body{font-family:system-ui,sans-serif;margin:1.5rem auto;max-width:78rem;color:#222;padding:0 1rem}
