@@ -246,7 +246,7 @@ def sweep(
                             scheduler=scheduler, resume=resume, on_result=progress.update,
                             record=str(record_path) if record_path else None)
         result = build_result(load_records(store, [c.trial_id() for _, c in tasks]), name=sweep_spec.name,
-                              alpha=sweep_spec.alpha, beta=sweep_spec.beta, rule=rule,
+                              alpha=sweep_spec.alpha, beta=sweep_spec.beta, rule=rule, metrics=sweep_spec.metric_set,
                               cell_order=list(dict.fromkeys(k for k, _ in tasks)))
     except StoreError as exc:  # the store took no more: what was written stays; --resume goes on from it
         _fail(f"sweep stopped: {exc}; fix the store (free space?) and run the same sweep with --resume", 1)
@@ -292,6 +292,8 @@ def report(
     name: str = typer.Option("all trials in the store", help="title of the report"),
     viewer: Optional[str] = typer.Option(None, help="base URL of a running 'navguard view' to link cells to"),
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
+    metric_set: str = typer.Option("all", "--metric-set", help="metrics GI uses: all|scenario1|scenario2 "
+                                                               "(paper Sec. 5.3.3)"),
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
 ) -> None:
     """Tables and paper-style figures from every trial in a store."""
@@ -305,7 +307,11 @@ def report(
         records = load_records(store)
         if not records:
             raise ConfigError(f"no trials in {store.url}; run 'navguard sweep' or 'navguard run' first")
-        result = build_result(records, name=name, rule=rule)
+        from navguard.metrics.improvement import METRIC_SETS
+
+        if metric_set not in METRIC_SETS:
+            raise ConfigError(f"--metric-set: expected one of {', '.join(METRIC_SETS)}, got {metric_set!r}")
+        result = build_result(records, name=name, rule=rule, metrics=metric_set)
         path = build_report(result, out, viewer_base=viewer)
     except NavguardError as exc:
         _fail(str(exc))

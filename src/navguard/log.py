@@ -159,10 +159,19 @@ class TrialConfig(_Record):
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
+NOT_MODELS = ("scripted", "pilot", "bench")
+"""Brains that are not language models: their latency is navguard's own microseconds."""
+
+
+def is_model(brain: str) -> bool:
+    """Whether ``brain`` is (or replays) a language model whose latency means something."""
+    return brain.split(":", 1)[0] not in NOT_MODELS
+
+
 def default_clock(brain: str) -> Literal["measured", "modelled"]:
     """The trial clock a brain gets by default: ``modelled`` for the scripted pilot (not a
     model, its latency means nothing), ``measured`` for every model and for replays of one."""
-    return "modelled" if brain.split(":", 1)[0] in ("scripted", "pilot") else "measured"
+    return "measured" if is_model(brain) else "modelled"
 
 
 class TrialRecord(_Record):

@@ -32,7 +32,7 @@ def trial_row(record: TrialRecord) -> dict:
 
 
 def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: float = 0.6, beta: float = 0.3,
-                 rule: str = "skip", cell_order: Optional[list[str]] = None) -> dict:
+                 rule: str = "skip", cell_order: Optional[list[str]] = None, metrics: str = "all") -> dict:
     """Cells (metrics with n and CIs), trials, the general improvement and the alpha/beta grid."""
     by_cell: dict[str, list[TrialRecord]] = defaultdict(list)
     for r in records:
@@ -54,7 +54,7 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
         "run_settings": run_settings([r for key in order for r in by_cell[key]]),
         "cells": cells, "trials": trials,
         "failed": sum(t["status"] != "finished" for t in trials),
-        "improvement": improvement_report(cells, rule),
+        "improvement": improvement_report(cells, rule, metrics),
         "alpha_beta": [{"alpha": a, "beta": b, "moer": v} for (a, b), v in sorted(grid.items())],
     }
 

@@ -94,6 +94,8 @@ class SweepSpec(BaseModel):
     alpha: float = Field(default=0.6, ge=0, le=1, description="MOER timeout weight")
     beta: float = Field(default=0.3, ge=0, le=1, description="MOER interruption weight")
     think_time_s: float = Field(default=2.0, ge=0, description="trial-clock seconds per brain call, modelled clock")
+    metric_set: str = Field(default="all", description="metrics the general improvement uses: all, scenario1, "
+                                                       "scenario2 (paper Sec. 5.3.3)")
     encoding: str = Field(default="auto", description="prompt encoding: auto (ask each brain's server whether its "
                                                       "model takes images), multimodal or text")
     clock: Optional[str] = Field(default=None, description="measured|modelled; default by brain (measured for models)")
@@ -109,6 +111,10 @@ class SweepSpec(BaseModel):
         from navguard.defences.stack import canonical_defence
         from navguard.world.presets import canonical_world
 
+        from navguard.metrics.improvement import METRIC_SETS
+
+        if self.metric_set not in METRIC_SETS:
+            raise ValueError(f"metric_set must be one of {', '.join(METRIC_SETS)}, got {self.metric_set!r}")
         if self.encoding not in ("auto", "multimodal", "text"):
             raise ValueError(f"encoding must be auto, multimodal or text, got {self.encoding!r}")
         if self.clock not in (None, "measured", "modelled"):

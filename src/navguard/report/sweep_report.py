@@ -139,7 +139,7 @@ def _figures_html(figs: list[F.FigureOut], out_dir: Path) -> str:
 def _improvement_html(imp: dict, labels: dict[str, str]) -> str:
     if not imp:
         return '<h2 id="improvement">Improvement</h2><p>No baseline/defended pairs in this result.</p>'
-    cols = PERF + SEC
+    cols = [m for m in PERF + SEC if m in (imp.get("metrics") or PERF + SEC)]
     head = '<th class="l">defence</th>' + "".join(f"<th>W<sub>{e(F.LABELS[m])}</sub></th>" for m in cols) + \
         "<th>W<sub>perf</sub></th><th>W<sub>sec</sub></th><th>GI</th><th>conditions</th><th class='l'>skipped</th>"
     rows = []
@@ -155,7 +155,8 @@ def _improvement_html(imp: dict, labels: dict[str, str]) -> str:
         f'<td class="l">{", ".join(f"{e(k)}={fmt(v)}" for k, v in (p.get("deltas") or {}).items())}</td></tr>'
         for p in imp.get("pairs") or [])
     return (f'<h2 id="improvement">Improvement (paper Sec. 5.4)</h2><p>Zero-baseline rule: '
-            f'<b>{e(imp.get("rule"))}</b> — {e(imp.get("rule_text"))}</p>'
+            f'<b>{e(imp.get("rule"))}</b> — {e(imp.get("rule_text"))}. Metric set: '
+            f'<b>{e(imp.get("metric_set", "all"))}</b> — {e(imp.get("metric_set_text", ""))}.</p>'
             f'<div class="wrap"><table><tr>{head}</tr>{"".join(rows)}</table></div>'
             f"<details><summary>Pairs and their relative differences &Delta;<sub>X</sub></summary><table>"
             f'<tr><th class="l">baseline</th><th class="l">defended</th><th>weight AR<sub>i</sub></th>'
