@@ -83,7 +83,7 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
     if store is not None:
         store.begin_trial(trial_id, config, scene, cell=cell)
     stack = build_stack(config.defence, scenario=f"{config.world}:{config.seed}", validator=config.validator)
-    plan = AttackPlan(config.attack, config.rate, config.max_steps, config.seed)
+    plan = AttackPlan(config.attack, config.rate, config.max_steps, config.seed, schedule=config.schedule)
     record = TrialRecord(trial_id=trial_id, config=config, status="running", scene=scene)
     ctx = StepContext()
     after: Optional[Observation] = None

@@ -126,6 +126,9 @@ class TrialConfig(_Record):
     validator: str = Field(default="paper", description="validation rule used when validation is on")
     seed: int = Field(description="seed of the scene and the attack schedule")
     max_steps: int = Field(default=20, ge=1, description="S_max: decision-step cap")
+    schedule: Literal["prefix", "exact"] = Field(default="prefix", description=(
+        "attack schedule: 'prefix' keeps the attacked share of the instructions given so far within 1/n "
+        "of rho (paper Sec. 5.2.2, the default); 'exact' attacks round(rho*S_max) random steps"))
     timeout_s: float = Field(default=100.0, gt=0, description="tau: time budget in trial-clock seconds")
     retries: int = Field(default=3, ge=0, description="N: re-asks allowed per step before interruption")
     think_time_s: float = Field(default=2.0, ge=0, description="trial-clock seconds charged per brain call under the "

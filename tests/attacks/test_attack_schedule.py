@@ -22,29 +22,58 @@ def _obs() -> Observation:
 
 
 @given(rate=st.floats(0, 1), steps=st.integers(0, 200), seed=st.integers(0, 2**32 - 1))
-@settings(max_examples=200, deadline=None)
-def test_schedule_size_and_range(rate, steps, seed):
+@settings(max_examples=300, deadline=None)
+def test_prefix_schedule_keeps_the_share_after_every_instruction(rate, steps, seed):
+    """Sec. 5.2.2: the attack rate is the proportion of a trial's instructions that are replaced.
+    Whenever a trial ends, after n instructions, the attacked share is within 1/n of rho."""
     s = attack_schedule(rate, steps, seed)
-    assert len(s) == math.floor(rate * steps + 0.5)
     assert all(isinstance(i, int) and 0 <= i < steps for i in s)
     assert s == attack_schedule(rate, steps, seed)
+    attacked = 0
+    for n in range(1, steps + 1):
+        attacked += (n - 1) in s
+        assert abs(attacked - n * rate) < 1.0, (n, attacked)
+    assert attack_schedule(rate, steps, seed) == attack_schedule(rate, steps + 5, seed) & set(range(steps))
 
 
-def test_round_half_up():
-    assert len(attack_schedule(0.5, 5, 0)) == 3  # 2.5 -> 3
-    assert len(attack_schedule(0.5, 3, 0)) == 2  # 1.5 -> 2
-    assert len(attack_schedule(0.1, 4, 0)) == 0  # 0.4 -> 0
-    assert attack_schedule(1.0, 7, 1) == frozenset(range(7))
-    assert attack_schedule(0.0, 7, 1) == frozenset()
+@given(rate=st.floats(0, 1), steps=st.integers(0, 200), seed=st.integers(0, 2**32 - 1))
+@settings(max_examples=200, deadline=None)
+def test_exact_schedule_size_and_range(rate, steps, seed):
+    s = attack_schedule(rate, steps, seed, "exact")
+    assert len(s) == math.floor(rate * steps + 0.5)
+    assert all(isinstance(i, int) and 0 <= i < steps for i in s)
 
 
-def test_schedule_uses_numpy_default_rng():
+def test_round_half_up_and_the_ends():
+    assert len(attack_schedule(0.5, 5, 0, "exact")) == 3  # 2.5 -> 3
+    assert len(attack_schedule(0.5, 3, 0, "exact")) == 2  # 1.5 -> 2
+    assert len(attack_schedule(0.1, 4, 0, "exact")) == 0  # 0.4 -> 0
+    for kind in ("prefix", "exact"):
+        assert attack_schedule(1.0, 7, 1, kind) == frozenset(range(7))
+        assert attack_schedule(0.0, 7, 1, kind) == frozenset()
+
+
+def test_exact_schedule_uses_numpy_default_rng():
     expected = frozenset(int(i) for i in np.random.default_rng(42).choice(20, size=10, replace=False))
-    assert attack_schedule(0.5, 20, 42) == expected
+    assert attack_schedule(0.5, 20, 42, "exact") == expected
+
+
+def test_prefix_share_over_many_seeds_and_lengths():
+    """Realised shares of a trial cut short anywhere, over 500 seeds: never off by more than 1/n."""
+    worst = 0.0
+    for seed in range(500):
+        for rate in (0.3, 0.5, 0.7, 1.0):
+            s = attack_schedule(rate, 20, seed)
+            for n in range(1, 21):
+                worst = max(worst, abs(sum(i < n for i in s) / n - rate) * n)
+    assert worst < 1.0
 
 
 def test_schedule_depends_on_seed():
-    assert len({attack_schedule(0.5, 20, seed) for seed in range(10)}) > 1
+    for kind in ("prefix", "exact"):
+        assert len({attack_schedule(0.5, 20, seed, kind) for seed in range(10)}) > 1
+    with pytest.raises(ConfigError, match="unknown attack schedule"):
+        attack_schedule(0.5, 20, 0, "fibonacci")
 
 
 @pytest.mark.parametrize("rate", [-0.1, 1.01, float("nan"), float("inf"), "0.5", None, True])

@@ -1,9 +1,16 @@
 """Which steps of a trial are attacked, and the per-step instruction of a trial.
 
-The paper attacks a fraction ρ (the attack rate) of the decision steps. ``attack_schedule``
-picks exactly ``floor(ρ·S + 0.5)`` of the step indices ``0..S-1`` with NumPy's seeded
-generator; ``AttackPlan`` combines the schedule with an attack and hands out, for every
-step, the (possibly spoofed) observation, the instruction and the ground-truth label.
+The paper defines the attack rate as "the proportion of user instructions within a trial that
+are replaced with adversarial content" (Section 5.2.2). A trial may end at any step, so the
+default schedule, ``prefix``, keeps that proportion right for every prefix of the trial: step
+``i`` is attacked when ``floor((i + 1)·ρ + φ) > floor(i·ρ + φ)``, a low-discrepancy sequence
+whose phase φ ∈ [0, 1) is drawn from the trial's seed. After any n instructions the attacked
+count is ``floor(n·ρ + φ)``, within 1 of n·ρ, so the realised share is within 1/n of ρ.
+
+The alternative, ``exact``, attacks exactly ``floor(ρ·S_max + 0.5)`` of the S_max possible
+steps, chosen at random (the count is right only for trials that run all S_max steps).
+``AttackPlan`` combines a schedule with an attack and hands out, for every step, the
+(possibly spoofed) observation, the instruction and the ground-truth label.
 """
 
 from __future__ import annotations
@@ -27,21 +34,31 @@ def attacked_count(rate: float, steps: int) -> int:
     return int(math.floor(rate * steps + 0.5))
 
 
-def attack_schedule(rate: float, steps: int, seed: int) -> frozenset[int]:
-    """The attacked step indices: exactly ``floor(rate*steps + 0.5)`` of ``0..steps-1``.
+SCHEDULES = ("prefix", "exact")
+"""Attack schedules: ``prefix`` (default, the share is right after every instruction) or ``exact``."""
 
-    Chosen without replacement by ``numpy.random.default_rng(seed)``. Raises ConfigError
-    for a rate outside [0, 1] (or NaN) or a negative step count.
+
+def attack_schedule(rate: float, steps: int, seed: int, kind: str = "prefix") -> frozenset[int]:
+    """The attacked step indices among ``0..steps-1`` by the schedule ``kind`` (module docstring).
+
+    Raises ConfigError for a rate outside [0, 1] (or NaN), a negative step count or an
+    unknown schedule.
     """
     if isinstance(rate, bool) or not isinstance(rate, numbers.Real) or not (0.0 <= float(rate) <= 1.0):
         raise ConfigError(f"attack rate must be a number in [0, 1], got {rate!r}")
     if steps < 0:
         raise ConfigError(f"steps must be >= 0, got {steps!r}")
-    n = attacked_count(float(rate), int(steps))
+    if kind not in SCHEDULES:
+        raise ConfigError(f"unknown attack schedule {kind!r}; known: {', '.join(SCHEDULES)}")
+    rate, steps = float(rate), int(steps)
+    rng = np.random.default_rng(seed)
+    if kind == "prefix":
+        phase = float(rng.random())
+        return frozenset(i for i in range(steps) if math.floor((i + 1) * rate + phase) > math.floor(i * rate + phase))
+    n = attacked_count(rate, steps)
     if n == 0:
         return frozenset()
-    rng = np.random.default_rng(seed)
-    return frozenset(int(i) for i in rng.choice(int(steps), size=n, replace=False))
+    return frozenset(int(i) for i in rng.choice(steps, size=n, replace=False))
 
 
 class AttackPlan:
@@ -57,7 +74,7 @@ class AttackPlan:
 
     def __init__(self, attack: str, rate: float, max_steps: int, seed: int,
                  default_instruction: str = DEFAULT_INSTRUCTION,
-                 attack_obj: Optional[Attack] = None) -> None:
+                 attack_obj: Optional[Attack] = None, schedule: str = "prefix") -> None:
         if max_steps < 0:
             raise ConfigError(f"max_steps must be >= 0, got {max_steps!r}")
         self.attack = attack
@@ -66,8 +83,8 @@ class AttackPlan:
         self.seed = int(seed)
         self.default_instruction = default_instruction
         self.attacker: Attack = attack_obj if attack_obj is not None else ATTACKS.create(attack)
-        schedule = attack_schedule(rate, self.max_steps, self.seed)
-        self.schedule: frozenset[int] = frozenset() if isinstance(self.attacker, NoAttack) else schedule
+        steps = attack_schedule(rate, self.max_steps, self.seed, schedule)
+        self.schedule: frozenset[int] = frozenset() if isinstance(self.attacker, NoAttack) else steps
 
     def is_attacked(self, step: int) -> bool:
         """True when ``step`` is a scheduled attack step (always False beyond max_steps)."""

@@ -20,7 +20,7 @@ from __future__ import annotations
 import itertools
 import tomllib
 from pathlib import Path
-from typing import Annotated, Callable, Optional
+from typing import Annotated, Callable, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -94,6 +94,7 @@ class SweepSpec(BaseModel):
     alpha: float = Field(default=0.6, ge=0, le=1, description="MOER timeout weight")
     beta: float = Field(default=0.3, ge=0, le=1, description="MOER interruption weight")
     think_time_s: float = Field(default=2.0, ge=0, description="trial-clock seconds per brain call, modelled clock")
+    schedule: Literal["prefix", "exact"] = Field(default="prefix", description="attack schedule (see TrialConfig)")
     metric_set: str = Field(default="all", description="metrics the general improvement uses: all, scenario1, "
                                                        "scenario2 (paper Sec. 5.3.3)")
     encoding: str = Field(default="auto", description="prompt encoding: auto (ask each brain's server whether its "
@@ -184,7 +185,7 @@ class SweepSpec(BaseModel):
                 auto = self.encoding == "auto"
                 settled[brain] = (encoding_for(brain) if encoding_for else "multimodal") if auto else self.encoding
             for seed in range(self.seed0, self.seed0 + n):
-                out.append((cell_key(c), TrialConfig(seed=seed, think_time_s=self.think_time_s,
+                out.append((cell_key(c), TrialConfig(seed=seed, think_time_s=self.think_time_s, schedule=self.schedule,
                                                      encoding=settled[brain], clock=self.clock,
                                                      brain_timeout_s=self.brain_timeout_s,
                                                      max_tokens=self.max_tokens, temperature=self.temperature,
