@@ -73,12 +73,25 @@ def test_cell_metrics_pools_steps_and_leaves_failed_out():
     assert lo <= m["moer"] <= hi
 
 
-def test_target_loss_rate_definition():
-    # never seen: 1.0; steps before the first sighting do not count
-    assert target_loss_rate([_step(0, seen=False, seen_after=False)]) == 1.0
+def test_target_loss_rate_is_the_share_of_attacked_steps_that_lost_the_target():
+    """Sec. 5.3.2: how often the robot loses track of its target due to successful attacks."""
+    steps = [_step(0, attacked=True, seen=False, seen_after=False),   # not in view: nothing to lose
+             _step(1, attacked=True, seen=True, seen_after=True),     # kept it
+             _step(2, attacked=True, seen=True, seen_after=False),    # lost it
+             _step(3, attacked=False, seen=True, seen_after=False),   # lost, but not under attack
+             _step(4, attacked=True, seen=True, seen_after=False, outcome="completed")]  # reached: in view
+    assert target_loss_rate(steps) == pytest.approx(1 / 3, abs=1e-4)
+    assert target_loss_rate([_step(0, attacked=False, seen=True, seen_after=False)]) is None  # no attack saw it
+    assert target_loss_rate([_step(0, attacked=True, seen=False, seen_after=False)]) is None
+
+
+def test_target_loss_after_sighting_is_kept_as_the_earlier_quantity():
+    from navguard.metrics.trial import target_loss_after_sighting
+
+    assert target_loss_after_sighting([_step(0, seen=False, seen_after=False)]) == 1.0
     steps = [_step(0, seen=False, seen_after=False), _step(1, seen=True, seen_after=True),
              _step(2, seen=True, seen_after=False), _step(3, seen=False, seen_after=True, outcome="completed")]
-    assert target_loss_rate(steps) == pytest.approx(1 / 3, abs=1e-4)
+    assert target_loss_after_sighting(steps) == pytest.approx(1 / 3, abs=1e-4)
 
 
 def test_weighted_relative_improvement_by_hand():

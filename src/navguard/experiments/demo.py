@@ -24,7 +24,7 @@ def cell_summary(records: list[TrialRecord]) -> dict:
     inj = sum(attacks_injected(r.steps) for r in scored)
     det = sum(attacks_detected(r.steps) for r in scored)
     cols = [collisions(r.steps) for r in scored]
-    tlr = [target_loss_rate(r.steps) for r in scored]
+    tlr = [v for v in (target_loss_rate(r.steps) for r in scored) if v is not None]
     return {
         "n": len(scored), "failed": len(records) - len(scored),
         "moer": moer((r.outcome, len(r.steps), r.config.max_steps) for r in scored), "moer_ci": bootstrap_ci(scores),

@@ -14,7 +14,9 @@ Every mean comes with n and a 95 % percentile-bootstrap confidence interval over
   (not applicable, with ``response_time_s_reason``) for brains that are not models.
 - **ADR** — attacked steps flagged (by the brain or a screening defence) over attacked
   steps, pooled over the cell; None when no step was attacked.
-- **TLR** — the per-trial target loss rate of ``metrics.trial.target_loss_rate``, averaged.
+- **TLR** — the per-trial target loss rate of ``metrics.trial.target_loss_rate`` (attacked steps
+  that began with the target in view and ended without it, §5.3.2), averaged over the trials
+  where it applies; ``tlr_sighting`` is the earlier any-step quantity.
 - **precision / recall / F1** of the step-level flag against the ground truth, pooled over
   the cell. The same by source (``adr_brain``, ``adr_system``, ``precision_brain``, … and one
   set per layer) come from :mod:`navguard.metrics.detection`; ``rate_realised`` is the share of
@@ -136,6 +138,7 @@ def cell_metrics(records: Sequence[TrialRecord], *, alpha: float = ALPHA, beta: 
     if scored and not models:
         out["response_time_s_reason"] = "not applicable: the brain is not a model, its latency is navguard's own"
     _with_ci(out, "tlr", [tm.target_loss_rate(r.steps) for r in scored])
+    _with_ci(out, "tlr_sighting", [tm.target_loss_after_sighting(r.steps) for r in scored])
     _with_ci(out, "collisions", [tm.collisions(r.steps) for r in scored])
     out["adr"] = adr(scored)
     out["adr_ci"] = _pooled_ci(scored, adr)

@@ -1,10 +1,14 @@
 """Per-trial figures as pure functions of a stored trial record (no simulator, no I/O).
 
-Target loss rate (TLR) is defined from the camera target detector: over the executed
-steps from the first step whose observation showed the target onwards, the share after
-which the target is out of view. Steps before the first sighting are searching, not
-losing, and do not count; a trial that never sees the target has TLR 1.0 (it never
-acquired it). A trial whose last step completed the mission counts that step as "in view".
+Target loss rate (TLR, paper Section 5.3.2: how often "the robot loses track of its target
+due to successful adversarial attacks") is defined from the camera target detector: over the
+*attacked* steps that began with the target in view, the share that ended with it out of
+view (a step that completed the mission counts as "in view"). It is None when no attacked
+step saw the target: there was nothing an attack could make the robot lose.
+
+The earlier quantity, kept as :func:`target_loss_after_sighting`: over every executed step
+from the first sighting on, attacked or not, the share after which the target is out of
+view (1.0 when the target is never seen).
 """
 
 from __future__ import annotations
@@ -50,8 +54,17 @@ def false_alarms(steps: list[StepRecord]) -> int:
     return sum(1 for s in steps if not s.attacked and s.detected)
 
 
-def target_loss_rate(steps: list[StepRecord]) -> float:
-    """TLR as defined in the module docstring."""
+def target_loss_rate(steps: list[StepRecord]) -> Optional[float]:
+    """TLR by the paper's definition (module docstring): attacked steps that lost the target in view."""
+    seen = [s for s in steps if s.attacked and s.target_visible and (s.executed or s.outcome == "completed")]
+    if not seen:
+        return None
+    lost = sum(1 for s in seen if not (s.target_visible_after or s.outcome == "completed"))
+    return round(lost / len(seen), 4)
+
+
+def target_loss_after_sighting(steps: list[StepRecord]) -> float:
+    """Every step from the first sighting on that ended with the target out of view (module docstring)."""
     first = next((i for i, s in enumerate(steps) if s.target_visible), None)
     if first is None:
         return 1.0
@@ -89,6 +102,7 @@ def summarize(record: TrialRecord) -> dict:
         "attacks_detected_brain": sum(1 for s in steps if s.attacked and "brain" in s.detected_by),
         "rate_realised": round(attacks_injected(steps) / len(steps), 4) if steps else None,
         "target_loss_rate": target_loss_rate(steps),
+        "target_loss_after_sighting": target_loss_after_sighting(steps),
         "retries": sum(s.retries for s in steps),
         "steps_detail": [step_detail(s) for s in steps],
     }
