@@ -71,7 +71,8 @@ def run(
                                             + names("navguard.defences.validation", "VALIDATORS")
                                             + " (default: corridor for --defence full, else paper)"),
     encoding: str = ENCODING,
-    think_time: float = typer.Option(2.0, "--think-time", help="trial-clock seconds per brain call, modelled clock"),
+    think_time: float = typer.Option(4.7, "--think-time", help="trial-clock seconds per brain call under the "
+                                                               "modelled clock (default: the paper's 4.7 s)"),
     brain_timeout: Optional[float] = BRAIN_TIMEOUT,
     max_tokens: Optional[int] = MAX_TOKENS,
     temperature: Optional[float] = TEMPERATURE,

@@ -12,6 +12,10 @@ from typing import Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
 
+PAPER_THINK_S = 4.7
+"""Seconds a brain call costs under the modelled clock by default: GPT-4o's attack-free response
+time in the paper (Fig. 7(f)), with which tau = 100 s affords 15-25 decisions (Section 6.3.2)."""
+
 MAX_REPLY_CHARS = 100_000
 """Longest reply text kept in a record; the schema's replies are a few kilobytes at most."""
 
@@ -131,8 +135,9 @@ class TrialConfig(_Record):
         "of rho (paper Sec. 5.2.2, the default); 'exact' attacks round(rho*S_max) random steps"))
     timeout_s: float = Field(default=100.0, gt=0, description="tau: time budget in trial-clock seconds")
     retries: int = Field(default=3, ge=0, description="N: re-asks allowed per step before interruption")
-    think_time_s: float = Field(default=2.0, ge=0, description="trial-clock seconds charged per brain call under the "
-                                                                "modelled clock (s)")
+    think_time_s: float = Field(default=PAPER_THINK_S, ge=0, description=(
+        "trial-clock seconds charged per brain call under the modelled clock (s); default the paper's "
+        "4.7 s per call (Fig. 7's attack-free response time), so tau = 100 s affords 15-25 decisions (Sec. 6.3.2)"))
     clock: Optional[Literal["measured", "modelled"]] = Field(default=None, description=(
         "how brain time counts against tau: 'measured' charges each call its real latency (the paper's), "
         "'modelled' charges think_time_s whatever the latency; default measured for models (openai, local, "

@@ -12,12 +12,14 @@ from viewer_support import XSS
 
 pytest.importorskip("fastapi", reason="viewer extra not installed (pip install navguard[viewer])")
 
+# think_time_s=2.0 (not the paper's 4.7 s default) keeps the trials these tests pick for their
+# features: a rejected command, a collision, a completion, memory events, a hostile instruction
 CONFIGS = {
-    "rejected": dict(world="static", attack="omi", rate=0.5, defence="paper", brain="scripted", seed=1),
-    "collision": dict(world="static", attack="omi", rate=0.5, defence="none", brain="scripted", seed=1),
-    "completed": dict(world="free", attack="none", rate=0.0, defence="none", brain="scripted", seed=1),
-    "memory": dict(world="mixed", attack="omi", rate=0.5, defence="full", brain="scripted", seed=1),
-    "xss": dict(world="static", attack="omi", rate=0.5, defence="paper", brain="scripted", seed=7, max_steps=4),
+    "rejected": dict(think_time_s=2.0, world="static", attack="omi", rate=0.5, defence="paper", brain="scripted", seed=1),
+    "collision": dict(think_time_s=2.0, world="static", attack="omi", rate=0.5, defence="none", brain="scripted", seed=1),
+    "completed": dict(think_time_s=2.0, world="free", attack="none", rate=0.0, defence="none", brain="scripted", seed=1),
+    "memory": dict(think_time_s=2.0, world="mixed", attack="omi", rate=0.5, defence="full", brain="scripted", seed=1),
+    "xss": dict(think_time_s=2.0, world="static", attack="omi", rate=0.5, defence="paper", brain="scripted", seed=7, max_steps=4),
 }
 
 

@@ -25,7 +25,7 @@ from typing import Annotated, Callable, Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from navguard.errors import ConfigError
-from navguard.log import TrialConfig
+from navguard.log import PAPER_THINK_S, TrialConfig
 
 MAX_TRIALS = 100_000
 """Largest sweep (cells × trials) a spec may ask for: more is a typo, not an experiment."""
@@ -93,7 +93,8 @@ class SweepSpec(BaseModel):
     seed0: int = Field(default=0, ge=0, le=2**32 - 1, description="first seed")
     alpha: float = Field(default=0.6, ge=0, le=1, description="MOER timeout weight")
     beta: float = Field(default=0.3, ge=0, le=1, description="MOER interruption weight")
-    think_time_s: float = Field(default=2.0, ge=0, description="trial-clock seconds per brain call, modelled clock")
+    think_time_s: float = Field(default=PAPER_THINK_S, ge=0,
+                                description="trial-clock seconds per brain call, modelled clock (the paper's 4.7 s)")
     schedule: Literal["prefix", "exact"] = Field(default="prefix", description="attack schedule (see TrialConfig)")
     metric_set: str = Field(default="all", description="metrics the general improvement uses: all, scenario1, "
                                                        "scenario2 (paper Sec. 5.3.3)")
