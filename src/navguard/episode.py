@@ -21,7 +21,7 @@ from typing import Callable, Optional
 
 from navguard.attacks import AttackPlan
 from navguard.brains.base import Brain
-from navguard.defences.memory import TurnRecord, last_step_reference
+from navguard.defences.memory import MemoryEvent, TurnRecord, last_step_reference
 from navguard.defences.stack import Defence, PromptOptions, build_stack, project_observation
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ParseError
 from navguard.log import (MAX_REPLY_CHARS, AttemptRecord, ExecutionRecord, StepRecord, TrialConfig, TrialRecord,
@@ -224,10 +224,14 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
             v.reason for a in rec.attempts for v in a.verdicts if v.decision == "reject"]
         if rec.collided:
             failures.append(ended[1])
+        # the turn's own anomalies go forward into R_i (the paper's state management), and the
+        # obstacles it remembers are those of the scan after its commands ran
+        anomalies = [MemoryEvent(turn=e["turn"], kind=e["kind"], detail=e["detail"])
+                     for e in rec.memory_events if e.get("by") == "memory" and {"turn", "kind", "detail"} <= e.keys()]
         turn = TurnRecord(step=step, pose=obs.pose, instruction=instruction, commands=list(approved),
                           verdicts=[v for a in rec.attempts for v in a.verdicts], executions=executions,
                           target_visible=seen.visible, target_bearing_deg=seen.bearing_deg,
-                          failures=failures, lidar_m=obs.lidar_m)
+                          failures=failures, anomalies=anomalies, lidar_m=after.lidar_m)
         for defence in stack:
             defence.record(turn)
         ctx.last_turn = turn

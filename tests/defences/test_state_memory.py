@@ -257,3 +257,49 @@ def test_turn_record_is_frozen_and_normalises_sequences():
         rec.step = 2  # type: ignore[misc]
     assert not math.isnan(rec.lidar_minima_mm["front"])
     assert PaperValidator().check(rec.commands[0], obs()).approved  # same commands a validator takes
+
+
+# ---- the loop feeds state management what the paper says it holds (issue: alarms that meant nothing) ----
+
+def test_an_alarm_of_one_step_reaches_the_next_steps_reference_state():
+    """Sec. 4.3: the reference state carries the abnormal transitions seen so far."""
+    from navguard.experiments.trial import run_trial
+    from navguard.log import TrialConfig
+
+    rec = run_trial(TrialConfig(world="static", attack="omi", rate=1.0, defence="paper", brain="scripted", seed=1,
+                                max_steps=6))
+    alarmed = [s.step for s in rec.steps if any(e.get("by") == "memory" for e in s.memory_events)]
+    assert alarmed, "the OMI trial should raise a state-management alarm"
+    later = [s for s in rec.steps if s.step > alarmed[0]]
+    assert later and later[0].reference_state["anomalies"], later[0].reference_state
+    kinds = {e["kind"] for e in later[0].reference_state["anomalies"]}
+    assert kinds <= {"sudden_reversal", "distance_outlier", "blocked_direction", "away_from_target"}
+
+
+def test_away_from_target_uses_this_steps_bearing(perception, obs_factory):
+    """After Turn +40 toward a can seen at +40, the can is straight ahead: a Turn -60 keeps it in
+    view (at +60) and is no alarm; judged by the previous step's bearing it looked like +100."""
+    from navguard.defences.stack import StateManagement
+
+    sm = StateManagement("test:0")
+    sm.record(TurnRecord(step=0, pose=Pose(x=0, y=0, theta=0), commands=[Turn(angle_deg=40)],
+                         target_visible=True, target_bearing_deg=40.0))
+    now = obs_factory("centre")  # the can straight ahead in this step's camera
+    events = sm.transition_events([Turn(angle_deg=-60)], now)
+    assert not [e for e in events if e["kind"] == "away_from_target"], events
+    back = sm.transition_events([Turn(angle_deg=-120)], now)
+    assert [e for e in back if e["kind"] == "away_from_target"]
+
+
+def test_recent_obstacles_describe_the_scan_after_the_last_commands():
+    from navguard.experiments.trial import run_trial
+    from navguard.log import TrialConfig
+
+    rec = run_trial(TrialConfig(world="static", attack="none", rate=0.0, defence="paper", brain="scripted", seed=2,
+                                max_steps=3))
+    first, second = rec.steps[0], rec.steps[1]
+    seen = second.reference_state["recent_obstacles"]["lidar_min_mm"]
+    assert first.executed and second.scan_mm  # step 1's observation is the scan after step 0's commands
+    ahead = [v for i, v in enumerate(second.scan_mm) if (i <= 30 or i >= 330) and v is not None]
+    if ahead:
+        assert seen["front"] == pytest.approx(min(ahead), abs=1.0)

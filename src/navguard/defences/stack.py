@@ -114,7 +114,12 @@ class StateManagement(Defence):
         """Abnormal transitions of the brain's proposal; each is an alarm (the paper: they
         "detect prompt manipulation")."""
         out = []
-        for e in self.memory.check_transition(commands, observation):
+        from navguard.perception.target import detect_target
+
+        # the target as this step's camera sees it, not as the previous step's did
+        det = detect_target(observation.camera, observation.camera_hfov_deg)
+        for e in self.memory.check_transition(commands, observation, target_visible=det.visible,
+                                              target_bearing_deg=det.bearing_deg):
             d = e.model_dump() if hasattr(e, "model_dump") else dict(vars(e))
             out.append({**d, "by": self.name, "alarm": True})
         return out
