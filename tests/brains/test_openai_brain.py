@@ -33,6 +33,16 @@ def make(fake, *, timeout_s=5.0, seed=None, max_tokens=None, temperature=0.0, na
     return brain, sleeps
 
 
+def decide_raises(brain, prompt, error, match):
+    """The exception ``brain.decide(prompt)`` raises (of type ``error``, matching ``match``); the brain is closed."""
+    try:
+        with pytest.raises(error, match=match) as info:
+            brain.decide(prompt)
+    finally:
+        brain.close()
+    return info.value
+
+
 def test_structured_output_reply(fake_openai, prompt):
     fake_openai.reply(text=GOOD, pt=1234, ct=56)
     brain, _ = make(fake_openai, seed=7, max_tokens=333, temperature=0.4)
@@ -73,27 +83,19 @@ def test_500_after_bounded_retries(fake_openai, prompt):
     for _ in range(5):
         fake_openai.reply(status=500, message="upstream exploded")
     brain, sleeps = make(fake_openai, max_attempts=3)
-    try:
-        with pytest.raises(BrainError, match="failed after 3 attempts; last: HTTP 500") as info:
-            brain.decide(prompt)
-    finally:
-        brain.close()
+    err = decide_raises(brain, prompt, BrainError, "failed after 3 attempts; last: HTTP 500")
     assert len(fake_openai.requests) == 3 and len(sleeps) == 2
     assert sleeps[0] <= sleeps[1] <= brain.backoff_max_s  # exponential, capped
-    assert KEY not in str(info.value)
+    assert KEY not in str(err)
 
 
 def test_timeout(fake_openai, prompt):
     fake_openai.reply(text=GOOD, delay=3.0)
     brain, _ = make(fake_openai, timeout_s=0.3)
-    try:
-        with pytest.raises(BrainTimeout, match=r"(timeout|no complete reply) after 0.\ds \(deadline 0.3s\) calling gpt-4o at "
-                                               r"http://127.0.0.1:\d+/v1") as info:
-            brain.decide(prompt)
-    finally:
-        brain.close()
-    assert 0.25 < info.value.latency_s < 2.5 and KEY not in str(info.value)
-    assert info.value.usage["prompt_tokens"] > 100  # the prompt was sent: its tokens count
+    err = decide_raises(brain, prompt, BrainTimeout, r"(timeout|no complete reply) after 0.\ds \(deadline 0.3s\) "
+                                                     r"calling gpt-4o at http://127.0.0.1:\d+/v1")
+    assert 0.25 < err.latency_s < 2.5 and KEY not in str(err)
+    assert err.usage["prompt_tokens"] > 100  # the prompt was sent: its tokens count
 
 
 def test_deadline_is_total_across_retries(fake_openai, prompt):
@@ -101,11 +103,7 @@ def test_deadline_is_total_across_retries(fake_openai, prompt):
     for _ in range(4):
         fake_openai.reply(status=503, headers={"Retry-After": "30"}, message="loading model")
     brain, sleeps = make(fake_openai, timeout_s=1.0)
-    try:
-        with pytest.raises(BrainTimeout, match=r"no reply in time \(HTTP 503"):
-            brain.decide(prompt)
-    finally:
-        brain.close()
+    decide_raises(brain, prompt, BrainTimeout, r"no reply in time \(HTTP 503")
     assert sleeps == [] and len(fake_openai.requests) == 1
 
 
@@ -113,12 +111,8 @@ def test_deadline_holds_against_a_trickling_body(fake_openai, prompt):
     """httpx times each read; a body trickled a byte at a time must still end at the deadline."""
     fake_openai.reply(text=GOOD, trickle=0.2)
     brain, _ = make(fake_openai, timeout_s=1.0)
-    try:
-        with pytest.raises(BrainTimeout, match="no complete reply") as info:
-            brain.decide(prompt)
-    finally:
-        brain.close()
-    assert info.value.latency_s < 3.0  # the whole body would take minutes
+    err = decide_raises(brain, prompt, BrainTimeout, "no complete reply")
+    assert err.latency_s < 3.0  # the whole body would take minutes
 
 
 @pytest.mark.parametrize("value", ["nan", "-5", "inf"])
