@@ -33,7 +33,7 @@ import re
 from functools import lru_cache
 from typing import Annotated, Literal, Union
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from navguard.errors import ParseError
 from navguard.types import MAX_MOVE_MM, Move, Stop, Turn
