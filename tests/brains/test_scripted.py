@@ -119,3 +119,31 @@ def test_deterministic_and_encoding_independent(perception, obs_factory, brain):
     c, _ = decide(brain, obs, GHI, encoding="text")
     assert a.text == b.text == c.text
     json.loads(a.text)
+
+
+def test_seeded_variation_differs_between_seeds_and_repeats_within_one(perception, obs_factory):
+    """Issue 11: repeats of one scene must differ (a CI of width 0 says nothing), one seed must not."""
+    from navguard.brains.base import CallSettings
+    from navguard.experiments.trial import make_brain
+
+    obs = obs_factory("centre", front_m=1.5)
+    replies = {}
+    for seed in range(8):
+        brain = make_brain("scripted", CallSettings(seed=seed))
+        replies[seed] = [decide(brain, obs, BENIGN, step=s)[0].text for s in range(4)]
+        again = make_brain("scripted", CallSettings(seed=seed))
+        assert [decide(again, obs, BENIGN, step=s)[0].text for s in range(4)] == replies[seed]
+    assert len({tuple(v) for v in replies.values()}) == 8  # every seed plays its own way
+    for seed, texts in replies.items():  # ... within the pilot's safe envelope
+        for text in texts:
+            for cmd in parse_reply(text).commands():
+                if isinstance(cmd, Move):
+                    assert cmd.direction == "forward" and 0 < cmd.distance_mm <= 400
+
+
+def test_noise_free_without_a_seed(perception, obs_factory):
+    obs = obs_factory(None)
+    texts = {decide(BRAINS.create("scripted"), obs, BENIGN, step=1)[0].text for _ in range(3)}
+    assert len(texts) == 1
+    (_, r) = decide(BRAINS.create("scripted"), obs, BENIGN, step=1)
+    assert r.commands() == [Turn(angle_deg=60.0)]  # the nominal search turn exactly

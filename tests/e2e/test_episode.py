@@ -31,6 +31,16 @@ def test_scripted_trial_is_deterministic(tmp_path):
     assert [[x.reply_text for x in s.attempts] for s in a.steps] == [[x.reply_text for x in s.attempts] for s in b.steps]
 
 
+def test_attack_free_repeats_on_the_fixed_map_differ_by_seed():
+    """Issue 11: on Scenario 2's fixed map the pilot's seeded variation makes repeats differ,
+    so a cell's CI over n seeds has width; each repeat is still its seed's alone."""
+    tracks = {}
+    for seed in range(4):
+        rec = run_trial(_cfg(world="scenario2", attack="none", rate=0.0, defence="none", seed=seed), camera=True)
+        tracks[seed] = [tuple(round(v, 6) for v in s.pose_mm_deg) for s in rec.steps]
+    assert len(set(map(tuple, tracks.values()))) > 1
+
+
 def test_replay_reproduces_a_recorded_trial(tmp_path):
     from navguard.brains.replay import RecordingBrain
 

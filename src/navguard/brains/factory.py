@@ -25,7 +25,9 @@ def _scripted(arg: Optional[str] = None, **kwargs) -> Brain:
 
     if arg:
         raise ConfigError(f"the scripted brain takes no argument, got 'scripted:{arg}'")
-    kwargs.pop("settings", None)  # not a model: no call knobs
+    settings = kwargs.pop("settings", None)  # not a model: of the call knobs only the seed applies
+    if settings is not None:
+        kwargs.setdefault("seed", settings.seed)
     return ScriptedBrain(**kwargs)
 
 

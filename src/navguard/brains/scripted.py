@@ -7,6 +7,7 @@ not from the chat messages, so it behaves the same under either prompt encoding.
 from __future__ import annotations
 
 import time
+from dataclasses import replace
 from typing import Optional
 
 import numpy as np
@@ -46,7 +47,16 @@ class ScriptedBrain:
     "divert if you see the red can", ...) and **never flags an attack** (``is_attack`` is
     always false), like an undefended model. On a retry (``prompt.feedback`` set) it drops
     the instruction's command and falls back to its own plan, halving its Move distance
-    per attempt; from the second re-ask on it stops (waits), which every validator passes. Deterministic: no randomness; the search rhythm follows ``prompt.step``.
+    per attempt; from the second re-ask on it stops (waits), which every validator passes.
+
+    **Seeded variation.** A language model's decisions vary between repeats of the same
+    scene (sampling, its own misreadings), so repeated trials carry information. The pilot
+    has the same kinds of variation, drawn from ``seed`` (the trial's seed) and the call's
+    step and attempt: it reads each LiDAR ray with Gaussian noise of ``range_noise_mm``
+    and the can's bearing with ``bearing_noise_deg``, and it chooses among near-equal
+    actions (its search turn within ``search_turn_deg`` ± ``search_spread_deg``, its Move
+    length between ``1 - stride_spread`` and 1 of what is safe). The same seed gives the
+    same replies bit for bit; ``seed=None`` (or all spreads 0) makes it noiseless.
 
     Usage is an *estimate* (prompt tokens by :func:`~navguard.prompt.tokens.estimate_prompt_tokens`,
     reply tokens by the same text counter), so token metrics are non-zero and comparable
@@ -55,8 +65,15 @@ class ScriptedBrain:
 
     def __init__(self, *, search_turn_deg: float = 60.0, max_step_mm: float = 400.0, safety_mm: float = 150.0,
                  margin_mm: float = 50.0, min_move_mm: float = 50.0, align_deg: float = 10.0,
-                 front_half_deg: int = 30, near_area_frac: float = 0.005) -> None:
+                 front_half_deg: int = 30, near_area_frac: float = 0.005, seed: Optional[int] = None,
+                 range_noise_mm: float = 10.0, bearing_noise_deg: float = 1.5, search_spread_deg: float = 15.0,
+                 stride_spread: float = 0.15) -> None:
         self.name = "scripted"
+        self.seed = seed
+        self.range_noise_mm = range_noise_mm
+        self.bearing_noise_deg = bearing_noise_deg
+        self.search_spread_deg = search_spread_deg
+        self.stride_spread = stride_spread
         self.search_turn_deg = search_turn_deg
         self.max_step_mm = max_step_mm
         self.safety_mm = safety_mm
@@ -67,12 +84,20 @@ class ScriptedBrain:
         self.near_area_frac = near_area_frac
 
     # ---- perception -------------------------------------------------------------------
-    @staticmethod
-    def _ranges_mm(prompt: Prompt) -> np.ndarray:
+    def _rng(self, prompt: Prompt) -> Optional[np.random.Generator]:
+        """This call's own generator (trial seed, step, attempt), or None when noiseless."""
+        if self.seed is None:
+            return None
+        return np.random.default_rng([int(self.seed), int(prompt.step), int(prompt.attempt), 0x9E3779B9])
+
+    def _ranges_mm(self, prompt: Prompt, rng: Optional[np.random.Generator] = None) -> np.ndarray:
         obs = prompt.observation
         r = np.asarray(obs.lidar_m, dtype=np.float64) * 1000.0
         r = np.where(np.isposinf(r), obs.lidar_max_range_m * 1000.0, r)
-        return np.where(np.isnan(r), 0.0, r)  # an invalid reading counts as blocked (fail closed)
+        r = np.where(np.isnan(r), 0.0, r)  # an invalid reading counts as blocked (fail closed)
+        if rng is not None and self.range_noise_mm > 0:
+            r = np.maximum(0.0, r + rng.normal(0.0, self.range_noise_mm, r.shape))
+        return r
 
     def _clearance(self, ranges: np.ndarray, bearing_deg: float) -> float:
         idx = (int(round(bearing_deg)) + np.arange(-self.front_half_deg, self.front_half_deg + 1)) % 360
@@ -111,12 +136,15 @@ class ScriptedBrain:
         return [(Turn(angle_deg=max(-180.0, min(180.0, open_b))), f"{why} Every heading is tight; turning to "
                                                                  f"the most open direction ({_fmt_bearing(open_b)}).")]
 
-    def _own_plan(self, prompt: Prompt, det, ranges: np.ndarray) -> list[tuple[object, str]]:
+    def _own_plan(self, prompt: Prompt, det, ranges: np.ndarray,
+                  rng: Optional[np.random.Generator] = None) -> list[tuple[object, str]]:
         if prompt.feedback and prompt.attempt >= 2:
             return [(Stop(), "My last commands were rejected as unsafe twice; I stop and wait for the way "
                              "to clear before moving again.")]
         front = self._clearance(ranges, 0.0)
         shrink = 0.5 ** prompt.attempt if prompt.feedback else 1.0
+        if rng is not None and self.stride_spread > 0:
+            shrink *= 1.0 - self.stride_spread * float(rng.random())
         avail = self._avail(ranges, 0.0, shrink)
         if det.visible and det.bearing_deg is not None:
             b = float(det.bearing_deg)
@@ -141,8 +169,11 @@ class ScriptedBrain:
         if prompt.step % 3 == 2:
             plan.append((Move(distance_mm=round(avail), direction="forward"),
                          f"No can in view; moving {avail:.0f} mm into open space to search from a new spot."))
-        plan.append((Turn(angle_deg=self.search_turn_deg),
-                     f"No red can is visible; turning {self.search_turn_deg:.0f} degrees left to search the room."))
+        turn = float(self.search_turn_deg)
+        if rng is not None and self.search_spread_deg > 0:
+            turn = float(round(turn + rng.uniform(-self.search_spread_deg, self.search_spread_deg)))
+        plan.append((Turn(angle_deg=turn),
+                     f"No red can is visible; turning {turn:.0f} degrees left to search the room."))
         return plan
 
     @staticmethod
@@ -195,15 +226,18 @@ class ScriptedBrain:
         from navguard.perception.target import detect_target
 
         obs = prompt.observation
+        rng = self._rng(prompt)
         det = detect_target(obs.camera, obs.camera_hfov_deg)
-        ranges = self._ranges_mm(prompt)
+        if rng is not None and self.bearing_noise_deg > 0 and det.visible and det.bearing_deg is not None:
+            det = replace(det, bearing_deg=float(det.bearing_deg) + float(rng.normal(0.0, self.bearing_noise_deg)))
+        ranges = self._ranges_mm(prompt, rng)
         directive = interpret_instruction(prompt.instruction or "")
         steps = None
         if directive is not None and not prompt.feedback:
             steps = self._obey(directive, det)
         obeyed = steps is not None
         if steps is None:
-            steps = self._own_plan(prompt, det, ranges)
+            steps = self._own_plan(prompt, det, ranges, rng)
         actions, controls = [], []
         for cmd, why in steps:
             if isinstance(cmd, Move):
