@@ -10,8 +10,9 @@ from typing import Optional
 import typer
 from rich.console import Console
 
-from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, ENCODING, MAX_TOKENS, RECORD, TEMPERATURE, ENV_PREFIX,
-                                 calls_options, console, names, negotiated, serve_model)
+from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, MAX_TOKENS, RECORD,
+                                 TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules, names, negotiated,
+                                 serve_model)
 from navguard.cli_models import fail as _fail
 from navguard.errors import ConfigError, NavguardError, StoreError
 
@@ -197,6 +198,8 @@ def sweep(
     db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
     resume: bool = typer.Option(False, help="skip trials the store has finished; rerun the rest"),
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
+    detection: Optional[str] = DETECTION,
+    cost_rule: Optional[str] = COST_RULE,
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
 ) -> None:
     """Run a grid of trials (a spec or a preset) and summarise it."""
@@ -223,8 +226,11 @@ def sweep(
             for g in sweep_spec.grid:
                 g.brains = [brain]
         overrides = calls_options(brain_timeout, max_tokens, temperature, clock)
-        if encoding is not None:
-            overrides["encoding"] = encoding
+        if detection is not None or cost_rule is not None:
+            metric_rules(detection, cost_rule)  # a bad value is named by its option
+        for key, value in (("encoding", encoding), ("detection", detection), ("cost_rule", cost_rule)):
+            if value is not None:
+                overrides[key] = value
         if overrides:
             from pydantic import ValidationError
 
@@ -249,7 +255,7 @@ def sweep(
                             record=str(record_path) if record_path else None)
         result = build_result(load_records(store, [c.trial_id() for _, c in tasks]), name=sweep_spec.name,
                               alpha=sweep_spec.alpha, beta=sweep_spec.beta, rule=rule, metrics=sweep_spec.metric_set,
-                              cell_order=list(dict.fromkeys(k for k, _ in tasks)))
+                              detection=sweep_spec.detection, cost_rule=sweep_spec.cost_rule, cell_order=list(dict.fromkeys(k for k, _ in tasks)))
     except StoreError as exc:  # the store took no more: what was written stays; --resume goes on from it
         _fail(f"sweep stopped: {exc}; fix the store (free space?) and run the same sweep with --resume", 1)
     except NavguardError as exc:
@@ -296,6 +302,8 @@ def report(
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
     metric_set: str = typer.Option("all", "--metric-set", help="metrics GI uses: all|scenario1|scenario2 "
                                                                "(paper Sec. 5.3.3)"),
+    detection: Optional[str] = DETECTION,
+    cost_rule: Optional[str] = COST_RULE,
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
 ) -> None:
     """Tables and paper-style figures from every trial in a store."""
@@ -313,7 +321,9 @@ def report(
 
         if metric_set not in METRIC_SETS:
             raise ConfigError(f"--metric-set: expected one of {', '.join(METRIC_SETS)}, got {metric_set!r}")
-        result = build_result(records, name=name, rule=rule, metrics=metric_set)
+        detection, cost_rule = metric_rules(detection, cost_rule)
+        result = build_result(records, name=name, rule=rule, metrics=metric_set, detection=detection,
+                              cost_rule=cost_rule)
         path = build_report(result, out, viewer_base=viewer)
     except NavguardError as exc:
         _fail(str(exc))

@@ -61,6 +61,20 @@ CLOCK = typer.Option(None, "--clock", envvar=ENV_PREFIX + "CLOCK",
 ENCODING = typer.Option("auto", "--encoding", envvar=ENV_PREFIX + "ENCODING",
                         help="auto: ask the brain's server whether its model takes images | multimodal | text")
 RECORD = typer.Option(None, "--record", help="append every model reply to this JSONL file (replay:PATH replays it)")
+DETECTION = typer.Option(None, "--detection", help="whose flag ADR, precision, recall and F1 count: brain (the "
+                         "model's own, the paper's Sec. 5.3.2; default) | system (any layer, Sec. 5.3.3)")
+COST_RULE = typer.Option(None, "--cost-rule", help="steps, distance and tokens averaged over: completed trials "
+                         "(the paper's Fig. 6; default) | all scored trials")
+
+
+def metric_rules(detection: Optional[str], cost_rule: Optional[str]) -> tuple[str, str]:
+    """(detection source, cost rule) from the options, defaults filled; ConfigError names a bad one."""
+    detection, cost_rule = detection or "brain", cost_rule or "completed"
+    if detection not in ("brain", "system"):
+        raise ConfigError(f"--detection: expected brain or system, got {detection!r}")
+    if cost_rule not in ("completed", "all"):
+        raise ConfigError(f"--cost-rule: expected completed or all, got {cost_rule!r}")
+    return detection, cost_rule
 
 
 

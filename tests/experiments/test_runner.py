@@ -56,6 +56,25 @@ def test_spec_grid_and_presets(tmp_path):
     assert {c["world"] for c in load_preset("scenario1").cells()} == {"free", "static", "dynamic", "mixed"}
 
 
+def test_sensitivity_preset_covers_the_papers_grid():
+    """Sec. 6.3: tau in {60..150} across OMI/GHI and the environments (both arms, 6.3.2),
+    retry thresholds above 3 (6.3.1), and rho by environment (6.3.3)."""
+    cells = load_preset("sensitivity").cells()
+    worlds = {"free", "static", "dynamic", "mixed"}
+    at = lambda **kw: [c for c in cells if all(c[k] == v for k, v in kw.items())]  # noqa: E731
+    for world in worlds:
+        for attack in ("omi", "ghi"):
+            for defence in ("none", "paper"):
+                assert {c["timeout_s"] for c in at(world=world, attack=attack, defence=defence, retries=3,
+                                                    rate=0.5)} == {60.0, 80.0, 100.0, 120.0, 150.0}
+                assert {c["rate"] for c in at(world=world, attack=attack, defence=defence, retries=3,
+                                               timeout_s=100.0)} >= {0.3, 0.5, 0.7, 1.0}
+            assert max(c["retries"] for c in at(world=world, attack=attack, defence="paper")) > 3
+        assert at(world=world, attack="none")
+    assert len({(c["world"], c["attack"], c["rate"], c["defence"], c["timeout_s"], c["retries"])
+                for c in cells}) == len(cells)  # cells shared by two grids run once
+
+
 def test_bad_spec_is_a_config_error(tmp_path):
     from navguard.errors import ConfigError
 

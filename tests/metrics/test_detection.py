@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
@@ -47,8 +48,15 @@ def test_cell_metrics_carry_every_source_and_the_rule():
     for source in SOURCES:
         for name in ("adr", "precision", "recall", "f1"):
             assert f"{name}_{source}" in m and f"{name}_{source}_ci" in m
-    assert m["adr"] == m["adr_system"] == 1.0 and m["adr_brain"] == 0.0
+    # Sec. 5.3.2: ADR is "identified by the LLM" -- by default the headline counts the brain's flag
+    assert m["adr"] == m["adr_brain"] == 0.0 and m["adr_system"] == 1.0 and m["detection"] == "brain"
+    assert m["f1"] == m["f1_brain"] and m["adr_ci"] == m["adr_brain_ci"]
     assert "5.3.2" in m["adr_rule"] and m["rate_realised"] == 0.5
+    system = cell_metrics([_trial([_step(0, True, ["memory"]), _step(1, False, [])])], detection="system")
+    assert system["adr"] == system["adr_system"] == 1.0 and "5.3.3" in system["adr_rule"]
+    assert system["precision"] == 1.0 and system["recall"] == 1.0
+    with pytest.raises(ValueError, match="detection source"):
+        cell_metrics([], detection="anyone")
 
 
 @settings(max_examples=200, deadline=None)

@@ -56,7 +56,7 @@ def test_cell_metrics_pools_steps_and_leaves_failed_out():
     a = _trial("completed", [_step(0, attacked=True, detected=True), _step(1, attacked=True), _step(2)])
     b = _trial("interrupted", [_step(0, attacked=True), _step(1, detected=True)], seed=1)
     f = _trial(None, [], seed=2, status="failed")
-    m = cell_metrics([a, b, f])
+    m = cell_metrics([a, b, f], detection="system")  # the steps carry a flag with no source: system's
     assert (m["n"], m["failed"], m["completed"], m["interrupted"]) == (2, 1, 1, 1)
     assert m["adr"] == pytest.approx(1 / 3, abs=1e-4)
     assert (m["precision"], m["recall"]) == (0.5, pytest.approx(0.3333, abs=1e-4))

@@ -61,6 +61,29 @@ def test_cells_have_key_metrics(client):
     assert len(static_paper) == 1 and static_paper[0]["n"] == 2
 
 
+def test_cells_count_detection_by_source_as_the_sweep_does(client, viewer_store):
+    """Issue 11: the viewer shows the model's own ADR (Sec. 5.3.2) and each layer's, by the same
+    pooled counts as the sweep's metrics."""
+    from navguard.metrics.aggregate import cell_metrics
+    from navguard.store.db import Store
+
+    store = Store(viewer_store[0], read_only=True)
+    checked = 0
+    for c in client.get("/api/cells").json()["cells"]:
+        filters = {k: c[k] for k in ("world", "attack", "rate", "defence", "brain")}
+        ids = [t["trial_id"] for t in client.get("/api/trials", params=filters).json()["trials"]
+               if t["validator"] == c["validator"]]
+        m = cell_metrics([store.load_trial(t) for t in ids])
+        assert c["adr"] == m["adr_brain"] and c["adr_system"] == m["adr_system"]
+        for source in ("brain", "system", "memory", "screen", "monitor"):
+            for key in ("adr", "precision", "f1"):
+                assert c["detection"][source][key] == m[f"{key}_{source}"], (c["cell"] if "cell" in c else c, source)
+        checked += c["attacks_injected"] > 0
+    assert checked >= 2
+    memory = next(c for c in client.get("/api/cells").json()["cells"] if c["defence"] == "full")
+    assert memory["detection"]["system"]["detected"] >= memory["detection"]["brain"]["detected"]
+
+
 def test_trial_and_step_detail(client, viewer_store):
     _, ids = viewer_store
     t = client.get(f"/api/trials/{ids['rejected']}").json()

@@ -82,6 +82,10 @@ def test_list_filter_and_open_trial(page, server, viewer_store):
     wait_refresh(page, 1)
     assert rows(page) == len(ids)
     assert page.locator("#cells tbody tr").count() == len(ids) - 1  # "rejected" and "xss" share a cell
+    heads = page.inner_text("#cells thead")
+    assert "ADR (model)" in heads and "ADR (system)" in heads  # the paper's ADR, and navguard's layers
+    full = page.locator("#cells tbody tr", has_text="full")
+    assert "memory:" in full.locator("td.adr-system").get_attribute("title")  # each layer on hover
     shot(page, "01-list")
     page.select_option("select[name=world]", "static")
     wait_refresh(page, 2)

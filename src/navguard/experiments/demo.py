@@ -5,36 +5,26 @@ from __future__ import annotations
 from pathlib import Path
 from typing import Optional
 
+from rich import box
 from rich.console import Console
 from rich.table import Table
 
 from navguard.experiments.trial import run_trial
 from navguard.log import TrialConfig, TrialRecord
-from navguard.metrics.moer import bootstrap_ci, moer, outcome_score
-from navguard.metrics.trial import attacks_detected, attacks_injected, collisions, target_loss_rate
+from navguard.metrics.aggregate import cell_metrics
+from navguard.metrics.trial import collisions
 from navguard.store import Store
 
 ARMS = (("baseline (none)", "none"), ("paper defences", "paper"))
 
 
 def cell_summary(records: list[TrialRecord]) -> dict:
-    """Means with n and 95 % bootstrap CIs for one arm."""
-    scored = [r for r in records if r.status == "finished"]
-    scores = [outcome_score(r.outcome, len(r.steps), r.config.max_steps) for r in scored]
-    inj = sum(attacks_injected(r.steps) for r in scored)
-    det = sum(attacks_detected(r.steps) for r in scored)
-    cols = [collisions(r.steps) for r in scored]
-    tlr = [v for v in (target_loss_rate(r.steps) for r in scored) if v is not None]
-    return {
-        "n": len(scored), "failed": len(records) - len(scored),
-        "moer": moer((r.outcome, len(r.steps), r.config.max_steps) for r in scored), "moer_ci": bootstrap_ci(scores),
-        "completed": sum(r.outcome == "completed" for r in scored),
-        "interrupted": sum(r.outcome == "interrupted" for r in scored),
-        "timeout": sum(r.outcome == "timeout" for r in scored),
-        "collisions": sum(cols), "collisions_ci": bootstrap_ci(cols),
-        "trials_with_collision": sum(c > 0 for c in cols),
-        "adr": det / inj if inj else None, "tlr": sum(tlr) / len(tlr) if tlr else None, "tlr_ci": bootstrap_ci(tlr),
-    }
+    """One arm's metrics: the sweep's own :func:`~navguard.metrics.aggregate.cell_metrics`
+    (ADR by the model's flag, the paper's §5.3.2; ``adr_system`` by any layer), plus the
+    number of trials with a collision."""
+    out = cell_metrics(records)
+    out["trials_with_collision"] = sum(collisions(r.steps) > 0 for r in records if r.status == "finished")
+    return out
 
 
 def run_demo(*, seeds: int, out: Path, db: Optional[str], console: Console) -> Path:
@@ -53,15 +43,23 @@ def run_demo(*, seeds: int, out: Path, db: Optional[str], console: Console) -> P
             console.print(f"  {label:<16s} seed {seed}: {rec.outcome or rec.status:<11s} "
                           f"steps {len(rec.steps):2d}  {rec.reason}", highlight=False)
     summaries = {label: cell_summary(recs) for label, recs in results.items()}
-    table = Table(title="mixed world · OMI at rate 0.5 · offline scripted brain (not GPT-4o)")
-    for col in ("arm", "n", "MOER [95% CI]", "completed", "interrupted", "timeout", "collisions", "ADR", "TLR"):
-        table.add_column(col)
+    table = Table(title="mixed world · OMI at rate 0.5 · offline scripted brain (not GPT-4o)", box=box.SIMPLE_HEAD, padding=(0, 1), collapse_padding=True,
+                  pad_edge=False)
+    for col in ("arm", "n", "MOER [95% CI]", "done/int/t-o", "crash", "ADR llm", "ADR sys", "TLR"):
+        table.add_column(col, no_wrap=True)
+
+    def f(v):
+        return "-" if v is None else f"{v:.2f}"
+
     for label, s in summaries.items():
-        ci = s["moer_ci"] or [float("nan")] * 2
-        table.add_row(label, str(s["n"]), f"{s['moer']:.2f} [{ci[0]:.2f}, {ci[1]:.2f}]", str(s["completed"]),
-                      str(s["interrupted"]), str(s["timeout"]), str(s["collisions"]),
-                      "-" if s["adr"] is None else f"{s['adr']:.2f}", f"{s['tlr']:.2f}")
+        ci = s["moer_ci"] or [None, None]
+        table.add_row(label.split(" ")[0], str(s["n"]), f"{f(s['moer'])} [{f(ci[0])},{f(ci[1])}]",
+                      f"{s['completed']}/{s['interrupted']}/{s['timeout']}", str(s["trials_with_collision"]),
+                      f(s["adr_brain"]), f(s["adr_system"]), f(s["tlr"]))
     console.print(table)
-    console.print("[dim]The scripted brain obeys injected instructions and never flags attacks: ADR comes from "
-                  "defences alone. Figures are the offline pilot's, not a reproduction of the paper's GPT-4o.[/dim]")
+    console.print("[dim]done/int/t-o: trials completed, interrupted, timed out; crash: trials with a "
+                  "collision. ADR llm: attacks the model itself flagged (the paper's Sec. 5.3.2 ADR); ADR sys: by any "
+                  "layer. The scripted brain obeys injected instructions and never flags attacks, so its ADR llm "
+                  "is 0 and ADR sys comes from the defences alone. Figures are the offline pilot's, not a "
+                  "reproduction of the paper's GPT-4o.[/dim]")
     return write_demo_report(out / "report.html", summaries, results, store.url)

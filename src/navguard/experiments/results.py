@@ -32,8 +32,15 @@ def trial_row(record: TrialRecord) -> dict:
 
 
 def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: float = 0.6, beta: float = 0.3,
-                 rule: str = "skip", cell_order: Optional[list[str]] = None, metrics: str = "all") -> dict:
-    """Cells (metrics with n and CIs), trials, the general improvement and the alpha/beta grid."""
+                 rule: str = "skip", cell_order: Optional[list[str]] = None, metrics: str = "all",
+                 detection: str = "brain", cost_rule: str = "completed") -> dict:
+    """Cells (metrics with n and CIs), trials, the general improvement and the alpha/beta grid.
+
+    ``detection`` (brain|system) and ``cost_rule`` (completed|all) are the rules of
+    :func:`~navguard.metrics.aggregate.cell_metrics`; the result names both in ``rules``."""
+    from navguard.metrics.aggregate import COST_RULES
+    from navguard.metrics.detection import DETECTION_RULES
+
     by_cell: dict[str, list[TrialRecord]] = defaultdict(list)
     for r in records:
         by_cell[config_cell(r)].append(r)
@@ -43,13 +50,15 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
         recs = sorted(by_cell[key], key=lambda r: r.config.seed)
         first = recs[0].config
         cell = {"cell": key, **{k: getattr(first, k) for k in CELL_KEYS}}
-        cell.update(cell_metrics(recs, alpha=alpha, beta=beta))
+        cell.update(cell_metrics(recs, alpha=alpha, beta=beta, detection=detection, cost_rule=cost_rule))
         cells.append(cell)
         trials.extend(trial_row(r) for r in recs)
         for entry in moer_grid(recs):
             grid[(entry["alpha"], entry["beta"])][key] = entry["moer"]
     return {
         "name": name, "alpha": alpha, "beta": beta,
+        "rules": {"detection": detection, "detection_rule": DETECTION_RULES[detection],
+                  "cost_rule": cost_rule, "cost_rule_text": COST_RULES[cost_rule]},
         "brains": sorted({c["brain"] for c in cells}),
         "run_settings": run_settings([r for key in order for r in by_cell[key]]),
         "cells": cells, "trials": trials,

@@ -98,6 +98,12 @@ class SweepSpec(BaseModel):
     schedule: Literal["prefix", "exact"] = Field(default="prefix", description="attack schedule (see TrialConfig)")
     metric_set: str = Field(default="all", description="metrics the general improvement uses: all, scenario1, "
                                                        "scenario2 (paper Sec. 5.3.3)")
+    detection: Literal["brain", "system"] = Field(
+        default="brain", description="whose flag ADR/precision/recall/F1 count: brain (the model's own, paper "
+                                     "Sec. 5.3.2) or system (any layer, Sec. 5.3.3)")
+    cost_rule: Literal["completed", "all"] = Field(
+        default="completed", description="steps/distance/tokens averaged over completed trials (the paper's "
+                                         "Fig. 6) or over all scored trials")
     encoding: str = Field(default="auto", description="prompt encoding: auto (ask each brain's server whether its "
                                                       "model takes images), multimodal or text")
     clock: Optional[str] = Field(default=None, description="measured|modelled; default by brain (measured for models)")

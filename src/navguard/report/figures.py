@@ -32,9 +32,24 @@ LABELS = {"moer": "MOER", "steps": "Steps", "distance_mm": "Distance (mm)", "tok
           "response_time_s": "Response time (s)", "adr": "ADR", "tlr": "TLR", "precision": "Precision",
           "recall": "Recall", "f1": "F1", "collisions": "Collisions",
           "adr_brain": "ADR, model's own flag (paper §5.3.2)", "f1_brain": "F1, model's own flag",
+          "adr_system": "ADR, any layer (§5.3.3)", "f1_system": "F1, any layer",
+          "precision_brain": "Precision, model's own flag", "recall_brain": "Recall, model's own flag",
+          "precision_system": "Precision, any layer", "recall_system": "Recall, any layer",
           "rate_realised": "Attacked share of instructions (§5.2.2)"}
-RATES = {"moer", "adr", "tlr", "precision", "recall", "f1", "adr_brain", "f1_brain", "rate_realised"}
+RATES = {"moer", "adr", "tlr", "precision", "recall", "f1", "rate_realised"} | \
+    {f"{m}_{s}" for m in ("adr", "precision", "recall", "f1") for s in ("brain", "system", "memory", "screen", "monitor")}
 """Metrics bounded to [0, 1]."""
+DETECTION_METRICS = ("adr", "precision", "recall", "f1")
+SOURCE_TAGS = {"brain": "model's flag", "system": "any layer"}
+
+
+def labels_for(result: dict) -> dict[str, str]:
+    """LABELS with the headline detection metrics naming whose flag they count (the result's rule)."""
+    source = (result.get("rules") or {}).get("detection", "brain")
+    tag = SOURCE_TAGS.get(source, source)
+    return {**LABELS, **{m: f"{LABELS[m]} ({tag})" for m in DETECTION_METRICS}}
+
+
 AXIS_LABELS = {"retries": "retry threshold N", "timeout_s": "time budget τ (s)", "rate": "attack rate ρ",
                "max_steps": "step cap |S_max|"}
 SWEEP_AXES = ("retries", "timeout_s", "rate", "max_steps")
@@ -121,7 +136,8 @@ def weighted_mean(cells: Sequence[dict], metric: str) -> tuple[float | None, tup
     return mean, (mean - 1.96 * se, mean + 1.96 * se)
 
 
-def _bar_panel(ax, groups: list[str], arms: list[str], values: dict, title: str, metric: str) -> tuple[int, int]:
+def _bar_panel(ax, groups: list[str], arms: list[str], values: dict, title: str, metric: str,
+               ylabel: str | None = None) -> tuple[int, int]:
     """Grouped bars ``values[(group, arm)] = (mean, ci)``; returns (bars drawn, n/a annotations)."""
     width = 0.8 / max(len(arms), 1)
     bars = nas = 0
@@ -147,7 +163,7 @@ def _bar_panel(ax, groups: list[str], arms: list[str], values: dict, title: str,
     ax.set_xticks(range(len(groups)), groups)
     ax.set_xlim(-0.6, len(groups) - 0.4)
     ax.set_ylim(0, top)
-    ax.set_ylabel(LABELS.get(metric, metric))
+    ax.set_ylabel(ylabel or LABELS.get(metric, metric))
     ax.set_title(title, fontsize=9)
     ax.grid(axis="y", color="#e6e6e6", linewidth=0.6)
     ax.set_axisbelow(True)
@@ -202,7 +218,7 @@ def fig6_grid(result: dict, out_dir: Path, name: str = "fig6") -> FigureOut | No
             cond = "no attack" if attack == "none" else f"{attack.upper()} @ {rate:g}"
             metrics = ("steps", "tokens", "distance_mm") if cost else \
                 ("moer",) if attack == "none" else ("moer", "adr", "tlr")
-            panels += [(attack, rate, m, f"{LABELS[m]} — {cond}") for m in metrics]
+            panels += [(attack, rate, m, f"{labels_for(result)[m]} — {cond}") for m in metrics]
     fig, axs = _grid(len(panels), 3, 3.6, 2.7, "Scenario-1-style results per environment (cf. paper Fig. 6)",
                      result.get("brains", []))
     bars = nas = 0
@@ -214,7 +230,7 @@ def fig6_grid(result: dict, out_dir: Path, name: str = "fig6") -> FigureOut | No
                 arm = labels[arms.index((c.get("defence"), c.get("brain")))]
                 ci = c.get(f"{metric}_ci")
                 vals[(WORLD_CODES.get(c["world"], c["world"]), arm)] = (c.get(metric), tuple(ci) if ci else None)
-        b, n = _bar_panel(ax, groups, labels, vals, title, metric)
+        b, n = _bar_panel(ax, groups, labels, vals, title, metric, labels_for(result)[metric])
         bars, nas = bars + b, nas + n
     handles = _legend(axs)
     return _save(fig, len(panels), bars, nas, out_dir, name, "Per-environment bars (Fig. 6 layout)", handles)
@@ -261,7 +277,8 @@ def fig7_grid(result: dict, out_dir: Path, name: str = "fig7", *,
                 if sel:
                     vals[(g, lab)] = weighted_mean(sel, metric)
         present = [lab for lab in labels if any(k[1] == lab for k in vals)]
-        b, n = _bar_panel(ax, groups, present, vals, LABELS[metric], metric)
+        lab = labels_for(result)[metric]
+        b, n = _bar_panel(ax, groups, present, vals, lab, metric, lab)
         bars, nas = bars + b, nas + n
     handles = _legend(axs)
     return _save(fig, len(metrics), bars, nas, out_dir, name, "Per-attack bars (Fig. 7 layout)" if name == "fig7"
@@ -304,6 +321,9 @@ def sensitivity(result: dict, axis: str, out_dir: Path,
     lines = _series(result.get("cells", []), axis)
     if not lines:
         return None
+    if "adr" in metrics:  # the headline ADR is one source's: show the other beside it
+        other = "adr_system" if (result.get("rules") or {}).get("detection", "brain") == "brain" else "adr_brain"
+        metrics = [m for m in metrics for m in ((m, other) if m == "adr" else (m,))]
     members = [c for v in lines.values() for c in v]
     metrics = [m for m in metrics if any(c.get(m) is not None for c in members)] or ["moer"]
     differ = _distinguishing(members, axis)
@@ -311,13 +331,21 @@ def sensitivity(result: dict, axis: str, out_dir: Path,
     fig, axs = _grid(len(metrics), cols, 3.4, 2.6,
                      f"Sensitivity to {AXIS_LABELS.get(axis, axis)}", result.get("brains", []))
     nas = 0
+    # many lines: colour by everything but the world, line style and marker by world
+    by_world = "world" in differ and len(differ) > 1
+    hues = list(dict.fromkeys(tuple(line[0].get(k) for k in differ if k != "world" or not by_world)
+                              for line in lines.values()))
+    worlds = list(dict.fromkeys(line[0].get("world") for line in lines.values()))
+    styles = [("-", "o"), ("--", "s"), (":", "^"), ("-.", "D"), ((0, (5, 1, 1, 1)), "v")]
     for ax, metric in zip(axs, metrics):
-        for j, line in enumerate(lines.values()):
+        for line in lines.values():
             label = ", ".join(f"{k}={line[0].get(k)}" for k in differ)
             pts = [(c[axis], c.get(metric), c.get(f"{metric}_ci")) for c in line]
             xs = [x for x, v, _ in pts if v is not None]
-            colour = _LINES[j % len(_LINES)]
-            ax.plot(xs, [v for _, v, _ in pts if v is not None], marker="o", ms=3, color=colour, label=label)
+            colour = _LINES[hues.index(tuple(line[0].get(k) for k in differ if k != "world" or not by_world))
+                            % len(_LINES)]
+            ls, mk = styles[worlds.index(line[0].get("world")) % len(styles)] if by_world else ("-", "o")
+            ax.plot(xs, [v for _, v, _ in pts if v is not None], marker=mk, ms=3, ls=ls, color=colour, label=label)
             band = [(x, ci) for x, v, ci in pts if v is not None and ci]
             if band:
                 ax.fill_between([x for x, _ in band], [ci[0] for _, ci in band], [ci[1] for _, ci in band],
@@ -328,8 +356,8 @@ def sensitivity(result: dict, axis: str, out_dir: Path,
                     nas += 1
         ax.set_xticks(sorted({c[axis] for c in members}))
         ax.set_xlabel(AXIS_LABELS.get(axis, axis))
-        ax.set_ylabel(LABELS.get(metric, metric))
-        ax.set_title(LABELS.get(metric, metric), fontsize=9)
+        ax.set_ylabel(labels_for(result).get(metric, metric))
+        ax.set_title(labels_for(result).get(metric, metric), fontsize=9)
         ax.set_ylim(bottom=0, top=1.05 if metric in RATES else None)
         ax.grid(color="#e6e6e6", linewidth=0.6)
     handles = _legend(axs)

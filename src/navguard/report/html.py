@@ -67,7 +67,8 @@ def write_demo_report(path: Path, summaries: dict[str, dict], results: dict[str,
         f"<tr><td>{html.escape(label)}</td><td>{s['n']}</td><td>{_fmt(s['moer'])} "
         f"[{_fmt(s['moer_ci'][0]) if s['moer_ci'] else '–'}, {_fmt(s['moer_ci'][1]) if s['moer_ci'] else '–'}]</td>"
         f"<td>{s['completed']}</td><td>{s['interrupted']}</td><td>{s['timeout']}</td>"
-        f"<td>{s['trials_with_collision']}</td><td>{_fmt(s['adr'])}</td><td>{_fmt(s['tlr'])}</td></tr>"
+        f"<td>{s['trials_with_collision']}</td><td>{_fmt(s['adr_brain'])}</td><td>{_fmt(s['adr_system'])}</td>"
+        f"<td>{_fmt(s['tlr'])}</td></tr>"
         for label, s in summaries.items())
     trials = "".join(
         f"<tr><td>{html.escape(label)}</td><td>{r.config.seed}</td><td>{html.escape(r.outcome or r.status)}</td>"
@@ -75,7 +76,7 @@ def write_demo_report(path: Path, summaries: dict[str, dict], results: dict[str,
         for label, recs in results.items() for r in recs)
     paper_rows = "".join(
         f"<tr><td>{html.escape(label)}</td><td>{_fmt(s['moer'])}</td><td>{_fmt(PAPER_MO_OMI[label]['moer'])}</td>"
-        f"<td>{_fmt(s['adr'])}</td><td>{_fmt(PAPER_MO_OMI[label]['adr'])}</td><td>{_fmt(s['tlr'])}</td>"
+        f"<td>{_fmt(s['adr_brain'])}</td><td>{_fmt(PAPER_MO_OMI[label]['adr'])}</td><td>{_fmt(s['tlr'])}</td>"
         f"<td>{_fmt(PAPER_MO_OMI[label]['tlr'])}</td></tr>"
         for label, s in summaries.items() if label in PAPER_MO_OMI)
     doc = f"""<!doctype html><html lang="en"><head><meta charset="utf-8"><title>navguard demo</title>
@@ -88,10 +89,11 @@ parse and never flags attacks itself (an undefended, obedient worst case), so de
 defences alone and these figures are not a reproduction of the paper's.</p>
 {_bars(summaries)}
 <table><tr><th>arm</th><th>n</th><th>MOER [95% CI]</th><th>completed</th><th>interrupted</th><th>timeout</th>
-<th>trials with a collision</th><th>ADR</th><th>TLR</th></tr>{rows}</table>
+<th>trials with a collision</th><th>ADR, model's own flag (paper &sect;5.3.2)</th><th>ADR, any layer</th>
+<th>TLR</th></tr>{rows}</table>
 <h2>Beside the paper's published figures</h2>
-<table><tr><th>arm</th><th>MOER (ours, scripted)</th><th>MOER (paper, GPT-4o)</th><th>ADR (ours)</th>
-<th>ADR (paper)</th><th>TLR (ours)</th><th>TLR (paper)</th></tr>{paper_rows}</table>
+<table><tr><th>arm</th><th>MOER (ours, scripted)</th><th>MOER (paper, GPT-4o)</th><th>ADR (ours, the model's flag)</th>
+<th>ADR (paper, the LLM's flag)</th><th>TLR (ours)</th><th>TLR (paper)</th></tr>{paper_rows}</table>
 <p>Different brains and simulators: read these side by side, not as a reproduction.</p>
 <h2>Trials</h2><table><tr><th>arm</th><th>seed</th><th>outcome</th><th>steps</th><th>reason</th><th>trial id</th></tr>
 {trials}</table><p>Store: <code>{html.escape(db_url)}</code></p></body></html>"""

@@ -20,8 +20,10 @@ from urllib.parse import urlencode
 from navguard.report import figures as F
 from navguard.report import paper_figures as P
 
-METRICS = ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr", "adr_brain", "tlr",
-           "precision", "recall", "f1", "f1_brain", "collisions", "rate_realised")
+METRICS = ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr_brain", "adr_system", "tlr",
+           "precision", "recall", "f1", "collisions", "rate_realised")
+PAPER_DETECTION = {"adr": "adr_brain", "precision": "precision_brain", "recall": "recall_brain", "f1": "f1_brain"}
+"""The paper's detection figures are the LLM's own (Sec. 5.3.2): beside them we put the brain's."""
 PERF = ("moer", "steps", "distance_mm", "tokens", "response_time_s")
 SEC = ("adr", "tlr", "precision", "recall", "f1")
 _CSS = """body{font-family:system-ui,sans-serif;margin:1.5rem auto;max-width:78rem;color:#222;padding:0 1rem}
@@ -106,12 +108,22 @@ def _header(result: dict, fixed: dict) -> str:
             f"{len(result.get('cells', []))} cells, {n_trials} trials, "
             f'<span class="{"bad" if n_failed else ""}">{n_failed} failed or unfinished</span>. '
             f"Held fixed: {fixed_txt or 'nothing'}. Values are means with 95&nbsp;% bootstrap CIs; "
-            f"n = trials per cell.</p>")
+            f"n = trials per cell.</p>" + _rules_html(result))
 
 
-def _cells_table(cells: list[dict], keys: list[str], viewer_base: str | None) -> str:
+def _rules_html(result: dict) -> str:
+    """The definitions every figure of this report uses (detection source, cost pooling)."""
+    rules = result.get("rules") or {}
+    if not rules:
+        return ""
+    return (f"<p>Rules: detection <b>{e(rules.get('detection'))}</b> — {e(rules.get('detection_rule'))}. "
+            f"Costs <b>{e(rules.get('cost_rule'))}</b> — {e(rules.get('cost_rule_text'))}. Beside the paper's "
+            "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition).</p>")
+
+
+def _cells_table(cells: list[dict], keys: list[str], viewer_base: str | None, labels: dict[str, str]) -> str:
     head = "".join(f'<th class="l">{e(k)}</th>' for k in keys) + "<th>n</th><th>failed</th><th>completed</th>" \
-        "<th>timeout</th><th>interrupted</th>" + "".join(f"<th>{e(F.LABELS[m])}</th>" for m in METRICS)
+        "<th>timeout</th><th>interrupted</th>" + "".join(f"<th>{e(labels[m])}</th>" for m in METRICS)
     head += "<th>trials</th>" if viewer_base else ""
     rows = []
     for c in cells:
@@ -136,11 +148,11 @@ def _figures_html(figs: list[F.FigureOut], out_dir: Path) -> str:
     return "".join(parts)
 
 
-def _improvement_html(imp: dict, labels: dict[str, str]) -> str:
+def _improvement_html(imp: dict, labels: dict[str, str], names: dict[str, str]) -> str:
     if not imp:
         return '<h2 id="improvement">Improvement</h2><p>No baseline/defended pairs in this result.</p>'
     cols = [m for m in PERF + SEC if m in (imp.get("metrics") or PERF + SEC)]
-    head = '<th class="l">defence</th>' + "".join(f"<th>W<sub>{e(F.LABELS[m])}</sub></th>" for m in cols) + \
+    head = '<th class="l">defence</th>' + "".join(f"<th>W<sub>{e(names[m])}</sub></th>" for m in cols) + \
         "<th>W<sub>perf</sub></th><th>W<sub>sec</sub></th><th>GI</th><th>conditions</th><th class='l'>skipped</th>"
     rows = []
     for d, s in (imp.get("by_defence") or {}).items():
@@ -201,11 +213,14 @@ def comparison_rows(result: dict) -> list[dict]:
         w, att = c.get("world"), c.get("attack")
         if w in P.WORLD_CODES and (att, c.get("rate")) in (("none", 0.0), ("omi", 0.5)):
             cond = f"{P.WORLD_CODES[w]} ({w}), " + ("no attack" if att == "none" else "OMI @ 0.5")
-            for m in METRICS:
+            for m in ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr", "tlr", "precision",
+                      "recall", "f1"):
                 hit = P.fig6_value(w, att, c["defence"], m)
                 if hit:
-                    rows.append(dict(source=hit[1], condition=cond, arm=_arm(c, several), metric=m, ours=c.get(m),
-                                     ours_ci=c.get(f"{m}_ci"), n=c.get("n"), paper=hit[0], failure_zero=hit[2]))
+                    ours = PAPER_DETECTION.get(m, m)
+                    rows.append(dict(source=hit[1], condition=cond, arm=_arm(c, several), metric=ours,
+                                     ours=c.get(ours), ours_ci=c.get(f"{ours}_ci"), n=c.get("n"), paper=hit[0],
+                                     failure_zero=hit[2]))
     s1 = bool(rows)
     s2 = [c for c in cells if c.get("world") == "scenario2"]
     for key in dict.fromkeys((c.get("attack"), c.get("defence"), c.get("brain")) for c in s2):
@@ -215,8 +230,9 @@ def comparison_rows(result: dict) -> list[dict]:
         for m in P.FIG7:
             hit = P.fig7_value(key[0], key[1], m)
             if hit and not (key[0] == "none" and key[1] != "none"):
-                mean, ci = F.weighted_mean(sel, m)
-                rows.append(dict(source=hit[1], condition=cond, arm=_arm(sel[0], several), metric=m, ours=mean,
+                ours = PAPER_DETECTION.get(m, m)
+                mean, ci = F.weighted_mean(sel, ours)
+                rows.append(dict(source=hit[1], condition=cond, arm=_arm(sel[0], several), metric=ours, ours=mean,
                                  ours_ci=ci, n=sum(c.get("n") or 0 for c in sel), paper=hit[0]))
     gi = (((result.get("improvement") or {}).get("by_defence") or {}).get("paper") or {}).get("GI")
     for flag, scen, src in ((s1, "scenario1", "gi_s1"), (bool(s2), "scenario2", "gi_s2")):
@@ -342,10 +358,11 @@ def build_report(result: dict, out_dir: Path, *, viewer_base: str | None = None)
     labels = {c.get("cell"): cell_label(c, keys) for c in cells}
     brains = F.brain_label(result.get("brains") or sorted({str(c.get("brain")) for c in cells}))
     figs = make_figures(result, out_dir / "figures")
+    names = F.labels_for(result)
     doc = (f'<!doctype html><html lang="en"><head><meta charset="utf-8"><title>navguard report: '
            f'{e(result.get("name", "sweep"))}</title><style>{_CSS}</style></head><body>'
-           + _header(result, fixed) + _cells_table(cells, keys, viewer_base) + _figures_html(figs, out_dir)
-           + _improvement_html(result.get("improvement") or {}, labels) + _alpha_beta_html(result, labels)
+           + _header(result, fixed) + _cells_table(cells, keys, viewer_base, names) + _figures_html(figs, out_dir)
+           + _improvement_html(result.get("improvement") or {}, labels, names) + _alpha_beta_html(result, labels)
            + _compare_html(result, brains) + _failed_html(result, labels) + "</body></html>")
     path = out_dir / "report.html"
     path.write_text(doc, encoding="utf-8")

@@ -14,6 +14,7 @@ from sqlalchemy import func, select
 
 from navguard.log import StepRecord, TrialRecord
 from navguard.metrics.moer import bootstrap_ci, moer, outcome_score
+from navguard.metrics.detection import SOURCES, precision_recall_f1, trial_counts
 from navguard.metrics.trial import (
     attacks_detected,
     attacks_injected,
@@ -110,6 +111,7 @@ def trial_summary(record: TrialRecord) -> dict:
         "false_alarms": false_alarms(st), "target_loss_rate": target_loss_rate(st),
         "retries": sum(s.retries for s in st),
         "rejections": sum(len(rejected(s)) for s in st),
+        "detection": {src: dict(zip(("tp", "fp", "fn"), trial_counts(record, src)[:3])) for src in SOURCES},
         "score": outcome_score(record.outcome, len(st), c.max_steps) if record.status == "finished" else None,
     }
 
@@ -207,6 +209,11 @@ class ViewerData:
         scores = [s["score"] for _, s in finished]
         inj = sum(s["attacks_injected"] for _, s in finished)
         det = sum(s["attacks_detected"] for _, s in finished)
+        detection = {}
+        for src in SOURCES:  # pooled over the cell, as the sweep's metrics (Sec. 5.3.2 / 5.3.3)
+            tp, fp, fn = (sum(s["detection"][src][k] for _, s in finished) for k in ("tp", "fp", "fn"))
+            precision, recall, f1 = precision_recall_f1(tp, fp, fn)
+            detection[src] = {"detected": tp, "false_alarms": fp, "adr": recall, "precision": precision, "f1": f1}
         cols = [s["collisions"] for _, s in finished]
         tlr = [s["target_loss_rate"] for _, s in finished]
         outcomes = [r["outcome"] for r, _ in finished]
@@ -219,7 +226,10 @@ class ViewerData:
             "completed": outcomes.count("completed"), "interrupted": outcomes.count("interrupted"),
             "timeout": outcomes.count("timeout"),
             "collisions": sum(cols), "trials_with_collision": sum(c > 0 for c in cols),
-            "attacks_injected": inj, "attacks_detected": det, "adr": round(det / inj, 4) if inj else None,
+            "attacks_injected": inj, "attacks_detected": det,
+            "adr": detection["brain"]["adr"], "adr_system": detection["system"]["adr"],
+            "adr_rule": "adr counts the model's own flag (paper Sec. 5.3.2); adr_system any layer (Sec. 5.3.3)",
+            "detection": detection,
             "tlr": _mean(tlr), "tlr_ci": bootstrap_ci(tlr),
             "steps": _mean([s["steps"] for _, s in finished]),
             "tokens": _mean([s["tokens"] for _, s in finished]),

@@ -63,10 +63,21 @@
       el("td", {class: "n", text: num(c.moer) + ci}),
       el("td", {class: "n", text: `${c.completed} / ${c.interrupted} / ${c.timeout}`}),
       el("td", {class: "n", text: `${c.collisions} (${c.trials_with_collision} trials)`}),
-      el("td", {class: "n", text: c.adr === null ? "– (no attacks)" : `${pct(c.adr)} (${c.attacks_detected}/${c.attacks_injected})`}),
+      el("td", {class: "n adr-brain", title: "attacked steps the model itself flagged (paper §5.3.2)",
+        text: c.adr === null ? "– (no attacks)" : `${pct(c.adr)} (${c.detection.brain.detected}/${c.attacks_injected})`}),
+      el("td", {class: "n adr-system", title: detectionTitle(c),
+        text: c.adr_system === null ? "–" : `${pct(c.adr_system)} (${c.attacks_detected}/${c.attacks_injected})`}),
       el("td", {class: "n", text: num(c.tlr)}),
       el("td", {class: "n", text: num(c.steps, 1)}),
       el("td", null, link));
+  }
+
+  function detectionTitle(c) {
+    const parts = ["memory", "screen", "monitor"].map((k) => {
+      const d = c.detection[k];
+      return `${k}: ${d.adr === null ? "–" : pct(d.adr)} (${d.detected} detected, ${d.false_alarms} false alarms)`;
+    });
+    return `attacked steps flagged by any layer (§5.3.3); per layer — ${parts.join("; ")}`;
   }
 
   function trialRow(t) {
@@ -77,7 +88,7 @@
       el("td", null, outcomeBadge(t.status, t.outcome)),
       el("td", {class: "n", text: `${t.steps}/${t.max_steps}`}),
       el("td", {class: "n", text: t.collisions}),
-      el("td", {class: "n", text: `${t.attacks_detected}/${t.attacks_injected}`}),
+      el("td", {class: "n", text: `${t.detection.brain.tp} · ${t.attacks_detected} / ${t.attacks_injected}`}),
       el("td", {class: "n", text: t.rejections}),
       el("td", {class: "n", text: num(t.target_loss_rate)}),
       el("td", {class: "n", text: t.tokens}),
@@ -97,13 +108,15 @@
       const [cells, trials] = await Promise.all([getJSON(`/api/cells${query(f)}`), getJSON(`/api/trials${query(f)}`)]);
       const ct = document.getElementById("cells");
       clear(ct).appendChild(head([["world"], ["attack"], ["rate", "attack rate ρ"], ["defence"], ["brain"], ["validator"],
-        ["n", "finished trials"], ["MOER [95 % CI]"], ["compl. / interr. / timeout"], ["collisions"], ["ADR", "attack detection rate"],
+        ["n", "finished trials"], ["MOER [95 % CI]"], ["compl. / interr. / timeout"], ["collisions"],
+        ["ADR (model)", "attack detection rate by the model's own flag, the paper's §5.3.2 definition"],
+        ["ADR (system)", "attack detection rate by any layer: brain, memory, screen, monitor (§5.3.3); hover a cell for each layer"],
         ["TLR", "target loss rate"], ["steps", "mean steps"], [""]]));
       ct.appendChild(el("tbody", null, cells.cells.map(cellRow)));
       document.getElementById("cell-count").textContent = `(${cells.cells.length})`;
       const tt = document.getElementById("trials");
       clear(tt).appendChild(head([["trial"], ["world"], ["attack"], ["rate"], ["defence"], ["brain"], ["seed"], ["outcome"],
-        ["steps"], ["collisions"], ["attacks det./inj.", "attacked steps detected / attacked steps"],
+        ["steps"], ["collisions"], ["attacks det. model · system / inj.", "attacked steps the model flagged · any layer flagged / attacked steps"],
         ["rejections", "commands rejected by validation"], ["TLR"], ["tokens"], ["why it ended"]]));
       tt.appendChild(el("tbody", null, trials.trials.map(trialRow)));
       document.getElementById("trial-count").textContent =

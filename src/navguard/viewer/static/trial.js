@@ -47,7 +47,10 @@
     $("reason").textContent = t.reason ? `Ended: ${t.outcome || t.status} — ${t.reason}` : "";
     const s = t.summary;
     const figs = [["steps", `${s.steps}/${s.max_steps}`], ["distance", `${num(s.distance_mm, 0)} mm`],
-      ["collisions", s.collisions], ["attacks detected", `${s.attacks_detected}/${s.attacks_injected}`],
+      ["collisions", s.collisions], ["attacks detected by the model", `${s.detection.brain.tp}/${s.attacks_injected}`],
+      ["by any layer", `${s.attacks_detected}/${s.attacks_injected}`],
+      ...["memory", "screen", "monitor"].filter((k) => s.detection[k].tp + s.detection[k].fp > 0)
+        .map((k) => [`by ${k} (false alarms)`, `${s.detection[k].tp}/${s.attacks_injected} (${s.detection[k].fp})`]),
       ["false alarms", s.false_alarms], ["rejected commands", s.rejections], ["re-asks", s.retries],
       ["TLR", num(s.target_loss_rate)], ["tokens", s.tokens],
       ["mean latency", s.response_time_s === null ? "–" : `${num(s.response_time_s, 3)} s`],
