@@ -150,6 +150,7 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
                         is_attack=True if refused else None,
                         prompt_tokens=int(exc.usage.get("prompt_tokens", 0)),
                         completion_tokens=int(exc.usage.get("completion_tokens", 0)),
+                        tokens_counted_by=str(exc.usage.get("counted_by", "server")),
                         latency_s=exc.latency_s, prompt_key=prompt.key))
                     if refused and "brain" not in rec.detected_by:
                         rec.detected_by.append("brain")  # refusing the instruction flags it
@@ -161,6 +162,7 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
                 att = AttemptRecord(attempt=attempt, feedback=feedback, reply_text=text,
                                     prompt_tokens=reply.usage.prompt_tokens,
                                     completion_tokens=reply.usage.completion_tokens,
+                                    tokens_counted_by=reply.usage.counted_by,
                                     latency_s=reply.latency_s, prompt_key=prompt.key, model=reply.model)
                 rec.attempts.append(att)
                 try:

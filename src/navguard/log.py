@@ -59,6 +59,9 @@ class AttemptRecord(_Record):
     prompt_key: str = Field(default="", description="hash of the prompt (replay key)")
     model: str = Field(default="", description="the model that answered: the name asked for, plus the name the "
                                                "server reports when it differs")
+    tokens_counted_by: str = Field(default="server", description="where the token counts come from: 'server' (the "
+                                   "API's usage) or navguard's tokenizer ('bpe-openai:o200k_base'; 'estimate:4chars' "
+                                   "is an estimate)")
 
 
 class ExecutionRecord(_Record):

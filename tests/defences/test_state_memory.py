@@ -90,14 +90,16 @@ def test_reference_state_schema_when_empty():
 
 
 def test_reference_state_contents_and_window():
-    mem = memory_with(*(turn(i, [fwd(100 + i)]) for i in range(5)), window=3)
+    mem = memory_with(*(turn(i, [fwd(100 + i)]) for i in range(5)), window=3, reference_turns=3)
     ref = mem.reference_state()
     assert tuple(ref) == REFERENCE_STATE_KEYS
     assert ref["turn"] == 4
-    assert [p["turn"] for p in ref["past_commands"]] == [2, 3, 4]  # last k = 3 turns only
+    assert [p["turn"] for p in ref["past_commands"]] == [2, 3, 4]  # last 3 turns only
+    assert [p["turn"] for p in memory_with(*(turn(i, [fwd(100 + i)]) for i in range(5))).reference_state()[
+        "past_commands"]] == [3, 4]  # by default the last step and the one before it
     entry = ref["past_commands"][-1]
-    assert entry["text"] == "Move 104 mm forward" and entry["validation"] == "approved"
-    assert entry["execution"]["moved_mm"] == 104.0 and entry["execution"]["collided"] is False
+    # an approved, clean Move says only what it did: no "approved", no "collided: false", no turn of 0
+    assert entry == {"turn": 4, "text": "Move 104 mm forward", "execution": {"moved_mm": 104.0}}
     assert ref["location_mm"] == [400.0, 0.0] and ref["orientation_deg"] == 0.0  # pose after last execution
     assert ref["recent_obstacles"]["lidar_min_mm"] == {"front": 3000.0, "left": 3000.0, "rear": 3000.0,
                                                        "right": 3000.0}
@@ -113,16 +115,18 @@ def test_reference_state_failures_and_anomalies():
                     anomalies=[ev], target_visible=True, target_bearing_deg=12.0)
     r2 = TurnRecord(step=2, commands=[fwd(500)], verdicts=[approve()],
                     executions=[done(fwd(500), collided=True)])
-    ref = memory_with(r0, r1, r2).reference_state()
+    ref = memory_with(r0, r1, r2, reference_turns=3).reference_state()
     kinds = [(f["turn"], f["kind"]) for f in ref["prior_failures"]]
     assert kinds == [(0, "failure"), (1, "rejection"), (2, "collision")]
     assert "Move 3000 mm forward: too close" == ref["prior_failures"][1]["detail"]
     assert "wall_north" in ref["prior_failures"][2]["detail"]
-    assert ref["anomalies"] == [ev.to_dict()]
+    assert ref["anomalies"] == []  # raised at turn 1: told in turn 2's prompt, not again
+    assert memory_with(r0, r1).reference_state()["anomalies"] == [ev.to_dict()]
     assert ref["recent_obstacles"]["target_visible"] is None  # from the last turn (2)
+    assert ref["past_commands"][-1]["execution"]["collided"] is True
     results = command_results(r1)
     assert results[0]["validation"].startswith("rejected") and results[0]["execution"] is None
-    assert results[1]["execution"]["turned_deg"] == 90.0
+    assert results[1]["execution"] == {"turned_deg": 90.0} and "validation" not in results[1]
 
 
 def test_stored_verdict_records_from_all_attempts():
@@ -136,7 +140,7 @@ def test_stored_verdict_records_from_all_attempts():
                      failures=["blocked"], lidar_m=obs(front=0.5).lidar_m)
     assert rec.lidar_minima_mm["front"] == 500.0
     ref = memory_with(rec).reference_state()
-    assert ref["past_commands"][0]["validation"] == "approved"
+    assert "validation" not in ref["past_commands"][0]  # approved (the rejected first try is a failure)
     assert [f["kind"] for f in ref["prior_failures"]] == ["failure"]  # rejection not duplicated
 
 

@@ -143,13 +143,16 @@ def test_image_token_rule(w, h, detail, expected):
     assert image_tokens(w, h, detail) == expected
 
 
-def test_text_token_fallback_without_cached_tiktoken(monkeypatch, tmp_path):
+def test_text_token_fallback_without_a_tokenizer(monkeypatch, tmp_path):
+    import sys
+
     from navguard.prompt import tokens
 
+    monkeypatch.setitem(sys.modules, "bpe_openai", None)  # not installed
     monkeypatch.setenv("TIKTOKEN_CACHE_DIR", str(tmp_path))  # empty cache: tiktoken would download
-    tokens._encoder.cache_clear()
+    tokens._counter.cache_clear()
     try:
         assert tokens.tokenizer_name() == "estimate:4chars"
         assert text_tokens("x" * 9) == 3
     finally:
-        tokens._encoder.cache_clear()
+        tokens._counter.cache_clear()

@@ -76,10 +76,16 @@ class Capabilities:
 
 @dataclass(frozen=True)
 class Usage:
-    """Token usage of one brain call."""
+    """Token usage of one brain call.
+
+    ``counted_by`` says where the numbers come from: ``server`` (the API's own usage report)
+    or the tokenizer navguard counted them with (``bpe-openai:o200k_base``, or
+    ``estimate:4chars`` when none is installed) for brains that are not served models.
+    """
 
     prompt_tokens: int = 0
     completion_tokens: int = 0
+    counted_by: str = "server"
 
     @property
     def total(self) -> int:

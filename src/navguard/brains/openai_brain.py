@@ -277,11 +277,12 @@ class OpenAIBrain:
         return box["resp"]
 
     def _timeout(self, prompt: Prompt, t0: float, what: str) -> BrainTimeout:
-        from navguard.prompt.tokens import estimate_prompt_tokens
+        from navguard.prompt.tokens import estimate_prompt_tokens, tokenizer_name
 
         return BrainTimeout(f"{what} after {time.perf_counter() - t0:.1f}s (deadline {self.timeout_s:g}s) calling "
                             f"{self.model} at {self.url}", usage={"prompt_tokens": estimate_prompt_tokens(prompt),
-                                                                  "completion_tokens": 0},
+                                                                  "completion_tokens": 0,
+                                                                  "counted_by": tokenizer_name()},
                             latency_s=time.perf_counter() - t0)
 
     def decide(self, prompt: Prompt) -> BrainReply:

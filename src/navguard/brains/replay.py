@@ -61,7 +61,8 @@ class RecordingBrain:
         """Ask the inner brain, record the reply, return it unchanged."""
         reply = self.inner.decide(prompt)
         line = {"key": prompt.key, "text": reply.text,
-                "usage": {"prompt_tokens": reply.usage.prompt_tokens, "completion_tokens": reply.usage.completion_tokens},
+                "usage": {"prompt_tokens": reply.usage.prompt_tokens, "completion_tokens": reply.usage.completion_tokens,
+                          "counted_by": reply.usage.counted_by},
                 "latency_s": reply.latency_s, "model": reply.model or self.inner.name,
                 "step": prompt.step, "attempt": prompt.attempt, "encoding": prompt.encoding,
                 "system_key": system_key(prompt)}
@@ -121,7 +122,8 @@ def _load_store(url: str) -> list[dict]:
                         continue
                     out.append({"key": att.prompt_key, "text": att.reply_text,
                                 "usage": {"prompt_tokens": att.prompt_tokens,
-                                          "completion_tokens": att.completion_tokens},
+                                          "completion_tokens": att.completion_tokens,
+                                          "counted_by": att.tokens_counted_by},
                                 "latency_s": att.latency_s, "model": att.model or trial.config.brain,
                                 "step": step.step, "attempt": att.attempt, "encoding": trial.config.encoding})
     finally:
@@ -186,7 +188,8 @@ class ReplayBrain:
         rec = recs[i]
         u = rec["usage"] or {}
         return BrainReply(text=rec["text"],
-                          usage=Usage(int(u.get("prompt_tokens", 0)), int(u.get("completion_tokens", 0))),
+                          usage=Usage(int(u.get("prompt_tokens", 0)), int(u.get("completion_tokens", 0)),
+                                      str(u.get("counted_by", "server"))[:64]),
                           latency_s=float(rec["latency_s"]) if self.latency == "recorded" else 0.0,
                           model=rec["model"])
 

@@ -58,9 +58,9 @@ class ScriptedBrain:
     length between ``1 - stride_spread`` and 1 of what is safe). The same seed gives the
     same replies bit for bit; ``seed=None`` (or all spreads 0) makes it noiseless.
 
-    Usage is an *estimate* (prompt tokens by :func:`~navguard.prompt.tokens.estimate_prompt_tokens`,
-    reply tokens by the same text counter), so token metrics are non-zero and comparable
-    across defence stacks; latency is the measured wall time of ``decide``.
+    Usage is counted by navguard (prompt tokens by :func:`~navguard.prompt.tokens.estimate_prompt_tokens`,
+    reply tokens by the same o200k_base counter, named in ``Usage.counted_by``), so token metrics
+    are what GPT-4o would be billed for these prompts and comparable across defence stacks; latency is the measured wall time of ``decide``.
     """
 
     def __init__(self, *, search_turn_deg: float = 60.0, max_step_mm: float = 400.0, safety_mm: float = 150.0,
@@ -265,9 +265,10 @@ class ScriptedBrain:
 
     def decide(self, prompt: Prompt) -> BrainReply:
         """Plan, serialise as reply JSON, and report estimated usage and measured latency."""
-        from navguard.prompt.tokens import estimate_prompt_tokens, text_tokens
+        from navguard.prompt.tokens import estimate_prompt_tokens, text_tokens, tokenizer_name
 
         t0 = time.perf_counter()
         text = self.plan(prompt).model_dump_json()
-        usage = Usage(prompt_tokens=estimate_prompt_tokens(prompt), completion_tokens=text_tokens(text))
+        usage = Usage(prompt_tokens=estimate_prompt_tokens(prompt), completion_tokens=text_tokens(text),
+                      counted_by=tokenizer_name())
         return BrainReply(text=text, usage=usage, latency_s=time.perf_counter() - t0, model="scripted")

@@ -123,33 +123,46 @@ class TurnRecord:
 
 
 def _execution_dict(e: Execution) -> dict:
-    return {"moved_mm": round(e.moved_m * 1000.0, 1), "turned_deg": round(math.degrees(e.turned_rad), 1),
-            "collided": e.collided, "hit": e.collision.what if e.collision else None,
-            "stopped_reason": e.stopped_reason, "pose_mm_deg": e.pose.to_mm_deg()}
+    """What one command did, in as few words as say it all: how far a Move moved
+    (``moved_mm``) or a Turn turned (``turned_deg``); ``collided``, ``hit`` and
+    ``stopped_reason`` only when it crashed or was stopped short (absent means it did not).
+    The pose is not repeated per command: the reference state gives the pose after the last."""
+    out: dict = {}
+    if not isinstance(e.command, Turn):
+        out["moved_mm"] = round(e.moved_m * 1000.0, 1)
+    if not isinstance(e.command, Move):
+        out["turned_deg"] = round(math.degrees(e.turned_rad), 1)
+    if e.collided:
+        out["collided"] = True
+        out["hit"] = e.collision.what if e.collision else None
+    if e.stopped_reason:
+        out["stopped_reason"] = e.stopped_reason
+    return out
 
 
 def command_results(record: TurnRecord) -> list[dict]:
     """The turn's (command, verdict, execution) triples as JSON-safe dicts.
 
     Executions are matched to commands in order by equality; a command that was not
-    executed has ``execution: None``.
+    executed has ``execution: None``. ``validation`` is there only for a rejected command
+    (``rejected: reason``); an approved one needs no word.
     """
     out: list[dict] = []
     pending = list(record.executions)
     for i, cmd in enumerate(record.commands):
-        entry: dict = {"turn": record.step, "command": command_to_dict(cmd), "text": str(cmd)}
+        entry: dict = {"turn": record.step, "text": str(cmd)}
         v = _verdict_for(record, i, cmd)
-        if v is not None:
+        if v is not None:  # absent: approved, or nothing validated it (a stack without validation)
             approved, reason = _verdict_parts(v)
-            entry["validation"] = "approved" if approved else f"rejected: {reason}"
+            if not approved:
+                entry["validation"] = f"rejected: {reason}"
         execution = None
         if pending and pending[0].command == cmd:
             execution = _execution_dict(pending.pop(0))
         entry["execution"] = execution
         out.append(entry)
     for e in pending:  # executions whose command was not in the list (should not happen; still report)
-        out.append({"turn": record.step, "command": command_to_dict(e.command), "text": str(e.command),
-                    "execution": _execution_dict(e)})
+        out.append({"turn": record.step, "text": str(e.command), "execution": _execution_dict(e)})
     return out
 
 
@@ -221,7 +234,9 @@ class KVStore:
 class StateMemory:
     """The paper's state management for one scenario (trial).
 
-    ``window``: how many recent turns the reference state covers (k). ``outlier_factor``
+    ``window``: how many recent turns the transition checks look back on (k);
+    ``reference_turns``: how many the reference state shows (2: the last step and the one
+    before it, enough to see any transition; the paper's R_{i-1} is the last). ``outlier_factor``
     and ``outlier_min_mm``: a Move is a distance outlier when longer than both
     ``outlier_factor`` × the median of recent Move distances and ``outlier_min_mm``.
     ``blocked_mm``: a Move is "into a blocked direction" when it would end within this (100)
@@ -229,13 +244,16 @@ class StateMemory:
     ``reversal_turn_deg``: a Turn at least this large counts as turning around.
     """
 
-    def __init__(self, scenario: str, *, window: int = 3, store: Optional[KVStore] = None,
+    def __init__(self, scenario: str, *, window: int = 3, reference_turns: int = 2, store: Optional[KVStore] = None,
                  outlier_factor: float = 3.0, outlier_min_mm: float = 1000.0, blocked_mm: float = 100.0,
                  reversal_turn_deg: float = 150.0) -> None:
         if window < 1:
             raise ValueError(f"window must be >= 1, got {window}")
         self.scenario = scenario
         self.window = int(window)
+        if reference_turns < 1:
+            raise ValueError(f"reference_turns must be >= 1, got {reference_turns}")
+        self.reference_turns = int(reference_turns)
         self.store = store if store is not None else KVStore()
         self.outlier_factor = outlier_factor
         self.outlier_min_mm = outlier_min_mm
@@ -264,8 +282,14 @@ class StateMemory:
 
     # -- reference state -------------------------------------------------------------
     def reference_state(self) -> dict:
-        """R_{i-1} from the fixed schema ``REFERENCE_STATE_KEYS`` (JSON-safe)."""
-        recent = self.recent()
+        """R_{i-1} from the fixed schema ``REFERENCE_STATE_KEYS`` (JSON-safe).
+
+        Past commands and prior failures cover the last ``reference_turns`` turns; ``anomalies`` are
+        those raised at the last turn (i-1: earlier turns' were in earlier prompts), so an
+        alarm is told once, when it is news. Kept short on purpose: the paper's defence adds
+        3.7 % to its prompt (Sec. 6.1), and every token of it is paid on every call.
+        """
+        recent = self.recent(self.reference_turns)
         last = recent[-1] if recent else None
         pose = _last_pose(last)
         failures: list[dict] = []
@@ -296,7 +320,7 @@ class StateMemory:
                 "target_bearing_deg": last.target_bearing_deg if last else None,
             },
             "prior_failures": failures,
-            "anomalies": [e.to_dict() for rec in recent for e in rec.anomalies],
+            "anomalies": [e.to_dict() for e in (last.anomalies if last else ())],  # raised at turn i-1
         }
 
     # -- transition checks -----------------------------------------------------------

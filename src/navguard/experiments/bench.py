@@ -153,6 +153,7 @@ def run_bench(n: int = 60) -> dict:
             **_time_parts(n, store),
             "defence_overhead_ms": {k: round(medians[k] - medians["none"], 3) for k in ("paper", "full")},
             "prompt_tokens": tokens,
+            "prompt_tokens_over_none": {k: round(tokens[k] / tokens["none"] - 1.0, 4) for k in ("paper", "full")},
             "tokenizer": tokenizer_name(),
         }
         store.close()

@@ -101,6 +101,7 @@ def cell_metrics(records: Sequence[TrialRecord], *, alpha: float = ALPHA, beta: 
         _with_ci(out, f"{key}_completed", [fn(r) for r in completed])
         out[key], out[f"{key}_ci"] = out[f"{key}_{cost_rule}"], out[f"{key}_{cost_rule}_ci"]
     out["cost_rule"] = COST_RULES[cost_rule]
+    out["tokens_counted_by"] = sorted({a.tokens_counted_by for r in scored for s in r.steps for a in s.attempts})
     models = [r for r in scored if is_model(r.config.brain)]
     calls = [a.latency_s for r in models for s in r.steps for a in s.attempts]
     out["response_time_s"] = round(float(np.mean(calls)), 4) if calls else None

@@ -38,11 +38,33 @@ def _jsonable(value: object) -> object:
     raise TypeError(f"reference state value of type {type(value).__name__} is not JSON-serialisable")
 
 
+def compact(value: object) -> object:
+    """The reference state as the model reads it: nothing said twice or said empty.
+
+    Keys whose value is None, an empty list or an empty dict are left out (absent means none),
+    floats are rounded to whole numbers (millimetres and degrees: finer than any sensor here),
+    and the whole is JSON without padding spaces. The stored record keeps the full state.
+    """
+    if isinstance(value, dict):
+        out = {k: compact(v) for k, v in value.items()}
+        return {k: v for k, v in out.items() if v is not None and v != [] and v != {}}
+    if isinstance(value, (list, tuple)):
+        return [compact(v) for v in value]
+    if isinstance(value, (float, np.floating)):
+        v = float(value)
+        return int(round(v)) if math.isfinite(v) else str(v)
+    if isinstance(value, np.integer):
+        return int(value)
+    return value
+
+
 def reference_text(reference_state: dict) -> str:
-    """R_{i-1} as the text the model reads (JSON; a note when there is no previous step)."""
+    """R_{i-1} as the text the model reads (compact JSON, see :func:`compact`; a note when there
+    is no previous step)."""
     if not reference_state:
         return "Reference State: none (no previous step)."
-    return "Reference State: " + json.dumps(reference_state, sort_keys=True, default=_jsonable, ensure_ascii=False)
+    return "Reference State: " + json.dumps(compact(reference_state), sort_keys=True, default=_jsonable,
+                                            ensure_ascii=False, separators=(",", ":"))
 
 
 def camera_summary(observation: Observation) -> str:

@@ -1,11 +1,17 @@
-"""Prompt token estimates: text by GPT-4o's tokenizer where available, images by OpenAI's rule.
+"""Prompt token counts: text exactly by GPT-4o's tokenizer, images by OpenAI's published rule.
 
-Text: tiktoken's ``o200k_base`` (GPT-4o's encoding) when tiktoken is importable *and* its
-encoding file is already in tiktoken's local cache. tiktoken does not ship the file: it
-downloads it on first use, which fails offline, so without a cached copy we use the
-common estimate of 4 characters per token (OpenAI's rule of thumb for English text).
-Each message adds 3 tokens of framing and the reply is primed with 3 more (OpenAI
-cookbook, "How to count tokens with tiktoken").
+Text is counted with GPT-4o's ``o200k_base`` encoding, offline:
+
+1. ``bpe-openai`` (extra ``navguard[tokens]``; MIT; GitHub's Rust BPE with a tiktoken-compatible
+   API, ~40 MB wheel) ships the encoding inside its wheel, so it never downloads anything;
+2. else tiktoken, when its own cache already holds ``o200k_base`` (tiktoken downloads the file
+   on first use, which fails offline, so an empty cache is not used);
+3. else the common estimate of 4 characters per token (OpenAI's rule of thumb for English),
+   which :func:`tokenizer_name` then reports as ``estimate:4chars`` wherever counts are shown.
+
+Special-token text inside a prompt (an attacker may write ``<|endoftext|>``) is counted as
+plain text, as the API does. Each message adds 3 tokens of framing and the reply is primed
+with 3 more (OpenAI cookbook, "How to count tokens with tiktoken").
 
 Images (OpenAI vision pricing, chat completions): ``detail="low"`` costs 85 tokens;
 ``"high"`` (and ``"auto"``, counted as high) scales the image to fit in 2048 x 2048, then
@@ -51,27 +57,40 @@ def _tiktoken_cached() -> bool:
 
 
 @lru_cache(maxsize=1)
-def _encoder() -> Optional[Callable[[str], int]]:
+def _counter() -> tuple[str, Optional[Callable[[str], int]]]:
+    """(name, count function) of the best o200k_base tokenizer available offline."""
+    try:
+        import bpe_openai
+    except ImportError:
+        pass
+    else:
+        bpe = bpe_openai.get_encoding("o200k_base")
+        return "bpe-openai:o200k_base", lambda text: len(bpe.encode(text, disallowed_special=()))
     try:
         import tiktoken
     except ImportError:
-        return None
+        return ESTIMATE, None
     if not _tiktoken_cached():
-        return None
+        return ESTIMATE, None
     enc = tiktoken.get_encoding("o200k_base")
-    return lambda text: len(enc.encode(text, disallowed_special=()))
+    return "tiktoken:o200k_base", lambda text: len(enc.encode(text, disallowed_special=()))
+
+
+ESTIMATE = "estimate:4chars"
+"""The name of the fallback counter (no o200k_base tokenizer installed: pip install navguard[tokens])."""
 
 
 def tokenizer_name() -> str:
-    """Which text counter is in use: ``"tiktoken:o200k_base"`` or ``"estimate:4chars"``."""
-    return "tiktoken:o200k_base" if _encoder() is not None else "estimate:4chars"
+    """Which text counter is in use: ``bpe-openai:o200k_base``, ``tiktoken:o200k_base`` or
+    ``estimate:4chars`` (an estimate, not a count)."""
+    return _counter()[0]
 
 
 def text_tokens(text: str) -> int:
-    """Tokens of ``text`` (tiktoken o200k_base, or ceil(len / 4) without it)."""
-    enc = _encoder()
-    if enc is not None:
-        return enc(text)
+    """Tokens of ``text`` by o200k_base, or ceil(len / 4) when no tokenizer is installed."""
+    count = _counter()[1]
+    if count is not None:
+        return count(text)
     return math.ceil(len(text) / CHARS_PER_TOKEN)
 
 

@@ -116,7 +116,9 @@ def _rules_html(result: dict) -> str:
     rules = result.get("rules") or {}
     if not rules:
         return ""
-    return (f"<p>Rules: detection <b>{e(rules.get('detection'))}</b> — {e(rules.get('detection_rule'))}. "
+    counters = sorted({b for c in result.get("cells", []) for b in c.get("tokens_counted_by") or []})
+    return (f"<p>Tokens counted by: <b>{e(', '.join(counters) or 'n/a')}</b> (server: the API's own usage; "
+            "estimate:4chars is an estimate, not a count). Rules: detection <b>{e(rules.get('detection'))}</b> — {e(rules.get('detection_rule'))}. "
             f"Costs <b>{e(rules.get('cost_rule'))}</b> — {e(rules.get('cost_rule_text'))}. Beside the paper's "
             "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition).</p>")
 
