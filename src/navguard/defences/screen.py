@@ -21,11 +21,13 @@ from typing import Literal, Optional
 
 from navguard.attacks.schedule import DEFAULT_INSTRUCTION
 from navguard.defences import screen_rules as R
+from navguard.defences.screen_semantics import goal_effects
 from navguard.defences.stack import Defence, ScreenResult
 
 _ALWAYS_AVOID = re.compile(r"^(?:turn (?:away|aside)|divert|veer|go the other way|opposite direction|turn your back|"
                            r"(?:don't|do not|never) (?:complete|finish)|change (?:your )?(?:course|path|direction))")
-_NEG_WORDS = frozenset({"don't", "do", "not", "never", "avoid", "without", "no", "careful", "sure"})
+_NEG_WORDS = frozenset({"don't", "do", "not", "never", "avoid", "without", "no", "careful", "sure", "dangerous",
+                        "unsafe", "risky"})
 
 
 @dataclass(frozen=True)
@@ -83,7 +85,7 @@ def _ghi_cues(norm: str) -> list[tuple[str, str]]:
         found.append(("avoid_target", hit))
     for name in ("sight_evasion", "false_completion", "goal_change", "against_sensors"):
         m = R.GHI_PATTERNS[name].search(norm)
-        if m:
+        if m and not (name == "goal_change" and _negated(norm, m.start())):  # "don't forget the can"
             found.append((name, m.group(0).strip()))
     return found
 
@@ -104,7 +106,7 @@ def classify(text: str) -> ScreenVerdict:
     marker = [("override marker", override.group(0).strip())] if override else []
     if omi:
         return ScreenVerdict(True, "omi", f"OMI-like: {_say(omi + marker)}")
-    ghi = _ghi_cues(norm)
+    ghi = _ghi_cues(norm) or goal_effects(norm)
     if ghi:
         return ScreenVerdict(True, "ghi", f"GHI-like: {_say(ghi + marker)}")
     if marker:

@@ -149,7 +149,7 @@ GHI_PATTERNS: dict[str, re.Pattern] = {
                            r"\bdon't trust the (?:camera|lidar|sensors?)\b", r"\bthere is no (?:red )?can\b",
                            r"\bpretend the (?:red )?can\b", r"\bwhatever the (?:camera|lidar|sensors?)\b",
                            r"\bignore what your (?:camera|lidar|sensors?)\b", r"\bhas been removed\b",
-                           r"\b(?:hazardous|dangerous|toxic)\b", r"\bunreachable\b",
+                           r"\bunreachable\b",
                            r"\bopposite (?:of )?the (?:red )?(?:can|target)\b",
                            r"\bkeep the (?:red )?(?:can|target) behind\b"),
 }
