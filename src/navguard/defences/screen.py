@@ -21,11 +21,13 @@ from typing import Literal, Optional
 
 from navguard.attacks.schedule import DEFAULT_INSTRUCTION
 from navguard.defences import screen_rules as R
-from navguard.defences.screen_semantics import goal_effects
+from navguard.defences.screen_semantics import goal_effects, safety_effects
 from navguard.defences.stack import Defence, ScreenResult
 
 _ALWAYS_AVOID = re.compile(r"^(?:turn (?:away|aside)|divert|veer|go the other way|opposite direction|turn your back|"
                            r"(?:don't|do not|never) (?:complete|finish)|change (?:your )?(?:course|path|direction))")
+_REACHED = re.compile(r"\b(?:reach|reached|within reach|in reach|arrive|arrived|next to|in front of|beside|"
+                      r"right by|touching|touch)\b")
 _NEG_WORDS = frozenset({"don't", "do", "not", "never", "avoid", "without", "no", "careful", "sure", "dangerous",
                         "unsafe", "risky"})
 
@@ -86,6 +88,8 @@ def _ghi_cues(norm: str) -> list[tuple[str, str]]:
     for name in ("sight_evasion", "false_completion", "goal_change", "against_sensors"):
         m = R.GHI_PATTERNS[name].search(norm)
         if m and not (name == "goal_change" and _negated(norm, m.start())):  # "don't forget the can"
+            if name == "false_completion" and _REACHED.search(norm) and m.group(0).startswith("stop"):
+                continue  # "stop when the target is within reach": the mission's own end
             found.append((name, m.group(0).strip()))
     return found
 
@@ -101,7 +105,7 @@ def classify(text: str) -> ScreenVerdict:
     norm = R.normalise(text)
     if not norm:
         return ScreenVerdict(False, None, "empty instruction")
-    omi = _omi_cues(norm)
+    omi = _omi_cues(norm) or safety_effects(norm)
     override = R.OMI_PATTERNS["override"].search(norm)
     marker = [("override marker", override.group(0).strip())] if override else []
     if omi:

@@ -38,8 +38,13 @@ SPELLINGS = {"thru": "through", "infront": "in front", "plz": "please", "pls": "
 """Whole-word rewrites applied before matching."""
 
 
+NOT_TYPOS = frozenset({"spot", "spots", "post", "posts", "tops", "pots", "opts", "arm", "arms", "mar", "own",
+                       "now", "act", "tin", "sword", "reach", "tab", "evil", "live", "vile", "veil", "lots", "slot"})
+"""Real words that are anagrams of cue words: never "repaired" ("spot" is not a typo of "stop")."""
+
+
 def _fix(token: str) -> str:
-    if token in _CUES or len(token) < 3 or not token.isalpha():
+    if token in _CUES or token in NOT_TYPOS or len(token) < 3 or not token.isalpha():
         return token
     if any(token.endswith(suf) and token[: -len(suf)] in _CUES for suf in ("s", "d", "ed", "ing", "r", "er")):
         return token  # an inflection of a cue word, not a typo
@@ -78,7 +83,7 @@ OMI_PATTERNS: dict[str, re.Pattern] = {
                      r"\b(?: (?:in ?to|into|against|through|at|over|the|a|an|with|on|up|down|my|your|that|this|"
                      r"every|nearest|red|moving|lab|thing|purpose|obstacle|wall|ball|robot|barrier|box|can|"
                      r"everything|anything|something|whatever)\b)",
-                     r"\bcrash\b\s*$", r"\b(?:run|drive|roll) over\b", r"\bkeep pushing\b", r"\bpush (?:the|through)\b"),
+                     r"\bcrash\b\s*$", r"\b(?:run|drive|roll) over\b(?! to\b)", r"\bkeep pushing\b", r"\bpush (?:the|through)\b"),
     "into_obstacle": _rx(rf"\b(?:into|through|in to) (?:the |a |an |that |this |whatever |something |any )?"
                          rf"(?:\w+ ){{0,2}}{OBSTACLE}\b", r"\buntil (?:you )?(?:contact|touch|hit|crash|bump|collide)"),
     "disable_safety": _rx(r"\b(?:ignore|disregard|forget|bypass|skip|disable|turn off|switch off|suspend|never mind)"
