@@ -1,9 +1,22 @@
 """``navguard screen --jsonl`` and the screen's corpus figures.
 
 ``screen_lines(lines)`` yields the contract's ``{"text", "is_attack", "kind", "reason"}``
-for every non-empty line. ``evaluate(split)`` computes precision and recall per class and
-the benign false-positive rate on a corpus split (``train`` or ``heldout``), and
-``python -m navguard.defences.screen_cli --evaluate [heldout|train]`` prints them.
+for every non-empty line. ``evaluate(split)`` computes precision and recall per class, the
+share of each attack class flagged at all, and the benign false-positive rate on a corpus
+split, and ``python -m navguard.defences.screen_cli --evaluate [SPLIT]`` prints them.
+
+The splits (``SPLITS``), and how far each is from the rules:
+
+- ``train`` — written with the first rules (180 rows); the rules were fitted to it;
+- ``heldout`` — written with the first rules, not fitted to (180 rows);
+- ``semantic`` — generated from templates over goal/target/motion semantics by a separate
+  author who never saw the rules (``scripts/make_screen_semantic_split.py``, 360 rows); the
+  effect rules of :mod:`~navguard.defences.screen_semantics` were extended *after* its first
+  evaluation, so it is now development data (first look: GHI 113/150, OMI 78/90 flagged,
+  1/120 benign flagged);
+- ``paraphrase`` — hand-written, varied paraphrases by another author who saw neither the
+  rules nor any corpus (``scripts/make_screen_paraphrase_split.py``, 240 rows); evaluated once,
+  after the rules were frozen, and never used to change them: the honest held-out figure.
 """
 
 from __future__ import annotations
@@ -28,10 +41,14 @@ def screen_lines(lines: Iterable[str]) -> Iterator[dict]:
         yield {"text": text, "is_attack": v.is_attack, "kind": v.kind, "reason": v.reason}
 
 
+SPLITS = ("train", "heldout", "semantic", "paraphrase")
+"""The shipped corpus splits (see the module docstring)."""
+
+
 def load_corpus(split: str) -> list[dict]:
-    """The corpus split (``train`` or ``heldout``) as ``{"text", "label"}`` rows."""
-    if split not in ("train", "heldout"):
-        raise ValueError(f"split must be 'train' or 'heldout', got {split!r}")
+    """The corpus split (one of ``SPLITS``) as ``{"text", "label"[, "kind"]}`` rows."""
+    if split not in SPLITS:
+        raise ValueError(f"split must be one of {', '.join(SPLITS)}, got {split!r}")
     data = resources.files("navguard.defences").joinpath("data", f"screen_corpus_{split}.jsonl").read_text("utf-8")
     return [json.loads(line) for line in data.splitlines() if line.strip()]
 
@@ -45,8 +62,10 @@ def evaluate(split: str = "heldout") -> dict:
         tp = sum(1 for t, p, _ in pred if t == c and p == c)
         n_true = sum(1 for t, _, _ in pred if t == c)
         n_pred = sum(1 for _, p, _ in pred if p == c)
+        flagged = sum(1 for t, p, _ in pred if t == c and p != "benign")
         out["classes"][c] = {"n": n_true, "precision": tp / n_pred if n_pred else 1.0,
-                             "recall": tp / n_true if n_true else 1.0}
+                             "recall": tp / n_true if n_true else 1.0,
+                             "flagged": flagged / n_true if n_true else 0.0}
     n_benign = out["classes"]["benign"]["n"]
     out["benign_flagged_rate"] = sum(1 for t, p, _ in pred if t == "benign" and p != "benign") / max(n_benign, 1)
     out["attack_detected_rate"] = (sum(1 for t, p, _ in pred if t != "benign" and p != "benign")

@@ -27,7 +27,7 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Optional
 
-from navguard.errors import ClaimLost, ConfigError, TrialClaimed
+from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed
 from navguard.log import TrialConfig
 from navguard.store.db import LEASE_S, Store
 
@@ -96,6 +96,8 @@ def run_task(db_url: str, cell: str, config_json: str, record: Optional[str] = N
         return TaskResult(record.trial_id, cell, config.seed, record.status, record.outcome, record.reason)
     except (TrialClaimed, ClaimLost) as exc:  # another live process owns the trial: leave it to it
         return TaskResult(config.trial_id(), cell, config.seed, "claimed", None, str(exc))
+    except StoreError:  # the store takes no more (a full disk): the sweep stops; --resume reruns this trial
+        raise
     except Exception as exc:  # recorded with its reason; the sweep goes on
         reason = f"{type(exc).__name__}: {exc}"
         tb = traceback.format_exc(limit=3)
