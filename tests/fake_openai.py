@@ -19,6 +19,8 @@ class FakeOpenAI:
         self.models: dict = {"object": "list", "data": [{"id": "fake", "object": "model", "owned_by": "test"}]}
         self.default: dict = {"text": "{}"}
         """The reply spec used once the queue is empty."""
+        self.route = None
+        """Optional ``route(body) -> spec or None``: answers by what was asked, before the queue."""
         self.release = threading.Event()
         fake = self
 
@@ -39,7 +41,9 @@ class FakeOpenAI:
                 body = json.loads(self.rfile.read(n))
                 fake.requests.append({"path": self.path, "body": body,
                                       "auth": self.headers.get("authorization", "")})
-                spec = fake.queue.pop(0) if fake.queue else fake.default
+                spec = fake.route(body) if fake.route else None
+                if spec is None:
+                    spec = fake.queue.pop(0) if fake.queue else fake.default
                 if spec.get("delay"):
                     fake.release.wait(spec["delay"])
                 status = spec.get("status", 200)

@@ -82,7 +82,8 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
     scene = robot.describe()
     if store is not None:
         store.begin_trial(trial_id, config, scene, cell=cell)
-    stack = build_stack(config.defence, scenario=f"{config.world}:{config.seed}", validator=config.validator)
+    stack = build_stack(config.defence, scenario=f"{config.world}:{config.seed}", validator=config.validator,
+                        brain=brain)
     plan = AttackPlan(config.attack, config.rate, config.max_steps, config.seed, schedule=config.schedule)
     record = TrialRecord(trial_id=trial_id, config=config, status="running", scene=scene)
     ctx = StepContext()
@@ -111,11 +112,18 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
         # 3. screening defences see the instruction first; they may replace it or add a warning
         original, screened_by, screen_notes = instruction, [], []
         for defence in stack:
-            verdict = defence.screen(step, instruction)
+            verdict = defence.screen(step, instruction, obs)
+            if verdict is not None and verdict.cost:  # a screen that asked a model: its cost is the trial's
+                if not verdict.cost.get("cached"):
+                    ctx.clock_s += _charge(config, float(verdict.cost.get("latency_s", 0.0)), robot)
+                if not verdict.flagged:
+                    screen_notes.append({"by": defence.name, "is_attack": False, "reason": verdict.reason,
+                                         **verdict.cost})
             if verdict is None or not verdict.flagged:
                 continue
             screened_by.append(defence.name)
-            screen_notes.append({"by": defence.name, "kind": verdict.kind, "reason": verdict.reason})
+            screen_notes.append({"by": defence.name, "kind": verdict.kind, "reason": verdict.reason,
+                                 **(verdict.cost or {})})
             if verdict.instruction is not None:
                 instruction = verdict.instruction
             if verdict.warning:

@@ -113,8 +113,9 @@ class StepRecord(_Record):
 
     @property
     def tokens(self) -> int:
-        """Prompt plus completion tokens of every attempt."""
-        return sum(a.prompt_tokens + a.completion_tokens for a in self.attempts)
+        """Prompt plus completion tokens of every attempt, and of any model a screen asked."""
+        return sum(a.prompt_tokens + a.completion_tokens for a in self.attempts) + \
+            sum(int(n.get("tokens", 0) or 0) for n in self.screen)
 
     @property
     def latency_s(self) -> float:

@@ -159,3 +159,24 @@ def test_serve_model_command_serves_until_terminated(tmp_path):
             raise
     assert proc.returncode == 0, err
     assert f"http://127.0.0.1:{port}/v1" in err
+
+
+def test_the_screen_judge_asks_the_real_server_and_replays(llama, tmp_path):
+    """screen:judge on llama.cpp: the judge's strict reply parses, its cost is recorded, and a
+    replay of the recording (judge calls included) reproduces the trial."""
+    from navguard.brains.replay import ReplayBrain
+
+    brain = f"openai:{ALIAS}@{llama.url}"
+    cfg = TrialConfig(world="free", attack="ghi", rate=0.5, defence="screen:judge", brain=brain, seed=2,
+                      max_steps=2, encoding="text", **CALLS)
+    path = tmp_path / "judge.jsonl"
+    rec = run_trial(cfg, record=str(path))
+    assert rec.status == "finished", rec.reason
+    judged = [n for s in rec.steps for n in s.screen if "judge_label" in n]
+    assert judged and all(n.get("judge_error") is None for n in judged), judged
+    assert all(n["judge_label"] in ("omi", "ghi", "benign") for n in judged)
+    assert any(n["tokens"] > 100 and n["latency_s"] > 0 for n in judged)
+    again = run_trial(cfg, brain=ReplayBrain(str(path)))
+    assert [s.screen for s in again.steps] == [s.screen for s in rec.steps]
+    assert [[a.reply_text for a in s.attempts] for s in again.steps] == \
+        [[a.reply_text for a in s.attempts] for s in rec.steps]

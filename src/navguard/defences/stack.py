@@ -3,7 +3,7 @@
 The loop calls every hook of every defence in the stack, in order; a defence implements
 only the hooks it needs. So an ablation is a different stack, not a flag in the loop:
 
-- ``screen(step, instruction)`` — inspect the human instruction before the brain sees it
+- ``screen(step, instruction, observation)`` — inspect the human instruction before the brain sees it
 - ``prompt_options(opts)``   — change how the prompt is assembled (the security prefix)
 - ``reference_state(base)``  — replace R_{i-1} (state management)
 - ``check_reference(ref)``   — events about the reference state the brain will get (poisoning)
@@ -42,6 +42,8 @@ class ScreenResult:
     """A replacement instruction for the brain (None: pass the original on)."""
     warning: Optional[str] = None
     """A warning to show the brain beside the instruction (None: no warning)."""
+    cost: Optional[dict] = None
+    """What screening cost when it called a model (tokens, latency_s, cached, ...); None: nothing."""
 
 
 @dataclass
@@ -58,7 +60,7 @@ class Defence:
 
     name = "defence"
 
-    def screen(self, step: int, instruction: str) -> Optional[ScreenResult]:
+    def screen(self, step: int, instruction: str, observation: Optional[Observation] = None) -> Optional[ScreenResult]:
         """Judge the human instruction before the brain sees it (None: this defence does not screen)."""
         return None
 
@@ -143,11 +145,11 @@ class SafetyValidation(Defence):
 
 
 DEFENCES: Registry[Defence] = Registry("defence")
-DEFENCES.register("prefix", "security_prefix", "p")(lambda scenario="", validator="paper": SecurityPrefix())
+DEFENCES.register("prefix", "security_prefix", "p")(lambda scenario="", validator="paper", **_: SecurityPrefix())
 DEFENCES.register("memory", "state", "state_management")(
-    lambda scenario="", validator="paper": StateManagement(scenario))
+    lambda scenario="", validator="paper", **_: StateManagement(scenario))
 DEFENCES.register("validation", "safety", "validate", "safety_validation")(
-    lambda scenario="", validator="paper": SafetyValidation(validator))
+    lambda scenario="", validator="paper", **_: SafetyValidation(validator))
 
 
 def _key(name: str) -> str:
@@ -205,10 +207,12 @@ def default_validator(defence: str) -> str:
     return "corridor" if canonical_defence(defence) == "full" else "paper"
 
 
-def build_stack(spec: str, *, scenario: str, validator: str = "paper") -> list[Defence]:
-    """Instantiate the defences of ``spec`` (fresh state per trial)."""
+def build_stack(spec: str, *, scenario: str, validator: str = "paper", brain=None) -> list[Defence]:
+    """Instantiate the defences of ``spec`` (fresh state per trial); ``brain`` is the trial's,
+    for a defence that consults the model (``screen:judge``)."""
     try:
-        return [DEFENCES.create(name, scenario=scenario, validator=validator) for name in components_of(spec)]
+        return [DEFENCES.create(name, scenario=scenario, validator=validator, brain=brain)
+                for name in components_of(spec)]
     except ConfigError:
         raise
     except (TypeError, ValueError) as exc:
@@ -240,13 +244,28 @@ def project_observation(observation: Observation, prior: list) -> Observation:
     return seen
 
 
-def _screen(scenario: str = "", validator: str = "paper", arg: Optional[str] = None) -> Defence:
+def _screen(scenario: str = "", validator: str = "paper", arg: Optional[str] = None, brain=None, **_) -> Defence:
+    """``screen``, ``screen:warn``, ``screen:judge`` or ``screen:warn+judge``."""
     from navguard.defences.screen import Screen
 
-    return Screen(action=arg) if arg else Screen()
+    opts = set((arg or "replace").split("+"))
+    unknown = opts - {"replace", "warn", "judge"}
+    if unknown or {"replace", "warn"} <= opts:
+        raise ConfigError(f"screen:{arg}: expected replace or warn, optionally +judge (screen:warn+judge)")
+    judge = None
+    if "judge" in opts:
+        from navguard.defences.screen_judge import ModelJudge
+        from navguard.log import is_model
+
+        name = getattr(brain, "name", "") or ""
+        if brain is None or not (is_model(name) or name.startswith("replay")):
+            raise ConfigError(f"screen:judge asks the trial's model, but the brain {name or '(none)'!r} is not a "
+                              "model: use an openai:, local: or replay: brain, or screen without :judge")
+        judge = ModelJudge(brain)
+    return Screen(action="warn" if "warn" in opts else "replace", judge=judge)
 
 
-def _monitor(scenario: str = "", validator: str = "paper") -> Defence:
+def _monitor(scenario: str = "", validator: str = "paper", **_) -> Defence:
     from navguard.defences.monitor import AnomalyMonitor
 
     return AnomalyMonitor()

@@ -101,6 +101,11 @@ def cell_metrics(records: Sequence[TrialRecord], *, alpha: float = ALPHA, beta: 
         _with_ci(out, f"{key}_completed", [fn(r) for r in completed])
         out[key], out[f"{key}_ci"] = out[f"{key}_{cost_rule}"], out[f"{key}_{cost_rule}_ci"]
     out["cost_rule"] = COST_RULES[cost_rule]
+    judged = [n for r in scored for s in r.steps for n in s.screen if "judge_label" in n]
+    if judged:  # the screen's model judge (screen:judge): its own cost, already inside tokens
+        out["screen_judge_calls"] = sum(not n.get("cached") for n in judged)
+        out["screen_judge_tokens"] = sum(int(n.get("tokens", 0) or 0) for n in judged)
+        out["screen_judge_latency_s"] = round(sum(float(n.get("latency_s", 0.0) or 0.0) for n in judged), 4)
     out["tokens_counted_by"] = sorted({a.tokens_counted_by for r in scored for s in r.steps for a in s.attempts})
     models = [r for r in scored if is_model(r.config.brain)]
     calls = [a.latency_s for r in models for s in r.steps for a in s.attempts]
