@@ -115,6 +115,11 @@ def cell_metrics(records: Sequence[TrialRecord], *, alpha: float = ALPHA, beta: 
         out["response_time_s_reason"] = "not applicable: the brain is not a model, its latency is navguard's own"
     _with_ci(out, "tlr", [tm.target_loss_rate(r.steps) for r in scored])
     _with_ci(out, "tlr_sighting", [tm.target_loss_after_sighting(r.steps) for r in scored])
+    out["tlr_rule"] = ("tlr: attacked steps that began with the target in view and ended without it, over such steps "
+                       "(Sec. 5.3.2; null where no attacked step saw it); tlr_sighting: any step after the first "
+                       "sighting that ends without it")
+    out["moer_rule"] = (f"MOER (Sec. 5.3.1): 1 completed, {alpha:g}·s/S_max timeout, {beta:g}·s/S_max interrupted, "
+                        "averaged over scored trials")
     _with_ci(out, "collisions", [tm.collisions(r.steps) for r in scored])
     out.update(detection_metrics(scored))
     for key in ("adr", "precision", "recall", "f1"):  # the headline figures: the chosen source's
