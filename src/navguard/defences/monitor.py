@@ -26,6 +26,8 @@ the loop does not call it yet.
 from __future__ import annotations
 
 import math
+from typing import Optional
+
 import numpy as np
 
 from navguard.attacks.schedule import DEFAULT_INSTRUCTION
@@ -159,7 +161,7 @@ class AnomalyMonitor(Defence):
         return out
 
     # -- Defence hooks ---------------------------------------------------------------------
-    def screen(self, step: int, instruction: str) -> None:
+    def screen(self, step: int, instruction: str, observation: Optional[Observation] = None) -> None:
         self._instruction = instruction  # remembered for the reversal check; never flags
         return None
 
