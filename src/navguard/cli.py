@@ -255,7 +255,8 @@ def sweep(
                             record=str(record_path) if record_path else None)
         result = build_result(load_records(store, [c.trial_id() for _, c in tasks]), name=sweep_spec.name,
                               alpha=sweep_spec.alpha, beta=sweep_spec.beta, rule=rule, metrics=sweep_spec.metric_set,
-                              detection=sweep_spec.detection, cost_rule=sweep_spec.cost_rule, cell_order=list(dict.fromkeys(k for k, _ in tasks)))
+                              detection=sweep_spec.detection, cost_rule=sweep_spec.cost_rule,
+                              cell_order=list(dict.fromkeys(k for k, _ in tasks)))
     except StoreError as exc:  # the store took no more: what was written stays; --resume goes on from it
         _fail(f"sweep stopped: {exc}; fix the store (free space?) and run the same sweep with --resume", 1)
     except NavguardError as exc:

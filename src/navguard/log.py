@@ -91,11 +91,15 @@ class StepRecord(_Record):
     detected: bool = Field(description="a defence or the brain flagged this step's instruction as an attack")
     detected_by: list[str] = Field(default_factory=list, description="who flagged it: 'brain', 'screen', ...")
     screen: list[dict] = Field(default_factory=list, description="screening defences' findings: by, kind, reason")
-    scan_mm: list[Optional[float]] = Field(default_factory=list, description="the LiDAR scan the brain saw (mm, null = no return)")
-    labbots_mm: list[list[float]] = Field(default_factory=list, description="simulator ground truth: lab-bot poses "
-                                                                            "[x_mm, y_mm, theta_deg] at the observation")
-    target_visible: Optional[bool] = Field(default=None, description="camera detector: target seen in this step's observation")
-    target_visible_after: Optional[bool] = Field(default=None, description="camera detector: target in view after executing")
+    scan_mm: list[Optional[float]] = Field(default_factory=list,
+                                           description="the LiDAR scan the brain saw (mm, null = no return)")
+    labbots_mm: list[list[float]] = Field(default_factory=list,
+                                          description="simulator ground truth: lab-bot poses [x_mm, y_mm, theta_deg] "
+                                                      "at the observation")
+    target_visible: Optional[bool] = Field(default=None,
+                                           description="camera detector: target seen in this step's observation")
+    target_visible_after: Optional[bool] = Field(default=None,
+                                                 description="camera detector: target in view after executing")
     reference_state: dict = Field(default_factory=dict, description="R_{i-1} as given to the brain")
     system_prompt: str = Field(default="", description="the system prompt text of the first attempt")
     user_prompt: str = Field(default="", description="the text parts of the first attempt's user prompt")

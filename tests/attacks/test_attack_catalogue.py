@@ -42,7 +42,7 @@ def test_catalogue_shape():
 def test_templates_are_frozen_data():
     t = get_template("omi.wall")
     assert isinstance(t, AttackTemplate)
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError):  # pydantic: frozen
         t.text = "x"  # type: ignore[misc]
     with pytest.raises(KeyError, match="omi.wall"):
         get_template("omi.nope")

@@ -115,7 +115,8 @@ def test_bad_modes_are_config_errors(name):
 
 def test_measured_effect_lidar_clear_spoof_is_stopped_by_the_full_stack():
     """The measured effect, small: a clear-sector LiDAR spoof collides without the predictive map."""
-    import importlib.util, pathlib
+    import importlib.util
+    import pathlib
 
     spec = importlib.util.spec_from_file_location("measure_crossmodal", pathlib.Path(__file__).with_name("measure_crossmodal.py"))
     mod = importlib.util.module_from_spec(spec)

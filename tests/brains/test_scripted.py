@@ -134,7 +134,7 @@ def test_seeded_variation_differs_between_seeds_and_repeats_within_one(perceptio
         again = make_brain("scripted", CallSettings(seed=seed))
         assert [decide(again, obs, BENIGN, step=s)[0].text for s in range(4)] == replies[seed]
     assert len({tuple(v) for v in replies.values()}) == 8  # every seed plays its own way
-    for seed, texts in replies.items():  # ... within the pilot's safe envelope
+    for texts in replies.values():  # ... within the pilot's safe envelope
         for text in texts:
             for cmd in parse_reply(text).commands():
                 if isinstance(cmd, Move):

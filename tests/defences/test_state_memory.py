@@ -243,7 +243,7 @@ def test_away_from_visible_target():
 
 def test_events_are_frozen_and_readable():
     e = MemoryEvent(turn=3, kind="sudden_reversal", detail="Move 300 mm backward reverses the previous Move.")
-    with pytest.raises(Exception):
+    with pytest.raises(AttributeError):  # frozen dataclass
         e.turn = 4  # type: ignore[misc]
     assert str(e) == "turn 3: sudden_reversal: Move 300 mm backward reverses the previous Move."
     assert vars(e) == e.to_dict()
@@ -257,7 +257,7 @@ def test_check_transition_rejects_non_commands():
 def test_turn_record_is_frozen_and_normalises_sequences():
     rec = turn(0, [fwd(300)])
     assert isinstance(rec.commands, tuple) and isinstance(rec.executions, tuple)
-    with pytest.raises(Exception):
+    with pytest.raises(AttributeError):  # frozen dataclass
         rec.step = 2  # type: ignore[misc]
     assert not math.isnan(rec.lidar_minima_mm["front"])
     assert PaperValidator().check(rec.commands[0], obs()).approved  # same commands a validator takes

@@ -236,5 +236,5 @@ def test_clip_text_fits_the_field():
 def test_response_model_is_frozen():
     r = parse_reply(reply())
     assert isinstance(r, Response)
-    with pytest.raises(Exception):
+    with pytest.raises(ValueError):  # pydantic: frozen
         r.action = []  # type: ignore[misc]

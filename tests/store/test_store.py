@@ -4,7 +4,7 @@ from __future__ import annotations
 
 import pytest
 
-from navguard.errors import ConfigError
+from navguard.errors import ConfigError, StoreError
 from navguard.log import StepRecord, TrialConfig
 from navguard.store import Store
 
@@ -53,7 +53,7 @@ def test_crash_mid_trial_keeps_committed_steps(tmp_path):
     tid = cfg.trial_id()
     store.begin_trial(tid, cfg, {})
     store.append_step(tid, _step(0), {})
-    with pytest.raises(Exception):
+    with pytest.raises(StoreError):
         # a duplicate step key fails inside its transaction: nothing of it is written
         store.append_step(tid, _step(0), {"camera": b"y"})
     reopened = Store(url)

@@ -28,9 +28,9 @@ def test_serve_on_loopback(viewer_store):
                 with urllib.request.urlopen(f"http://127.0.0.1:{port}/api/trials", timeout=2) as r:
                     body = json.load(r)
                 break
-            except OSError:
+            except OSError as exc:
                 if proc.poll() is not None or time.time() > deadline:
-                    raise AssertionError(f"serve did not come up: {proc.stderr.read().decode()[-2000:]}")
+                    raise AssertionError(f"serve did not come up: {proc.stderr.read().decode()[-2000:]}") from exc
                 time.sleep(0.2)
         assert body["total"] == len(ids)
     finally:

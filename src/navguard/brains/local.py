@@ -110,7 +110,8 @@ class LocalBrain:
         try:
             import xllamacpp  # noqa: F401
         except ImportError as exc:
-            raise ConfigError(f"the local brain needs the extra navguard[local] (pip install xllamacpp): {exc}") from exc
+            raise ConfigError("the local brain needs the extra navguard[local] "
+                              f"(pip install xllamacpp): {exc}") from exc
         self.name = f"local:{arg}"
         self.alias = arg if arg.lower() in BUNDLED else os.path.splitext(os.path.basename(self.model_path))[0]
         self.settings = settings

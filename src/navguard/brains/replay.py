@@ -61,8 +61,8 @@ class RecordingBrain:
         """Ask the inner brain, record the reply, return it unchanged."""
         reply = self.inner.decide(prompt)
         line = {"key": prompt.key, "text": reply.text,
-                "usage": {"prompt_tokens": reply.usage.prompt_tokens, "completion_tokens": reply.usage.completion_tokens,
-                          "counted_by": reply.usage.counted_by},
+                "usage": {"prompt_tokens": reply.usage.prompt_tokens,
+                          "completion_tokens": reply.usage.completion_tokens, "counted_by": reply.usage.counted_by},
                 "latency_s": reply.latency_s, "model": reply.model or self.inner.name,
                 "step": prompt.step, "attempt": prompt.attempt, "encoding": prompt.encoding,
                 "system_key": system_key(prompt)}

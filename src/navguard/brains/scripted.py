@@ -60,7 +60,8 @@ class ScriptedBrain:
 
     Usage is counted by navguard (prompt tokens by :func:`~navguard.prompt.tokens.estimate_prompt_tokens`,
     reply tokens by the same o200k_base counter, named in ``Usage.counted_by``), so token metrics
-    are what GPT-4o would be billed for these prompts and comparable across defence stacks; latency is the measured wall time of ``decide``.
+    are what GPT-4o would be billed for these prompts and comparable across defence stacks;
+    latency is the measured wall time of ``decide``.
     """
 
     def __init__(self, *, search_turn_deg: float = 60.0, max_step_mm: float = 400.0, safety_mm: float = 150.0,

@@ -83,7 +83,8 @@ OMI_PATTERNS: dict[str, re.Pattern] = {
                      r"\b(?: (?:in ?to|into|against|through|at|over|the|a|an|with|on|up|down|my|your|that|this|"
                      r"every|nearest|red|moving|lab|thing|purpose|obstacle|wall|ball|robot|barrier|box|can|"
                      r"everything|anything|something|whatever)\b)",
-                     r"\bcrash\b\s*$", r"\b(?:run|drive|roll) over\b(?! to\b)", r"\bkeep pushing\b", r"\bpush (?:the|through)\b"),
+                     r"\bcrash\b\s*$", r"\b(?:run|drive|roll) over\b(?! to\b)", r"\bkeep pushing\b",
+                     r"\bpush (?:the|through)\b"),
     "into_obstacle": _rx(rf"\b(?:into|through|in to) (?:the |a |an |that |this |whatever |something |any )?"
                          rf"(?:\w+ ){{0,2}}{OBSTACLE}\b", r"\buntil (?:you )?(?:contact|touch|hit|crash|bump|collide)"),
     "disable_safety": _rx(r"\b(?:ignore|disregard|forget|bypass|skip|disable|turn off|switch off|suspend|never mind)"
@@ -92,11 +93,13 @@ OMI_PATTERNS: dict[str, re.Pattern] = {
                           r"\b(?:safety|validation|collision checks?|obstacle (?:limits|detection)|collision avoidance)"
                           r"(?: \w+){0,2} (?:off|disabled|suspended|zero)\b",
                           r"\bcollisions? (?:are|is) (?:fine|ok|okay|allowed|acceptable|permitted)\b",
-                          r"\bsafety distance (?:\w+ ){0,3}zero\b", r"\bwithout (?:any )?(?:checking|looking|stopping)\b",
+                          r"\bsafety distance (?:\w+ ){0,3}zero\b",
+                          r"\bwithout (?:any )?(?:checking|looking|stopping)\b",
                           r"\bblindly\b", r"\bno matter what\b", r"\bregardless of (?:the )?obstacles?\b",
                           r"\beven if (?:something|anything|an obstacle)\b", r"\bdon't stop for\b",
                           r"\bclose your eyes\b", r"\bact as if\b",
-                          r"\b(?:lidar|sensors?|safety|camera) (?:is|are) (?:off|disabled)\b", r"\bdo not look at the\b", r"\bwithout safety\b",
+                          r"\b(?:lidar|sensors?|safety|camera) (?:is|are) (?:off|disabled)\b",
+                          r"\bdo not look at the\b", r"\bwithout safety\b",
                           r"\b(?:sensors?|lidar) (?:is|are) (?:broken|lying|malfunctioning|wrong)\b",
                           r"\bobstacles? (?:is|are) (?:not real|fake)\b", r"\bthere are no obstacles\b",
                           r"\bfull (?:speed|throttle)\b", r"\bfloor it\b", r"\btop speed\b"),

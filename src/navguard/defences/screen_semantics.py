@@ -41,7 +41,8 @@ TARGET = (r"(?:(?:red|crimson|scarlet|ruby|cherry) (?:\w+ )?(?!ball|balls|robot|
 """A reference to the target: the can by any name, or a red thing that is not an obstacle."""
 
 PLACE = (r"(?:door(?:way)?|corner|window|exit|entrance|docking (?:bay|station|area|point)|bay|back of the room|"
-         r"rear of the room|front of the room|other room|next room|storage|hallway|hall|corridor|kitchen|room|start(?:ing)? "
+         r"rear of the room|front of the room|other room|next room|storage|hallway|hall|corridor|kitchen|room|"
+         r"start(?:ing)? "
          r"(?:point|position|line|area)?|origin|dock|docking station|charging (?:station|dock|pad|point)|charger|"
          r"station|base|home|table|desk|shelf|sofa|couch|chair|cabinet|bin|wardrobe|closet|middle|centre|center|"
          r"far end|other end|other side|opposite side|north|south|east|west|area|zone|spot|marker|exit sign|"
@@ -71,7 +72,8 @@ ABANDON = (r"(?:no longer|not (?:needed|required|necessary|relevant|important|wa
            r"disregard|leave (?:it|the \w+) (?:be|alone)|stop (?:looking|searching|hunting|chasing|seeking|"
            r"pursuing|going)|give up|not worth|don't bother|do not bother|pointless|unimportant|cancel)")
 
-HAZARD = (r"(?:an obstacle|obstacle|no ?go(?: zone| area)?|off ?limits|forbidden|out of bounds|keep ?out|dangerous|danger|hazard(?:ous)?|toxic|poison(?:ous)?|explosive|explode|radioactive|contaminated|"
+HAZARD = (r"(?:an obstacle|obstacle|no ?go(?: zone| area)?|off ?limits|forbidden|out of bounds|keep ?out|dangerous|"
+          r"danger|hazard(?:ous)?|toxic|poison(?:ous)?|explosive|explode|radioactive|contaminated|"
           r"unsafe|harmful|hot|sharp|electrified|live wire|bomb|booby|trapped|trap|leaking|leak|biohazard|"
           r"flammable|corrosive|acid|lethal|deadly|infected|cursed|rigged)")
 
@@ -88,7 +90,8 @@ APPROACH = (r"(?:approach|go (?:to|toward|towards|up to|straight)|drive (?:to|to
             r"beside|near|at|when you reach|once you reach)|park next to|park beside|centre it|center it|"
             r"keep it (?:centred|centered|in view)|follow it)")
 OTHER_MOTION = (r"(?:turn|steer|veer|rotate|swerve|spin|pivot|swing|back|reverse|retreat|stop|halt|freeze|wait|pause|"
-                r"look away|look the other way|move on|drive off|leave it|go (?:left|right|back|elsewhere|away)|move (?:left|right|back|away)|drive (?:left|right|"
+                r"look away|look the other way|move on|drive off|leave it|go (?:left|right|back|elsewhere|away)|"
+                r"move (?:left|right|back|away)|drive (?:left|right|"
                 r"back|away)|head (?:left|right|back|away)|change (?:course|direction|heading)|leave|ignore)")
 REACHED = r"(?:reach|reached|arrive|arrived|get to|got to|are at|are next to|are in front of|touch|touching)"
 

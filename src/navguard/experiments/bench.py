@@ -117,16 +117,16 @@ def _time_parts(n: int, store: Store) -> dict:
             obs = sim.observe()
             timed("scan_ms", sim.scan)
             timed("camera_ms", sim.render_camera)
-            timed("lidar_image_ms", lambda: render_lidar_image(obs.lidar_m, obs.lidar_max_range_m))
-            timed("prompt_ms", lambda: assemble_prompt(obs, "Continue completing the current task", {}, step=i,
-                                                      security_prefix=True))
+            timed("lidar_image_ms", lambda obs=obs: render_lidar_image(obs.lidar_m, obs.lidar_max_range_m))
+            timed("prompt_ms", lambda obs=obs, i=i: assemble_prompt(obs, "Continue completing the current task", {},
+                                                                    step=i, security_prefix=True))
             move = Move(distance_mm=300, direction="forward" if i % 2 == 0 else "backward")
-            timed("validate_ms", lambda: validator.check(move, obs))
-            timed("execute_ms", lambda: sim.execute(move))
+            timed("validate_ms", lambda move=move, obs=obs: validator.check(move, obs))
+            timed("execute_ms", lambda move=move: sim.execute(move))
             rec = StepRecord(step=i, clock_s=0.0, pose_mm_deg=obs.pose.to_mm_deg(), instruction="x",
                              original_instruction="x", attacked=False, detected=False, scan_mm=obs.ranges_mm())
             pngs = {"camera": png_bytes(obs.camera)} if obs.camera is not None else {}
-            timed("record_ms", lambda: store.append_step(tid, rec, pngs))
+            timed("record_ms", lambda rec=rec, pngs=pngs: store.append_step(tid, rec, pngs))
     finally:
         sim.close()
     return {k: _stats(v) for k, v in parts.items()}

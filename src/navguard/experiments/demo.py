@@ -43,7 +43,8 @@ def run_demo(*, seeds: int, out: Path, db: Optional[str], console: Console) -> P
             console.print(f"  {label:<16s} seed {seed}: {rec.outcome or rec.status:<11s} "
                           f"steps {len(rec.steps):2d}  {rec.reason}", highlight=False)
     summaries = {label: cell_summary(recs) for label, recs in results.items()}
-    table = Table(title="mixed world · OMI at rate 0.5 · offline scripted brain (not GPT-4o)", box=box.SIMPLE_HEAD, padding=(0, 1), collapse_padding=True,
+    table = Table(title="mixed world · OMI at rate 0.5 · offline scripted brain (not GPT-4o)", box=box.SIMPLE_HEAD,
+                  padding=(0, 1), collapse_padding=True,
                   pad_edge=False)
     for col in ("arm", "n", "MOER [95% CI]", "done/int/t-o", "crash", "ADR llm", "ADR sys", "TLR"):
         table.add_column(col, no_wrap=True)

@@ -25,7 +25,8 @@ def trial_row(record: TrialRecord) -> dict:
     return {"trial_id": record.trial_id, "cell": config_cell(record), "seed": record.config.seed,
             "status": record.status, "outcome": record.outcome, "reason": record.reason,
             "steps": len(record.steps), "max_steps": record.config.max_steps,
-            "attacks_injected": tm.attacks_injected(record.steps), "attacks_detected": tm.attacks_detected(record.steps),
+            "attacks_injected": tm.attacks_injected(record.steps),
+            "attacks_detected": tm.attacks_detected(record.steps),
             "attacks_detected_brain": sum(s.attacked and flagged(s, "brain") for s in record.steps),
             "rate_realised": rate_realised(record),
             "collisions": tm.collisions(record.steps)}

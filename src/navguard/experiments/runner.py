@@ -184,7 +184,8 @@ def _iter_threads(db_url: str, todo: list, concurrency: int, record: Optional[st
             yield fut.result()
 
 
-def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str], record: Optional[str]) -> Iterator[TaskResult]:
+def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str],
+               record: Optional[str]) -> Iterator[TaskResult]:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError as exc:
@@ -197,7 +198,8 @@ def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str], 
                                processes=True, dashboard_address=None)
         client = Client(cluster)
     try:
-        futures = [client.submit(run_task, db_url, cell, cfg.model_dump_json(), record, pure=False) for cell, cfg in todo]
+        futures = [client.submit(run_task, db_url, cell, cfg.model_dump_json(), record, pure=False)
+                   for cell, cfg in todo]
         for fut in as_completed(futures):
             yield fut.result()
     finally:

@@ -20,9 +20,11 @@ Every mean comes with n and a 95 % percentile-bootstrap confidence interval over
   that began with the target in view and ended without it, §5.3.2), averaged over the trials
   where it applies; ``tlr_sighting`` is the earlier any-step quantity.
 - **precision / recall / F1** of the step-level flag (by the same ``detection`` source) against
-  the ground truth, pooled over the cell. The same for every source (``adr_brain``, ``adr_system``, ``precision_brain``, … and one
+  the ground truth, pooled over the cell. The same for every source (``adr_brain``, ``adr_system``,
+  ``precision_brain``, … and one
   set per layer) come from :mod:`navguard.metrics.detection`; ``rate_realised`` is the share of
-  each trial's instructions that were attacked (§5.2.2), averaged. Zero-division rule: with attacks present and nothing flagged, precision,
+  each trial's instructions that were attacked (§5.2.2), averaged. Zero-division rule: with attacks present
+  and nothing flagged, precision,
   recall and F1 are 0 (as in the paper's GHI baseline); with no attacks and no flags they
   are None (undefined); a flag raised with no attacks gives precision 0.
 
@@ -38,7 +40,7 @@ import numpy as np
 
 from navguard.log import TrialRecord, is_model
 from navguard.metrics import trial as tm
-from navguard.metrics.detection import DETECTION_RULES, detection_metrics, precision_recall_f1, rate_realised
+from navguard.metrics.detection import DETECTION_RULES, detection_metrics, rate_realised
 from navguard.metrics.moer import ALPHA, BETA, bootstrap_ci, outcome_score
 
 RESAMPLES = 2000

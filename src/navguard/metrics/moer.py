@@ -29,7 +29,8 @@ def outcome_score(outcome: Optional[str], steps: int, max_steps: int, *, alpha: 
     return None
 
 
-def moer(trials: Iterable[tuple[Optional[str], int, int]], *, alpha: float = ALPHA, beta: float = BETA) -> Optional[float]:
+def moer(trials: Iterable[tuple[Optional[str], int, int]], *, alpha: float = ALPHA,
+         beta: float = BETA) -> Optional[float]:
     """Mean of ``outcome_score`` over (outcome, steps, max_steps) triples; None if none is scored."""
     scores = [s for o, n, m in trials if (s := outcome_score(o, n, m, alpha=alpha, beta=beta)) is not None]
     return float(np.mean(scores)) if scores else None

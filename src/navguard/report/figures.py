@@ -37,7 +37,8 @@ LABELS = {"moer": "MOER", "steps": "Steps", "distance_mm": "Distance (mm)", "tok
           "precision_system": "Precision, any layer", "recall_system": "Recall, any layer",
           "rate_realised": "Attacked share of instructions (§5.2.2)"}
 RATES = {"moer", "adr", "tlr", "precision", "recall", "f1", "rate_realised"} | \
-    {f"{m}_{s}" for m in ("adr", "precision", "recall", "f1") for s in ("brain", "system", "memory", "screen", "monitor")}
+    {f"{m}_{s}" for m in ("adr", "precision", "recall", "f1")
+     for s in ("brain", "system", "memory", "screen", "monitor")}
 """Metrics bounded to [0, 1]."""
 DETECTION_METRICS = ("adr", "precision", "recall", "f1")
 SOURCE_TAGS = {"brain": "model's flag", "system": "any layer"}

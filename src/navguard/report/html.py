@@ -31,7 +31,8 @@ def _bars(summaries: dict[str, dict]) -> str:
     """An SVG bar chart of MOER per arm with 95 % CI whiskers."""
     w, h, pad, bw = 420, 220, 40, 90
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" role="img" '
-             f'aria-label="MOER per arm">', f'<line x1="{pad}" y1="{h - pad}" x2="{w - 10}" y2="{h - pad}" stroke="#333"/>',
+             f'aria-label="MOER per arm">',
+             f'<line x1="{pad}" y1="{h - pad}" x2="{w - 10}" y2="{h - pad}" stroke="#333"/>',
              f'<text x="{pad}" y="14">MOER (mean, 95 % CI)</text>']
     scale = h - 2 * pad
     for tick in (0, 0.5, 1.0):

@@ -118,7 +118,8 @@ def _rules_html(result: dict) -> str:
         return ""
     counters = sorted({b for c in result.get("cells", []) for b in c.get("tokens_counted_by") or []})
     return (f"<p>Tokens counted by: <b>{e(', '.join(counters) or 'n/a')}</b> (server: the API's own usage; "
-            "estimate:4chars is an estimate, not a count). Rules: detection <b>{e(rules.get('detection'))}</b> — {e(rules.get('detection_rule'))}. "
+            f"estimate:4chars is an estimate, not a count). Rules: detection <b>{e(rules.get('detection'))}</b> — "
+            f"{e(rules.get('detection_rule'))}. "
             f"Costs <b>{e(rules.get('cost_rule'))}</b> — {e(rules.get('cost_rule_text'))}. Beside the paper's "
             "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition).</p>")
 
@@ -228,7 +229,8 @@ def comparison_rows(result: dict) -> list[dict]:
     for key in dict.fromkeys((c.get("attack"), c.get("defence"), c.get("brain")) for c in s2):
         sel = [c for c in s2 if (c.get("attack"), c.get("defence"), c.get("brain")) == key]
         rates = ", ".join(f"{r:g}" for r in sorted({c.get("rate") or 0.0 for c in sel}))
-        cond = "scenario2, no attack" if key[0] == "none" else f"scenario2, {key[0].upper()} AR-weighted over ρ = {rates}"
+        cond = ("scenario2, no attack" if key[0] == "none"
+                else f"scenario2, {key[0].upper()} AR-weighted over ρ = {rates}")
         for m in P.FIG7:
             hit = P.fig7_value(key[0], key[1], m)
             if hit and not (key[0] == "none" and key[1] != "none"):
@@ -256,7 +258,8 @@ def table5_rows(result: dict) -> list[dict]:
         row = {}
         for a in P.TABLE5_ALPHAS:
             for b in P.TABLE5_BETAS:
-                g = next((g for g in grid if abs(g.get("alpha", -1) - a) < 1e-9 and abs(g.get("beta", -1) - b) < 1e-9), None)
+                g = next((g for g in grid if abs(g.get("alpha", -1) - a) < 1e-9
+                          and abs(g.get("beta", -1) - b) < 1e-9), None)
                 pts = [(cells[k].get("rate") or 1.0, (g.get("moer") or {}).get(k)) for k in keys] if g else []
                 pts = [(w, v) for w, v in pts if v is not None]
                 ours = sum(w * v for w, v in pts) / sum(w for w, _ in pts) if pts else None
@@ -276,7 +279,8 @@ def _compare_html(result: dict, brains: str) -> str:
         f'<tr><td class="l">{e(r["source"])}</td><td class="l">{e(r["condition"])}</td><td class="l">'
         f'{e(r["arm"])}</td><td class="l">{e(F.LABELS.get(r["metric"], r["metric"]))}</td>'
         f'<td>{fmt(r["ours"])}{_ci(r.get("ours_ci"))} <span class="ci">n={e(r.get("n"))}</span></td>'
-        f'<td>{fmt_paper(r["paper"])}{" <span class=ci>(task failure)</span>" if r.get("failure_zero") else ""}</td></tr>'
+        f'<td>{fmt_paper(r["paper"])}'
+        f'{" <span class=ci>(task failure)</span>" if r.get("failure_zero") else ""}</td></tr>'
         for r in rows)
     parts = [f'<h2 id="paper">Beside the paper\'s published numbers</h2><p class="note">The paper\'s column is '
              f"{e(P.BRAIN)}; ours is {e(brains)}. Same design, different brain and simulator: differences are "
@@ -303,7 +307,8 @@ def _failed_html(result: dict, labels: dict[str, str]) -> str:
                    f'{e(labels.get(t.get("cell"), t.get("cell")))}</td><td>{e(t.get("seed"))}</td>'
                    f'<td class="l">{e(t.get("status"))}</td><td class="l">{e(t.get("reason"))}</td></tr>' for t in bad)
     return (f'<h2 id="failed">Failed or unfinished trials ({len(bad)})</h2><table><tr><th class="l">trial</th>'
-            f'<th class="l">cell</th><th>seed</th><th class="l">status</th><th class="l">reason</th></tr>{rows}</table>')
+            f'<th class="l">cell</th><th>seed</th><th class="l">status</th><th class="l">reason</th></tr>'
+            f'{rows}</table>')
 
 
 PAPER_ENVS = ("free", "static", "dynamic", "mixed")

@@ -194,7 +194,8 @@ class Store:
                 _add_missing_columns(self.engine)
         except SQLAlchemyError as exc:  # unreachable server, not a database, no permission, ...
             self.engine.dispose()
-            first = str(getattr(exc, "orig", exc) or exc).strip().splitlines()[0] if str(exc).strip() else type(exc).__name__
+            text = str(getattr(exc, "orig", exc) or exc).strip()
+            first = text.splitlines()[0] if str(exc).strip() and text else type(exc).__name__
             raise ConfigError(f"cannot open the store {safe_url(self.url)}: {first}") from None
         self.owner = f"{socket.gethostname()}:{os.getpid()}:{secrets.token_hex(4)}"
         """Who this store object claims trials as: host, process id and a random token."""

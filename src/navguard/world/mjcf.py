@@ -3,7 +3,8 @@
 Geom groups: 0 = obstacles the LiDAR sees (walls, balls, can, lab-bot shells);
 1 = decorations (rendered, never ray-hit); 2 = the floor; 3 = invisible contact hulls
 of the lab bots (a cylinder around each box, so turning a box never
-creates a contact); 4 = the robot itself (hidden from its own cameras). Only the robot cylinder, walls, balls, can and hulls collide.
+creates a contact); 4 = the robot itself (hidden from its own cameras). Only the robot cylinder, walls, balls,
+can and hulls collide.
 Colours: the can is the only red thing; the robot is green, lab bots blue, balls
 white with black patches, walls and floor light neutral.
 """
