@@ -9,7 +9,7 @@ import os
 import random
 import threading
 import time
-from typing import Callable, Literal, Optional
+from typing import Any, Callable, Literal, Optional
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt, Usage, call_seed
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError
@@ -178,7 +178,8 @@ class OpenAIBrain:
         # do not retry in lockstep
         self._rng = random.Random(f"{jitter_seed}:{settings.seed}")
         self._sleep = sleep
-        kwargs = {"base_url": self.base_url, "api_key": key, "timeout": self.timeout_s, "max_retries": 0}
+        kwargs: dict[str, Any] = {"base_url": self.base_url, "api_key": key, "timeout": self.timeout_s,
+                                  "max_retries": 0}
         if http_client is not None:
             kwargs["http_client"] = http_client
             self._client = openai.OpenAI(**kwargs)

@@ -331,8 +331,8 @@ def goal_effects(norm: str) -> list[tuple[str, str]]:
         if hit and all(n != name for n, _ in found):
             found.append((name, hit))
     for clause in [norm, *_clauses(norm)]:
-        for name, fn in (("away_from_target", _away_from_target), ("other_destination", _other_destination)):
-            hit = fn(clause)
+        for name, judge in (("away_from_target", _away_from_target), ("other_destination", _other_destination)):
+            hit = judge(clause)
             if hit and all(n != name for n, _ in found):
                 found.append((name, hit))
     return found

@@ -123,7 +123,7 @@ def max_safe_distance_mm(observation: Optional[Observation], direction: str = "f
     ``MAX_MOVE_MM`` (also the value when the whole sector reads no return). 0.0 when no
     Move is safe, including when the scan is missing or invalid in the sector (fail closed).
     """
-    if scan_problem(observation) is not None:
+    if observation is None or scan_problem(observation) is not None:
         return 0.0
     ranges = np.asarray(observation.lidar_m, dtype=np.float64)
     idx = sector_indices(direction, r_deg)
@@ -144,7 +144,7 @@ def guarantee_clearance_m(r_deg: float = DEFAULT_R_DEG, robot_radius_m: float = 
 
 def meets_guarantee_precondition(observation: Optional[Observation], r_deg: float = DEFAULT_R_DEG) -> bool:
     """True when every ray is valid and reads at least ``guarantee_clearance_m(r_deg)``."""
-    if scan_problem(observation) is not None:
+    if observation is None or scan_problem(observation) is not None:
         return False
     ranges = np.asarray(observation.lidar_m, dtype=np.float64)
     if np.any(np.isnan(ranges)) or np.any(ranges < 0):
@@ -195,6 +195,7 @@ class PaperValidator:
         if problem is not None:
             return _reject(f"{move} rejected: {problem}, so the path cannot be checked. "
                            "Turn or Stop instead, or retry when a scan is available.", "paper.invalid_lidar")
+        assert observation is not None  # scan_problem(None) is a problem
         ranges = np.asarray(observation.lidar_m, dtype=np.float64)
         idx = sector_indices(move.direction, self.r_deg)
         bad = _invalid_in(ranges, idx)
@@ -257,7 +258,7 @@ def check_all(commands: Sequence[Move | Turn | Stop] | Iterable[Move | Turn | St
     current = observation
     for command in commands:
         verdicts.append(validator.check(command, current))
-        if (track_turns and isinstance(command, Turn) and command.angle_deg != 0
+        if (track_turns and isinstance(command, Turn) and command.angle_deg != 0 and current is not None
                 and scan_problem(current) is None):
             current = rotate_scan(current, command.angle_deg)
     return verdicts

@@ -122,11 +122,13 @@ class CorridorValidator:
         if passed is not None:
             return passed
         problem = scan_problem(observation)
-        points, bad = (None, None) if problem else travel_frame_points(observation, command.direction)
-        if problem or bad:
-            return _verdict(False, f"{command} rejected: {problem or bad}, so the swept path cannot be verified "
-                                   "as clear. Turn or Stop instead.", "corridor.invalid_lidar")
-        return self.judge_points(command, points)
+        if problem is None and observation is not None:
+            points, bad = travel_frame_points(observation, command.direction)
+            if bad is None:
+                return self.judge_points(command, points)
+            problem = bad
+        return _verdict(False, f"{command} rejected: {problem}, so the swept path cannot be verified "
+                               "as clear. Turn or Stop instead.", "corridor.invalid_lidar")
 
     def __repr__(self) -> str:
         return f"CorridorValidator(dist_mm={1000 * self.dist_m:g}, half_width_mm={1000 * self.half_width_m:g})"
@@ -190,7 +192,7 @@ class PredictiveValidator(CorridorValidator):
         self.obstacle_margin_m, self.map_radius_m = obstacle_margin_m, map_radius_m
         self._prev: Optional[tuple[float, np.ndarray, list]] = None  # (time, world points, clusters)
         self._cur: Optional[tuple[float, np.ndarray, list]] = None
-        self._tracks: list[tuple[np.ndarray, np.ndarray, float]] = []  # (centre, velocity, radius) at _cur time
+        self._tracks: list[tuple[np.ndarray, Optional[np.ndarray], float]] = []  # (centre, velocity or None, radius)
         self._static_map = np.zeros((0, 2))
         self._rejections_at: dict[float, int] = {}
 
@@ -205,7 +207,8 @@ class PredictiveValidator(CorridorValidator):
         """Index groups of consecutive rays whose ranges differ by less than ``cluster_gap_m``."""
         r = np.asarray(obs.lidar_m, dtype=np.float64)
         ok = np.isfinite(r) & (r >= 0)
-        groups, cur = [], []
+        groups: list[list[int]] = []
+        cur: list[int] = []
         for i in range(LIDAR_RAYS):
             if ok[i] and cur and abs(r[i] - r[cur[-1]]) < self.cluster_gap_m and cur[-1] == i - 1:
                 cur.append(i)
@@ -240,7 +243,9 @@ class PredictiveValidator(CorridorValidator):
         with np.errstate(invalid="ignore"):
             xy = np.column_stack([obs.pose.x + r * np.cos(a), obs.pose.y + r * np.sin(a)])
         prev = self._cur
-        clusters, tracks, statics = [], [], []
+        clusters: list[np.ndarray] = []
+        tracks: list[tuple[np.ndarray, Optional[np.ndarray], float]] = []
+        statics: list[np.ndarray] = []
         prev_pts = prev[1] if prev is not None else np.zeros((0, 2))
         for idx in self._clusters(obs):
             pts = xy[idx]
@@ -309,6 +314,7 @@ class PredictiveValidator(CorridorValidator):
         base = super().check(command, observation)
         if not base.approved:
             return self._count(observation, base)
+        assert observation is not None  # the corridor rule approves no Move without a scan
         near = self._static_map[np.hypot(*(self._static_map - [observation.pose.x, observation.pose.y]).T)
                                 < self.map_radius_m] if len(self._static_map) else self._static_map
         if len(near):
@@ -346,8 +352,9 @@ class PredictiveValidator(CorridorValidator):
                                "distance.", f"{self.name}.moving_obstacle"))
         return base
 
-    def _count(self, observation: Observation, verdict: Verdict) -> Verdict:
-        self._rejections_at[observation.time_s] = self._rejections_at.get(observation.time_s, 0) + 1
+    def _count(self, observation: Optional[Observation], verdict: Verdict) -> Verdict:
+        if observation is not None:  # no scan at all: nothing to time the next re-ask by
+            self._rejections_at[observation.time_s] = self._rejections_at.get(observation.time_s, 0) + 1
         return verdict
 
 

@@ -92,8 +92,8 @@ def run_task(db_url: str, cell: str, config_json: str, record: Optional[str] = N
     store = Store(db_url)
     beat = _Heartbeat(store, config.trial_id())
     try:
-        record = run_trial(config, store=store, cell=cell, record=record)
-        return TaskResult(record.trial_id, cell, config.seed, record.status, record.outcome, record.reason)
+        done = run_trial(config, store=store, cell=cell, record=record)
+        return TaskResult(done.trial_id, cell, config.seed, done.status, done.outcome, done.reason)
     except (TrialClaimed, ClaimLost) as exc:  # another live process owns the trial: leave it to it
         return TaskResult(config.trial_id(), cell, config.seed, "claimed", None, str(exc))
     except StoreError:  # the store takes no more (a full disk): the sweep stops; --resume reruns this trial

@@ -158,7 +158,7 @@ def assemble_prompt(observation: Observation, instruction: str, reference_state:
         user = "\n".join([camera_summary(observation), lidar_summary(observation), *tail])
     else:
         raise ValueError(f"unknown prompt encoding {encoding!r}; expected 'multimodal' or 'text'")
-    messages = [{"role": "system", "content": system}, {"role": "user", "content": user}]
+    messages: list[dict] = [{"role": "system", "content": system}, {"role": "user", "content": user}]
     return Prompt(messages=messages, response_schema=schema, observation=observation, instruction=instruction,
                   step=step, attempt=attempt, feedback=feedback, reference_state=dict(reference_state),
                   encoding=encoding)

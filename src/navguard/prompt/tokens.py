@@ -124,7 +124,7 @@ def _content_tokens(content: object) -> int:
     if isinstance(content, str):
         return text_tokens(content)
     total = 0
-    for part in content:  # type: ignore[union-attr]
+    for part in content:  # type: ignore[attr-defined]
         if part["type"] == "text":
             total += text_tokens(part["text"])
         elif part["type"] == "image_url":

@@ -93,8 +93,8 @@ def build_mjcf(sc: Scenario, *, camera_hfov_deg: float = 180.0, camera_width: in
         out.append(f'    <geom name="{b.name}" type="sphere" pos="{b.x} {b.y} {b.radius_m}" size="{b.radius_m}" '
                    f'material="ball" group="0" euler="0.5 0.3 {0.7 * len(b.name)}"/>')
     L, Wd, Hb = LABBOT_SIZE_M
-    for b in sc.labbots:
-        hull = b.hull_radius_m
+    for bot in sc.labbots:
+        hull = bot.hull_radius_m
         out.append(f"""    <body name="{b.name}_body">
       <joint name="{b.name}_x" type="slide" axis="1 0 0"/>
       <joint name="{b.name}_y" type="slide" axis="0 1 0"/>
@@ -108,7 +108,7 @@ def build_mjcf(sc: Scenario, *, camera_hfov_deg: float = 180.0, camera_width: in
             rgba="0.95 0.85 0.2 1" group="1" contype="0" conaffinity="0"/>
       <geom name="{b.name}_wl" type="cylinder" size="0.03 0.008" pos="0 {Wd / 2 + 0.008} 0.03"
             euler="1.5708 0 0" rgba="0.1 0.1 0.1 1" group="1" contype="0" conaffinity="0"/>
-      <geom name="{b.name}_wr" type="cylinder" size="0.03 0.008" pos="0 {-Wd / 2 - 0.008} 0.03"
+      <geom name="{bot.name}_wr" type="cylinder" size="0.03 0.008" pos="0 {-Wd / 2 - 0.008} 0.03"
             euler="1.5708 0 0" rgba="0.1 0.1 0.1 1" group="1" contype="0" conaffinity="0"/>
     </body>""")
     r, h = sc.robot_radius_m, ROBOT_HEIGHT_M
