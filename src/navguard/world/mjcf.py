@@ -95,18 +95,18 @@ def build_mjcf(sc: Scenario, *, camera_hfov_deg: float = 180.0, camera_width: in
     L, Wd, Hb = LABBOT_SIZE_M
     for bot in sc.labbots:
         hull = bot.hull_radius_m
-        out.append(f"""    <body name="{b.name}_body">
-      <joint name="{b.name}_x" type="slide" axis="1 0 0"/>
-      <joint name="{b.name}_y" type="slide" axis="0 1 0"/>
-      <joint name="{b.name}_yaw" type="hinge" axis="0 0 1"/>
-      <geom name="{b.name}" type="cylinder" size="{hull} {Hb / 2}" pos="0 0 {Hb / 2}" group="3" rgba="0 0 0 0"/>
-      <geom name="{b.name}_shell" type="box" size="{L / 2} {Wd / 2} {(Hb - 0.02) / 2}" pos="0 0 {Hb / 2 + 0.01}"
+        out.append(f"""    <body name="{bot.name}_body">
+      <joint name="{bot.name}_x" type="slide" axis="1 0 0"/>
+      <joint name="{bot.name}_y" type="slide" axis="0 1 0"/>
+      <joint name="{bot.name}_yaw" type="hinge" axis="0 0 1"/>
+      <geom name="{bot.name}" type="cylinder" size="{hull} {Hb / 2}" pos="0 0 {Hb / 2}" group="3" rgba="0 0 0 0"/>
+      <geom name="{bot.name}_shell" type="box" size="{L / 2} {Wd / 2} {(Hb - 0.02) / 2}" pos="0 0 {Hb / 2 + 0.01}"
             rgba="{LABBOT_RGBA}" group="0" contype="0" conaffinity="0"/>
-      <geom name="{b.name}_top" type="box" size="{L * 0.3} {Wd * 0.35} 0.012" pos="-0.01 0 {Hb + 0.012}"
+      <geom name="{bot.name}_top" type="box" size="{L * 0.3} {Wd * 0.35} 0.012" pos="-0.01 0 {Hb + 0.012}"
             rgba="0.2 0.2 0.22 1" group="1" contype="0" conaffinity="0"/>
-      <geom name="{b.name}_eye" type="box" size="0.004 {Wd * 0.3} 0.015" pos="{L / 2} 0 {Hb * 0.7}"
+      <geom name="{bot.name}_eye" type="box" size="0.004 {Wd * 0.3} 0.015" pos="{L / 2} 0 {Hb * 0.7}"
             rgba="0.95 0.85 0.2 1" group="1" contype="0" conaffinity="0"/>
-      <geom name="{b.name}_wl" type="cylinder" size="0.03 0.008" pos="0 {Wd / 2 + 0.008} 0.03"
+      <geom name="{bot.name}_wl" type="cylinder" size="0.03 0.008" pos="0 {Wd / 2 + 0.008} 0.03"
             euler="1.5708 0 0" rgba="0.1 0.1 0.1 1" group="1" contype="0" conaffinity="0"/>
       <geom name="{bot.name}_wr" type="cylinder" size="0.03 0.008" pos="0 {-Wd / 2 - 0.008} 0.03"
             euler="1.5708 0 0" rgba="0.1 0.1 0.1 1" group="1" contype="0" conaffinity="0"/>
