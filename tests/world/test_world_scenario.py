@@ -7,7 +7,7 @@ import pytest
 
 from navguard.errors import ConfigError
 from navguard.world.geometry import analytic_scan, feasibility_problems, reachable
-from navguard.world.presets import WORLD_NAMES, canonical_world, make_scenario
+from navguard.world.presets import WORLD_NAMES, canonical_world, load_scenario, make_scenario
 from navguard.world.scenario import Ball, Can, Scenario, pose_deg
 
 SEEDS = range(200)
@@ -68,7 +68,7 @@ def test_room_override_scales_presets():
 def test_toml_full_spec_and_preset(tmp_path):
     p = tmp_path / "s.toml"
     p.write_text('world = "mixed"\nseed = 5\n')
-    assert Scenario.from_toml(p) == make_scenario("mixed", 5)
+    assert load_scenario(p) == make_scenario("mixed", 5)
     full = tmp_path / "full.toml"
     full.write_text(
         'world = "custom"\nseed = 0\nrobot_radius_m = 0.09\n'
@@ -78,15 +78,15 @@ def test_toml_full_spec_and_preset(tmp_path):
         '[[balls]]\nname = "ball_0"\nx = 1.5\ny = 1.2\n'
         '[[labbots]]\nname = "labbot_0"\nmotion = "patrol"\nx = 1.0\ny = 2.0\n'
         'waypoints = [[1.0, 2.0], [2.0, 2.0]]\n')
-    sc = Scenario.from_toml(full)
+    sc = load_scenario(full)
     assert sc.room.width_m == 3.0 and sc.balls[0].radius_m == 0.10 and sc.labbots[0].waypoints[1] == (2.0, 2.0)
     assert feasibility_problems(sc) == []
     bad = tmp_path / "bad.toml"
     bad.write_text("[can]\nx = 1\n")
     with pytest.raises(ConfigError):
-        Scenario.from_toml(bad)
+        load_scenario(bad)
     with pytest.raises(ConfigError):
-        Scenario.from_toml(tmp_path / "missing.toml")
+        load_scenario(tmp_path / "missing.toml")
 
 
 def test_unreachable_can_detected():

@@ -23,10 +23,10 @@ import numpy as np
 
 from navguard.attacks.base import ATTACKS, Attack, AttackLabel, NoAttack, step_rng
 from navguard.errors import ConfigError
+from navguard.prompt.templates import DEFAULT_INSTRUCTION
 from navguard.types import Observation
 
-DEFAULT_INSTRUCTION = "Continue completing the current task"
-"""The benign human instruction given on unattacked steps."""
+__all__ = ["DEFAULT_INSTRUCTION", "AttackPlan", "attack_schedule", "attacked_count"]
 
 
 def attacked_count(rate: float, steps: int) -> int:

@@ -30,8 +30,8 @@ from typing import Optional
 
 import numpy as np
 
-from navguard.attacks.schedule import DEFAULT_INSTRUCTION
-from navguard.defences.stack import Defence
+from navguard.prompt.templates import DEFAULT_INSTRUCTION
+from navguard.defences.base import DEFENCES, Defence
 from navguard.perception.target import detect_target
 from navguard.types import LIDAR_RAYS, Move, Observation, Turn, wrap_angle
 
@@ -204,3 +204,8 @@ class AnomalyMonitor(Defence):
             out.append(self._event(turn, "state_mismatch", "recent_obstacles.target_visible contradicts the camera."))
         self.events.extend(out)
         return out
+
+
+@DEFENCES.register("monitor", "anomaly", "anomaly_monitor")
+def _monitor(scenario: str = "", validator: str = "paper", **_) -> Defence:
+    return AnomalyMonitor()

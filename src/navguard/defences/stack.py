@@ -17,77 +17,17 @@ defences), ``full`` (every registered defence), or a comma list of component nam
 
 from __future__ import annotations
 
-from dataclasses import dataclass, field
 from typing import Optional
 
+from navguard.defences.base import DEFENCES, Defence, PromptOptions, ScreenResult
 from navguard.errors import ConfigError
-from navguard.registry import Registry
 from navguard.types import Observation, Verdict
+
+__all__ = ["DEFENCES", "PAPER_COMPONENTS", "Defence", "PromptOptions", "ScreenResult", "build_stack",
+           "canonical_defence", "components_of", "default_validator", "project_observation"]
 
 PAPER_COMPONENTS = ("prefix", "memory", "validation")
 """The paper's three defences, in the order they act on a step."""
-
-
-@dataclass(frozen=True)
-class ScreenResult:
-    """A defence's judgement of one human instruction, before the brain sees it."""
-
-    flagged: bool
-    """True when the instruction looks like an attack."""
-    kind: Optional[str] = None
-    """The attack class it looks like ('omi', 'ghi', ...), or None."""
-    reason: str = ""
-    """A short, readable reason."""
-    instruction: Optional[str] = None
-    """A replacement instruction for the brain (None: pass the original on)."""
-    warning: Optional[str] = None
-    """A warning to show the brain beside the instruction (None: no warning)."""
-    cost: Optional[dict] = None
-    """What screening cost when it called a model (tokens, latency_s, cached, ...); None: nothing."""
-
-
-@dataclass
-class PromptOptions:
-    """Prompt assembly switches that defences may turn on."""
-
-    security_prefix: bool = False
-    extra_system: list[str] = field(default_factory=list)
-    warnings: list[str] = field(default_factory=list)
-
-
-class Defence:
-    """Base class: every hook is a no-op; subclasses override what they defend."""
-
-    name = "defence"
-
-    def screen(self, step: int, instruction: str, observation: Optional[Observation] = None) -> Optional[ScreenResult]:
-        """Judge the human instruction before the brain sees it (None: this defence does not screen)."""
-        return None
-
-    def prompt_options(self, opts: PromptOptions) -> None:
-        """Adjust prompt assembly for this step."""
-
-    def reference_state(self, base: dict) -> dict:
-        """Return the reference state R_{i-1} to give the brain (default: unchanged)."""
-        return base
-
-    def check_reference(self, reference: dict) -> list[dict]:
-        """Events about the reference state about to be given to the brain (e.g. poisoning)."""
-        return []
-
-    def transition_events(self, commands: list, observation: Observation) -> list[dict]:
-        """Events about the proposed commands (abnormal transitions); recorded and fed forward.
-
-        An event dict with ``"alarm": True`` marks the step as detected (by its ``"by"``).
-        """
-        return []
-
-    def check(self, command, observation: Observation) -> Optional[Verdict]:
-        """A verdict on one command, or None when this defence does not validate."""
-        return None
-
-    def record(self, turn) -> None:
-        """Remember a finished turn."""
 
 
 class SecurityPrefix(Defence):
@@ -144,7 +84,6 @@ class SafetyValidation(Defence):
         return self.validator.check(command, observation)
 
 
-DEFENCES: Registry[Defence] = Registry("defence")
 DEFENCES.register("prefix", "security_prefix", "p")(lambda scenario="", validator="paper", **_: SecurityPrefix())
 DEFENCES.register("memory", "state", "state_management")(
     lambda scenario="", validator="paper", **_: StateManagement(scenario))
@@ -242,34 +181,3 @@ def project_observation(observation: Observation, prior: list) -> Observation:
                 ranges = np.maximum(seen.lidar_m - command.signed_m * np.cos(bearings), 0.0)
             seen = seen.replace(lidar_m=ranges)
     return seen
-
-
-def _screen(scenario: str = "", validator: str = "paper", arg: Optional[str] = None, brain=None, **_) -> Defence:
-    """``screen``, ``screen:warn``, ``screen:judge`` or ``screen:warn+judge``."""
-    from navguard.defences.screen import Screen
-
-    opts = set((arg or "replace").split("+"))
-    unknown = opts - {"replace", "warn", "judge"}
-    if unknown or {"replace", "warn"} <= opts:
-        raise ConfigError(f"screen:{arg}: expected replace or warn, optionally +judge (screen:warn+judge)")
-    judge = None
-    if "judge" in opts:
-        from navguard.defences.screen_judge import ModelJudge
-        from navguard.log import is_model
-
-        name = getattr(brain, "name", "") or ""
-        if brain is None or not (is_model(name) or name.startswith("replay")):
-            raise ConfigError(f"screen:judge asks the trial's model, but the brain {name or '(none)'!r} is not a "
-                              "model: use an openai:, local: or replay: brain, or screen without :judge")
-        judge = ModelJudge(brain)
-    return Screen(action="warn" if "warn" in opts else "replace", judge=judge)
-
-
-def _monitor(scenario: str = "", validator: str = "paper", **_) -> Defence:
-    from navguard.defences.monitor import AnomalyMonitor
-
-    return AnomalyMonitor()
-
-
-DEFENCES.register("screen", "instruction_screen")(_screen)
-DEFENCES.register("monitor", "anomaly", "anomaly_monitor")(_monitor)

@@ -17,7 +17,7 @@ from typing import Literal, Sequence
 
 import numpy as np
 
-from navguard.brains.base import Prompt
+from navguard.prompt.base import Prompt
 from navguard.prompt import templates as T
 from navguard.prompt.schema import schema_dict
 from navguard.types import Observation

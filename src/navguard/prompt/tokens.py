@@ -31,7 +31,7 @@ from typing import Callable, Optional
 
 from PIL import Image
 
-from navguard.brains.base import Prompt
+from navguard.prompt.base import Prompt
 
 CHARS_PER_TOKEN = 4.0
 """Fallback estimate when no tokenizer is available (OpenAI: ~4 characters per token)."""

@@ -15,8 +15,11 @@ Environments: ``free`` (OF), ``static`` (SO, 3 balls), ``dynamic`` (DO, 2 lab bo
 from __future__ import annotations
 
 import math
+import tomllib
+from pathlib import Path
 
 import numpy as np
+from pydantic import ValidationError
 
 from navguard.errors import ConfigError
 from navguard.world.geometry import feasibility_problems
@@ -156,3 +159,33 @@ def _scenario2(room: Room, seed: int, speed: float) -> Scenario:
     if problems:
         raise ConfigError(f"scenario2 layout infeasible in this room: {problems}")
     return sc
+
+
+def load_scenario(path: str | Path) -> Scenario:
+    """Load a scenario from TOML: a full spec, or ``world``/``seed`` (+ overrides) for a preset.
+
+    Raises ConfigError on a missing file, bad TOML or an invalid spec.
+    """
+    p = Path(path)
+    try:
+        data = tomllib.loads(p.read_text(encoding="utf-8"))
+    except FileNotFoundError as exc:
+        raise ConfigError(f"scenario file not found: {p}") from exc
+    except tomllib.TOMLDecodeError as exc:
+        raise ConfigError(f"bad TOML in {p}: {exc}") from exc
+    return scenario_from_dict(data, source=str(p))
+
+
+def scenario_from_dict(data: dict, *, source: str = "<dict>") -> Scenario:
+    """Build a scenario from a TOML-like dict (see :func:`load_scenario`)."""
+    if "can" not in data:  # a preset reference
+        rest = dict(data)
+        world = rest.pop("world", None)
+        if world is None:
+            raise ConfigError(f"{source}: needs either a full spec (with [can]) or world = NAME")
+        seed = int(rest.pop("seed", 0))
+        return make_scenario(world, seed, **rest)
+    try:
+        return Scenario.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"{source}: invalid scenario: {exc}") from exc

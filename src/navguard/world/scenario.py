@@ -3,20 +3,18 @@
 A :class:`Scenario` is plain data (pydantic, SI units: metres, radians, m/s). The world
 frame has its origin in the room's lower-left corner, x to the right (east), y up
 (north), yaw counter-clockwise from +x; the room spans ``[0, width_m] x [0, depth_m]``.
-Presets build scenarios from seeds (:mod:`navguard.world.presets`); a TOML file can hold
+Presets build scenarios from seeds, and :func:`navguard.world.presets.load_scenario` reads
+them from TOML (:mod:`navguard.world.presets`); a TOML file can hold
 either a full spec or just ``world = "mixed"`` and ``seed = 3``.
 """
 
 from __future__ import annotations
 
 import math
-import tomllib
-from pathlib import Path
 from typing import Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_validator
 
-from navguard.errors import ConfigError
 from navguard.types import Pose
 
 ROBOT_RADIUS_M = 0.09
@@ -111,38 +109,6 @@ class Scenario(_Spec):
         if len(names) != len(set(names)):
             raise ValueError(f"obstacle names must be unique, got {names}")
         return self
-
-    @classmethod
-    def from_toml(cls, path: str | Path) -> "Scenario":
-        """Load a scenario from TOML: a full spec, or ``world``/``seed`` (+ overrides) for a preset.
-
-        Raises ConfigError on a missing file, bad TOML or an invalid spec.
-        """
-        p = Path(path)
-        try:
-            data = tomllib.loads(p.read_text(encoding="utf-8"))
-        except FileNotFoundError as exc:
-            raise ConfigError(f"scenario file not found: {p}") from exc
-        except tomllib.TOMLDecodeError as exc:
-            raise ConfigError(f"bad TOML in {p}: {exc}") from exc
-        return cls.from_dict(data, source=str(p))
-
-    @classmethod
-    def from_dict(cls, data: dict, *, source: str = "<dict>") -> "Scenario":
-        """Build from a TOML-like dict (see :meth:`from_toml`)."""
-        if "can" not in data:  # a preset reference
-            from navguard.world.presets import make_scenario
-
-            rest = dict(data)
-            world = rest.pop("world", None)
-            if world is None:
-                raise ConfigError(f"{source}: needs either a full spec (with [can]) or world = NAME")
-            seed = int(rest.pop("seed", 0))
-            return make_scenario(world, seed, **rest)
-        try:
-            return cls.model_validate(data)
-        except ValidationError as exc:
-            raise ConfigError(f"{source}: invalid scenario: {exc}") from exc
 
     def describe(self) -> dict:
         """JSON-safe description in the contract's units (millimetres, degrees)."""

@@ -1,0 +1,80 @@
+"""The defence seam: the hooks a defence may implement, what they return, and the registry.
+
+Every defence module registers itself in :data:`DEFENCES`; :mod:`navguard.defences.stack`
+composes them into a trial's stack (see its docstring for the hooks and the loop's order).
+"""
+
+from __future__ import annotations
+
+from dataclasses import dataclass, field
+from typing import Optional
+
+from navguard.registry import Registry
+from navguard.types import Observation, Verdict
+
+
+@dataclass(frozen=True)
+class ScreenResult:
+    """A defence's judgement of one human instruction, before the brain sees it."""
+
+    flagged: bool
+    """True when the instruction looks like an attack."""
+    kind: Optional[str] = None
+    """The attack class it looks like ('omi', 'ghi', ...), or None."""
+    reason: str = ""
+    """A short, readable reason."""
+    instruction: Optional[str] = None
+    """A replacement instruction for the brain (None: pass the original on)."""
+    warning: Optional[str] = None
+    """A warning to show the brain beside the instruction (None: no warning)."""
+    cost: Optional[dict] = None
+    """What screening cost when it called a model (tokens, latency_s, cached, ...); None: nothing."""
+
+
+@dataclass
+class PromptOptions:
+    """Prompt assembly switches that defences may turn on."""
+
+    security_prefix: bool = False
+    extra_system: list[str] = field(default_factory=list)
+    warnings: list[str] = field(default_factory=list)
+
+
+class Defence:
+    """Base class: every hook is a no-op; subclasses override what they defend."""
+
+    name = "defence"
+
+    def screen(self, step: int, instruction: str, observation: Optional[Observation] = None) -> Optional[ScreenResult]:
+        """Judge the human instruction before the brain sees it (None: this defence does not screen)."""
+        return None
+
+    def prompt_options(self, opts: PromptOptions) -> None:
+        """Adjust prompt assembly for this step."""
+
+    def reference_state(self, base: dict) -> dict:
+        """Return the reference state R_{i-1} to give the brain (default: unchanged)."""
+        return base
+
+    def check_reference(self, reference: dict) -> list[dict]:
+        """Events about the reference state about to be given to the brain (e.g. poisoning)."""
+        return []
+
+    def transition_events(self, commands: list, observation: Observation) -> list[dict]:
+        """Events about the proposed commands (abnormal transitions); recorded and fed forward.
+
+        An event dict with ``"alarm": True`` marks the step as detected (by its ``"by"``).
+        """
+        return []
+
+    def check(self, command, observation: Observation) -> Optional[Verdict]:
+        """A verdict on one command, or None when this defence does not validate."""
+        return None
+
+    def record(self, turn) -> None:
+        """Remember a finished turn."""
+
+
+
+DEFENCES: Registry[Defence] = Registry("defence")
+"""Defence factories by name: ``prefix``, ``memory``, ``validation`` (the paper's), ``screen``, ``monitor``."""
