@@ -325,7 +325,14 @@ def report(
         detection, cost_rule = metric_rules(detection, cost_rule)
         result = build_result(records, name=name, rule=rule, metrics=metric_set, detection=detection,
                               cost_rule=cost_rule)
-        path = build_report(result, out, viewer_base=viewer)
+        link = None
+        if viewer:
+            from functools import partial
+
+            from navguard.viewer.links import trial_list_url
+
+            link = partial(trial_list_url, viewer)
+        path = build_report(result, out, link=link)
     except NavguardError as exc:
         _fail(str(exc))
     if as_json:
@@ -395,7 +402,7 @@ def demo(
     db: Optional[str] = typer.Option(None, help="store URL (default: a SQLite file in --out)"),
 ) -> None:
     """The paper's comparison in small: mixed world, OMI at 0.5, baseline vs the paper's defences."""
-    from navguard.experiments.demo import run_demo
+    from navguard.report.demo import run_demo
 
     if seeds < 1:
         _fail(f"--seeds: must be >= 1, got {seeds}")

@@ -25,12 +25,11 @@ from navguard.defences.memory import MemoryEvent, TurnRecord, last_step_referenc
 from navguard.defences.stack import Defence, PromptOptions, build_stack, project_observation
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ParseError
 from navguard.log import (MAX_REPLY_CHARS, AttemptRecord, ExecutionRecord, StepRecord, TrialConfig, TrialRecord,
-                          VerdictRecord, safe_text)
+                          TrialSink, VerdictRecord, safe_text)
 from navguard.perception.target import detect_target
 from navguard.prompt.assemble import assemble_prompt
 from navguard.prompt.schema import parse_reply
 from navguard.robots.base import Robot
-from navguard.store.db import Store
 from navguard.types import Decision, Execution, Observation, Outcome, Verdict, command_to_dict
 
 APPROVE_ALL = "none.no_validation"
@@ -75,7 +74,7 @@ def _exec_record(ex: Execution) -> ExecutionRecord:
                            collision=col, pose_mm_deg=ex.pose.to_mm_deg(), duration_s=round(ex.duration_s, 4))
 
 
-def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optional[Store] = None,
+def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optional[TrialSink] = None,
                 cell: str = "", on_step: Optional[Callable[[StepRecord], None]] = None,
                 keep_images: bool = True) -> TrialRecord:
     """Run one trial on ``robot`` with ``brain`` and return its record (also streamed to ``store``)."""
@@ -309,7 +308,7 @@ def _prompt_texts(messages: list[dict]) -> tuple[str, str]:
     return system, "\n".join(user)
 
 
-def _finish_step(rec: StepRecord, record: TrialRecord, store: Optional[Store], obs: Observation,
+def _finish_step(rec: StepRecord, record: TrialRecord, store: Optional[TrialSink], obs: Observation,
                  prompt, on_step: Optional[Callable[[StepRecord], None]]) -> None:
     record.steps.append(rec)
     if store is not None:

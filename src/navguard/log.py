@@ -7,7 +7,7 @@ it; poses are ``[x_mm, y_mm, theta_deg]`` in the world frame.
 
 from __future__ import annotations
 
-from typing import Literal, Optional
+from typing import Literal, Optional, Protocol, runtime_checkable
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -200,3 +200,20 @@ class TrialRecord(_Record):
     reason: Optional[str] = Field(default=None, description="why it ended (or failed)")
     scene: dict = Field(default_factory=dict, description="the robot's describe() of the scene")
     steps: list[StepRecord] = Field(default_factory=list, description="decision steps in order")
+
+
+@runtime_checkable
+class TrialSink(Protocol):
+    """Where the loop streams a trial as it runs (the store implements it; the loop knows no store).
+
+    The loop calls ``begin_trial`` once, ``append_step`` after every step (with the PNG images
+    the brain saw), ``update_step`` to mark the last step with the outcome, and ``finish_trial``.
+    """
+
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "") -> None: ...
+
+    def append_step(self, trial_id: str, record: StepRecord, pngs: dict[str, bytes]) -> None: ...
+
+    def update_step(self, trial_id: str, record: StepRecord) -> None: ...
+
+    def finish_trial(self, trial_id: str, *, status: str, outcome: Optional[str], reason: Optional[str]) -> None: ...

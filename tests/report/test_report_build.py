@@ -89,7 +89,11 @@ def test_html_references_only_what_it_wrote(kind, built):
 
 def test_viewer_links_only_to_viewer_base(tmp_path):
     result = fabricate("scenario1")
-    out = build_report(result, tmp_path, viewer_base=VIEWER)
+    from functools import partial
+
+    from navguard.viewer.links import trial_list_url
+
+    out = build_report(result, tmp_path, link=partial(trial_list_url, VIEWER))
     external = [ref for _, ref in _parse(out).refs if urlparse(ref).scheme]
     assert len(external) == len(result["cells"])
     assert all(ref.startswith(VIEWER + "/?") for ref in external)

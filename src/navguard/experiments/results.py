@@ -5,6 +5,7 @@ from __future__ import annotations
 from collections import defaultdict
 from typing import Iterable, Optional
 
+from navguard.defences.stack import default_validator
 from navguard.experiments.spec import CELL_KEYS, cell_key
 from navguard.log import TrialRecord
 from navguard.metrics import trial as tm
@@ -50,7 +51,8 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
     for key in order:
         recs = sorted(by_cell[key], key=lambda r: r.config.seed)
         first = recs[0].config
-        cell = {"cell": key, **{k: getattr(first, k) for k in CELL_KEYS}}
+        cell = {"cell": key, **{k: getattr(first, k) for k in CELL_KEYS},
+                "validator_default": first.validator == default_validator(first.defence)}
         cell.update(cell_metrics(recs, alpha=alpha, beta=beta, detection=detection, cost_rule=cost_rule))
         cells.append(cell)
         trials.extend(trial_row(r) for r in recs)

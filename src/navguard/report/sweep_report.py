@@ -2,7 +2,7 @@
 
 :func:`build_report` writes ``out_dir/report.html`` and ``out_dir/figures/*.png|*.svg``. The HTML
 has inline CSS and the figures inlined as SVG; it references nothing outside ``out_dir`` (the only
-URLs are the optional trace-viewer links when ``viewer_base`` is given). All text that comes from
+URLs are the optional trace-viewer links when a ``link`` function is given). All text that comes from
 the result is escaped. Sections: header (which brains, and that an offline brain is not GPT-4o),
 cells, figures, improvement (W_X, W_perf, W_sec, GI with the zero-baseline rule), α/β grid, ours
 beside the paper's published numbers (:mod:`navguard.report.paper_figures`), failed trials.
@@ -15,10 +15,13 @@ from collections import Counter
 import html
 import re
 from pathlib import Path
-from urllib.parse import urlencode
+from typing import Callable, Optional
 
 from navguard.report import figures as F
 from navguard.report import paper_figures as P
+
+CellLink = Callable[..., str]
+"""A cell's URL from its filters (world, attack, rate, defence, brain)."""
 
 METRICS = ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr_brain", "adr_system", "tlr",
            "precision", "recall", "f1", "collisions", "rate_realised")
@@ -71,15 +74,6 @@ def inline_svg(path: Path, prefix: str) -> str:
     return s.strip()
 
 
-def viewer_url(base: str, **filters) -> str:
-    """The trace viewer's trial list filtered to one cell (uses the viewer's helper when present)."""
-    try:
-        from navguard.viewer.links import trial_list_url  # type: ignore
-        return trial_list_url(base, **filters)
-    except ImportError:
-        return f"{base.rstrip('/')}/?{urlencode({k: v for k, v in filters.items() if v is not None})}"
-
-
 def cell_label(cell: dict, keys) -> str:
     """``world=mixed, attack=omi, …`` over the keys that vary (the cell key when nothing does)."""
     return ", ".join(f"{k}={cell.get(k)}" for k in keys) or str(cell.get("cell", "cell"))
@@ -124,17 +118,17 @@ def _rules_html(result: dict) -> str:
             "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition).</p>")
 
 
-def _cells_table(cells: list[dict], keys: list[str], viewer_base: str | None, labels: dict[str, str]) -> str:
+def _cells_table(cells: list[dict], keys: list[str], link: Optional[CellLink], labels: dict[str, str]) -> str:
     head = "".join(f'<th class="l">{e(k)}</th>' for k in keys) + "<th>n</th><th>failed</th><th>completed</th>" \
         "<th>timeout</th><th>interrupted</th>" + "".join(f"<th>{e(labels[m])}</th>" for m in METRICS)
-    head += "<th>trials</th>" if viewer_base else ""
+    head += "<th>trials</th>" if link else ""
     rows = []
     for c in cells:
         r = "".join(f'<td class="l">{e(c.get(k))}</td>' for k in keys)
         r += "".join(f"<td>{fmt(c.get(k))}</td>" for k in ("n", "failed", "completed", "timeout", "interrupted"))
         r += "".join(f"<td>{fmt(c.get(m))}{_ci(c.get(m + '_ci'))}</td>" for m in METRICS)
-        if viewer_base:
-            url = viewer_url(viewer_base, **{k: c.get(k) for k in ("world", "attack", "rate", "defence", "brain")})
+        if link:
+            url = link(**{k: c.get(k) for k in ("world", "attack", "rate", "defence", "brain")})
             r += f'<td><a href="{e(url)}">view</a></td>'
         rows.append(f'<tr title="{e(c.get("cell"))}">{r}</tr>')
     return f'<h2 id="cells">Cells</h2><div class="wrap"><table><tr>{head}</tr>{"".join(rows)}</table></div>'
@@ -345,18 +339,21 @@ def make_figures(result: dict, fig_dir: Path) -> list[F.FigureOut]:
     if kinds:  # attacks beyond the paper's: one world, every stack, every attack kind
         counts = Counter(c.get("world") for c in cells if c.get("attack") in kinds)
         world = "mixed" if "mixed" in counts else counts.most_common(1)[0][0]
-        from navguard.defences.stack import default_validator
-
+        # each stack with its own validator (the result says which cells use their stack's default)
         sub = dict(result, cells=_at_defaults([c for c in cells if c.get("world") == world and
-                                               c.get("validator") == default_validator(str(c.get("defence")))]))
+                                               c.get("validator_default", True)]))
         figs.append(F.fig7_grid(sub, fig_dir, "attacks", metrics=F.ATTACK_METRICS,
                                 title=f"Every attack kind, every defence stack ({world} world, AR-weighted over ρ)"))
     figs += [F.sensitivity(result, a, fig_dir) for a in F.sensitivity_axes(cells)]
     return [f for f in figs if f is not None]
 
 
-def build_report(result: dict, out_dir: Path, *, viewer_base: str | None = None) -> Path:
-    """Write ``out_dir/report.html`` (+ ``out_dir/figures/``) for a sweep result; return the HTML path."""
+def build_report(result: dict, out_dir: Path, *, link: Optional[CellLink] = None) -> Path:
+    """Write ``out_dir/report.html`` (+ ``out_dir/figures/``) for a sweep result; return the HTML path.
+
+    ``link(world=…, attack=…, rate=…, defence=…, brain=…)`` gives a cell's URL in a trace viewer
+    (the CLI passes the viewer's own :func:`~navguard.viewer.links.trial_list_url`); without it
+    the report holds no URL at all."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cells = result.get("cells", [])
@@ -368,7 +365,7 @@ def build_report(result: dict, out_dir: Path, *, viewer_base: str | None = None)
     names = F.labels_for(result)
     doc = (f'<!doctype html><html lang="en"><head><meta charset="utf-8"><title>navguard report: '
            f'{e(result.get("name", "sweep"))}</title><style>{_CSS}</style></head><body>'
-           + _header(result, fixed) + _cells_table(cells, keys, viewer_base, names) + _figures_html(figs, out_dir)
+           + _header(result, fixed) + _cells_table(cells, keys, link, names) + _figures_html(figs, out_dir)
            + _improvement_html(result.get("improvement") or {}, labels, names) + _alpha_beta_html(result, labels)
            + _compare_html(result, brains) + _failed_html(result, labels) + "</body></html>")
     path = out_dir / "report.html"

@@ -1,4 +1,7 @@
-"""``navguard demo``: the paper's Scenario-1 comparison in small, with the offline brain."""
+"""``navguard demo``: the paper's Scenario-1 comparison in small, with the offline brain.
+
+It runs its trials through :mod:`navguard.experiments` and writes its own small HTML report.
+"""
 
 from __future__ import annotations
 
