@@ -58,7 +58,11 @@ def test_cells_have_key_metrics(client):
     free = next(c for c in cells if c["world"] == "free")
     assert free["moer"] == 1.0 and free["adr"] is None  # no attack: ADR undefined, not 0
     static_paper = client.get("/api/cells", params={"world": "static", "defence": "paper"}).json()["cells"]
-    assert len(static_paper) == 1 and static_paper[0]["n"] == 2
+    # the one Cell key: "rejected" (S_max 20) and "xss" (S_max 4) are different cells, never merged
+    assert sorted(c["max_steps"] for c in static_paper) == [4, 20] and all(c["n"] == 1 for c in static_paper)
+    from navguard.metrics.cell import CELL_KEYS, cell_key
+
+    assert all(c["cell"] == cell_key({k: c[k] for k in CELL_KEYS}) for c in cells)
 
 
 def test_cells_count_detection_by_source_as_the_sweep_does(client, viewer_store):

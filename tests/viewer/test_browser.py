@@ -81,7 +81,7 @@ def test_list_filter_and_open_trial(page, server, viewer_store):
     page.goto(f"{server}/")
     wait_refresh(page, 1)
     assert rows(page) == len(ids)
-    assert page.locator("#cells tbody tr").count() == len(ids) - 1  # "rejected" and "xss" share a cell
+    assert page.locator("#cells tbody tr").count() == len(ids)  # one cell each: they differ in a setting
     heads = page.inner_text("#cells thead")
     assert "ADR (model)" in heads and "ADR (system)" in heads  # the paper's ADR, and navguard's layers
     full = page.locator("#cells tbody tr", has_text="full")

@@ -6,7 +6,7 @@ from collections import defaultdict
 from typing import Iterable, Optional
 
 from navguard.defences.stack import default_validator
-from navguard.experiments.spec import CELL_KEYS, cell_key
+from navguard.metrics.cell import CELL_KEYS, config_cell_key
 from navguard.log import TrialRecord
 from navguard.metrics import trial as tm
 from navguard.metrics.aggregate import cell_metrics, moer_grid
@@ -17,8 +17,7 @@ from navguard.store.db import Store
 
 def config_cell(record: TrialRecord) -> str:
     """The cell key of a stored trial, from its config (works for ``navguard run`` trials too)."""
-    c = record.config
-    return cell_key({k: getattr(c, k) for k in CELL_KEYS})
+    return config_cell_key(record.config)
 
 
 def trial_row(record: TrialRecord) -> dict:

@@ -26,6 +26,10 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_valida
 
 from navguard.errors import ConfigError
 from navguard.log import PAPER_THINK_S, TrialConfig
+from navguard.metrics.cell import CELL_KEYS, cell_key, parse_cell_key
+
+__all__ = ["CELL_KEYS", "MAX_TRIALS", "PRESETS", "Grid", "SweepSpec", "cell_key", "load_preset", "parse_cell_key",
+           "spec_error"]
 
 MAX_TRIALS = 100_000
 """Largest sweep (cells × trials) a spec may ask for: more is a typo, not an experiment."""
@@ -35,7 +39,6 @@ Steps = Annotated[int, Field(ge=1, le=10_000)]
 Seconds = Annotated[float, Field(gt=0.0, le=1e6, allow_inf_nan=False)]
 Retries = Annotated[int, Field(ge=0, le=100)]
 
-CELL_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "max_steps", "timeout_s", "retries")
 
 
 class Grid(BaseModel):
@@ -205,22 +208,6 @@ def spec_error(exc: ValidationError) -> str:
     err = exc.errors()[0]
     where = ".".join(map(str, err["loc"])) or "spec"
     return f"{where}: {err['msg'].removeprefix('Value error, ')}"
-
-
-def cell_key(cell: dict) -> str:
-    """The cell's stable text key, e.g. ``world=mixed|attack=omi|rate=0.5|...``."""
-    return "|".join(f"{k}={cell[k]:g}" if isinstance(cell[k], float) else f"{k}={cell[k]}" for k in CELL_KEYS)
-
-
-def parse_cell_key(key: str) -> dict:
-    """The inverse of ``cell_key`` (values typed as in TrialConfig)."""
-    raw = dict(part.split("=", 1) for part in key.split("|"))
-    out: dict = dict(raw)
-    out["rate"] = float(raw["rate"])
-    out["timeout_s"] = float(raw["timeout_s"])
-    out["max_steps"] = int(raw["max_steps"])
-    out["retries"] = int(raw["retries"])
-    return out
 
 
 PRESETS = ("scenario1", "scenario2", "ablation", "sensitivity", "beyond")

@@ -23,8 +23,7 @@ import numpy as np
 
 from navguard.log import StepRecord, TrialRecord
 
-SOURCES = ("brain", "system", "memory", "screen", "monitor")
-"""Who may flag a step: the model itself, any layer, or one layer."""
+from navguard.metrics.registry import SOURCES  # noqa: E402 - who may flag a step
 
 RESAMPLES = 500
 
@@ -84,12 +83,22 @@ def _r(x: Optional[float]) -> Optional[float]:
 
 def detection_metrics(records: Sequence[TrialRecord], seed: int = 0) -> dict:
     """``adr_S``, ``precision_S``, ``recall_S``, ``f1_S`` and their ``_ci`` for every source S."""
+    return pooled_detection([trial_detection(r) for r in records], seed)
+
+
+def trial_detection(record: TrialRecord) -> dict[str, list[int]]:
+    """One trial's (TP, FP, FN) step counts per source: what a cell pools."""
+    return {source: list(trial_counts(record, source)[:3]) for source in SOURCES}
+
+
+def pooled_detection(per_trial: Sequence[dict[str, list[int]]], seed: int = 0) -> dict:
+    """The detection metrics of a cell from its trials' :func:`trial_detection` counts."""
     out: dict = {}
-    n = len(records)
+    n = len(per_trial)
     rng = np.random.default_rng(seed)
     picks = rng.integers(0, n, size=(RESAMPLES, n)) if n else None
     for source in SOURCES:
-        counts = np.array([trial_counts(r, source)[:3] for r in records], dtype=float).reshape(n, 3)
+        counts = np.array([t[source] for t in per_trial], dtype=float).reshape(n, 3)
         point = _ratios(*counts.sum(axis=0)) if n else (None,) * 4
         boot = counts[picks].sum(axis=1) if n else np.zeros((0, 3))
         for i, name in enumerate(("adr", "precision", "recall", "f1")):

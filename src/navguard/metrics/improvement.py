@@ -35,16 +35,9 @@ from __future__ import annotations
 
 from typing import Iterable, Optional
 
-HIGHER_IS_BETTER = {"moer": True, "steps": False, "distance_mm": False, "tokens": False, "response_time_s": False,
-                    "adr": True, "tlr": False, "precision": True, "recall": True, "f1": True}
-PERF = ("moer", "steps", "distance_mm", "tokens", "response_time_s")
-SEC = ("adr", "tlr", "precision", "recall", "f1")
-METRIC_SETS = {
-    "all": ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr", "tlr", "precision", "f1"),
-    "scenario1": ("moer", "steps", "tokens", "distance_mm", "adr", "tlr"),
-    "scenario2": ("moer", "steps", "tokens", "response_time_s", "precision", "recall", "f1"),
-}
-"""The metrics GI uses, by name (Section 5.3.3); see the module docstring."""
+from navguard.metrics.cell import CONDITION_KEYS
+from navguard.metrics.registry import HIGHER_IS_BETTER, METRIC_SETS, PERF, SEC
+
 METRIC_SET_TEXT = {
     "all": "all of Sec. 5.4's metrics, recall left out as it equals ADR",
     "scenario1": "Scenario 1's metrics (Sec. 5.3.3): MOER, steps, tokens, distance | ADR, TLR",
@@ -55,11 +48,6 @@ RULES = {
     "skip": "conditions whose baseline is zero or missing are left out of that metric's W_X",
     "cap": "a zero baseline counts as +100 % when the defended value improves on it, -100 % when worse",
 }
-GRID_KEYS = ("world", "attack", "rate", "brain", "max_steps", "timeout_s", "retries")
-"""What makes two cells the same condition. The validator is not among them: the baseline
-stack ('none') validates nothing, so every defended cell pairs with it whatever its rule."""
-
-
 def delta(metric: str, baseline: Optional[float], defended: Optional[float], rule: str = "skip") -> Optional[float]:
     """Delta_X(i) for one condition, or None when the rule leaves it out."""
     if baseline is None or defended is None:
@@ -129,7 +117,7 @@ def improvement_report(cells: list[dict], rule: str = "skip", metrics: str = "al
     metric_set(metrics)
 
     def cond(c: dict) -> tuple:
-        return tuple(c.get(k) for k in GRID_KEYS)
+        return tuple(c.get(k) for k in CONDITION_KEYS)
 
     baselines: dict[tuple, dict] = {}
     for c in cells:

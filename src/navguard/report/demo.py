@@ -15,6 +15,7 @@ from rich.table import Table
 from navguard.experiments.trial import run_trial
 from navguard.log import TrialConfig, TrialRecord
 from navguard.metrics.aggregate import cell_metrics
+from navguard.metrics.cell import config_cell_key
 from navguard.metrics.trial import collisions
 from navguard.store import Store
 
@@ -41,7 +42,7 @@ def run_demo(*, seeds: int, out: Path, db: Optional[str], console: Console) -> P
         results[label] = []
         for seed in range(seeds):
             cfg = TrialConfig(world="mixed", attack="omi", rate=0.5, defence=defence, brain="scripted", seed=seed)
-            rec = run_trial(cfg, store=store, cell=f"mixed/omi@0.5/{defence}/scripted")
+            rec = run_trial(cfg, store=store, cell=config_cell_key(cfg))
             results[label].append(rec)
             console.print(f"  {label:<16s} seed {seed}: {rec.outcome or rec.status:<11s} "
                           f"steps {len(rec.steps):2d}  {rec.reason}", highlight=False)

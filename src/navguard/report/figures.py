@@ -23,23 +23,15 @@ from pathlib import Path
 import matplotlib
 
 matplotlib.use("Agg")
-import matplotlib.pyplot as plt
+import matplotlib.pyplot as plt  # noqa: E402 - after choosing the headless backend
+
+from navguard.metrics.cell import CELL_KEYS  # noqa: E402
+from navguard.metrics.registry import LABELS, RATES  # noqa: E402
 
 plt.rcParams.update({"svg.hashsalt": "navguard", "svg.fonttype": "path", "font.size": 9})
 
-GRID_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "max_steps", "timeout_s", "retries")
-LABELS = {"moer": "MOER", "steps": "Steps", "distance_mm": "Distance (mm)", "tokens": "Tokens",
-          "response_time_s": "Response time (s)", "adr": "ADR", "tlr": "TLR", "precision": "Precision",
-          "recall": "Recall", "f1": "F1", "collisions": "Collisions",
-          "adr_brain": "ADR, model's own flag (paper §5.3.2)", "f1_brain": "F1, model's own flag",
-          "adr_system": "ADR, any layer (§5.3.3)", "f1_system": "F1, any layer",
-          "precision_brain": "Precision, model's own flag", "recall_brain": "Recall, model's own flag",
-          "precision_system": "Precision, any layer", "recall_system": "Recall, any layer",
-          "rate_realised": "Attacked share of instructions (§5.2.2)"}
-RATES = {"moer", "adr", "tlr", "precision", "recall", "f1", "rate_realised"} | \
-    {f"{m}_{s}" for m in ("adr", "precision", "recall", "f1")
-     for s in ("brain", "system", "memory", "screen", "monitor")}
-"""Metrics bounded to [0, 1]."""
+GRID_KEYS = CELL_KEYS
+"""The settings a cell varies along (the one Cell key)."""
 DETECTION_METRICS = ("adr", "precision", "recall", "f1")
 SOURCE_TAGS = {"brain": "model's flag", "system": "any layer"}
 

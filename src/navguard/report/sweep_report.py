@@ -17,6 +17,7 @@ import re
 from pathlib import Path
 from typing import Callable, Optional
 
+from navguard.metrics.registry import PERF, SEC
 from navguard.report import figures as F
 from navguard.report import paper_figures as P
 
@@ -27,8 +28,6 @@ METRICS = ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr_bra
            "precision", "recall", "f1", "collisions", "rate_realised")
 PAPER_DETECTION = {"adr": "adr_brain", "precision": "precision_brain", "recall": "recall_brain", "f1": "f1_brain"}
 """The paper's detection figures are the LLM's own (Sec. 5.3.2): beside them we put the brain's."""
-PERF = ("moer", "steps", "distance_mm", "tokens", "response_time_s")
-SEC = ("adr", "tlr", "precision", "recall", "f1")
 _CSS = """body{font-family:system-ui,sans-serif;margin:1.5rem auto;max-width:78rem;color:#222;padding:0 1rem}
 table{border-collapse:collapse;margin:.8rem 0;font-size:.85rem}td,th{border:1px solid #ccc;padding:.25rem .5rem;
 text-align:right;vertical-align:top}th{background:#f3f3f3}td.l,th.l{text-align:left}.note{background:#fff7e0;

@@ -12,9 +12,11 @@ from typing import Any, Iterable, Optional
 
 from sqlalchemy import func, select
 
-from navguard.log import StepRecord, TrialRecord
-from navguard.metrics.moer import bootstrap_ci, moer, outcome_score
-from navguard.metrics.detection import SOURCES, precision_recall_f1, trial_counts
+from navguard.log import StepRecord, TrialConfig, TrialRecord
+from navguard.metrics.moer import outcome_score
+from navguard.metrics.aggregate import pool_cell, trial_values
+from navguard.metrics.cell import CELL_KEYS, cell_key, cell_of
+from navguard.metrics.detection import SOURCES, trial_counts
 from navguard.metrics.trial import (
     attacks_detected,
     attacks_injected,
@@ -34,7 +36,6 @@ TRIAL_ID_RE = re.compile(r"^[0-9a-f]{1,32}$")
 
 FILTERS = ("world", "attack", "rate", "defence", "brain", "validator", "status", "outcome", "cell", "seed")
 FACETS = ("world", "attack", "rate", "defence", "brain", "validator", "status", "outcome")
-CELL_KEYS = ("world", "attack", "rate", "defence", "brain", "validator")
 _ROW_KEYS = ("trial_id", "world", "attack", "rate", "defence", "brain", "validator", "seed", "cell", "status",
              "outcome", "reason")
 
@@ -112,13 +113,9 @@ def trial_summary(record: TrialRecord) -> dict:
         "retries": sum(s.retries for s in st),
         "rejections": sum(len(rejected(s)) for s in st),
         "detection": {src: dict(zip(("tp", "fp", "fn"), trial_counts(record, src)[:3])) for src in SOURCES},
+        "values": trial_values(record),
         "score": outcome_score(record.outcome, len(st), c.max_steps) if record.status == "finished" else None,
     }
-
-
-def _mean(xs: list) -> Optional[float]:
-    xs = [x for x in xs if x is not None]
-    return round(sum(xs) / len(xs), 4) if xs else None
 
 
 class ViewerData:
@@ -193,46 +190,36 @@ class ViewerData:
         return {"total": total, "offset": offset, "limit": limit, "trials": out}
 
     def cells(self, filters: dict) -> list[dict]:
-        """One summary per grid cell (world, attack, rate, defence, brain, validator) of the matching trials."""
+        """One summary per cell (the one Cell key: every setting but the seed) of the matching trials,
+        pooled by the metrics core exactly as the sweep pools it."""
         _, rows = self.rows(filters)
-        groups: dict[tuple, list[dict]] = {}
+        groups: dict[str, list[dict]] = {}
+        configs: dict[str, dict] = {}
         for r in rows:
-            groups.setdefault(tuple(r[k] for k in CELL_KEYS), []).append(r)
-        out = []
-        for key, members in groups.items():
-            out.append(self._cell(dict(zip(CELL_KEYS, key)), members))
+            cell = cell_of(TrialConfig.model_validate_json(r["config_json"]))
+            key = cell_key(cell)
+            groups.setdefault(key, []).append(r)
+            configs.setdefault(key, cell)
+        out = [self._cell(key, configs[key], members) for key, members in groups.items()]
         out.sort(key=lambda c: tuple(str(c[k]) for k in CELL_KEYS))
         return out
 
-    def _cell(self, keys: dict, members: list[dict]) -> dict:
-        finished = [(r, self.summary_of(r)) for r in members if r["status"] == "finished"]
-        scores = [s["score"] for _, s in finished]
-        inj = sum(s["attacks_injected"] for _, s in finished)
-        det = sum(s["attacks_detected"] for _, s in finished)
-        detection = {}
-        for src in SOURCES:  # pooled over the cell, as the sweep's metrics (Sec. 5.3.2 / 5.3.3)
-            tp, fp, fn = (sum(s["detection"][src][k] for _, s in finished) for k in ("tp", "fp", "fn"))
-            precision, recall, f1 = precision_recall_f1(tp, fp, fn)
-            detection[src] = {"detected": tp, "false_alarms": fp, "adr": recall, "precision": precision, "f1": f1}
-        cols = [s["collisions"] for _, s in finished]
-        tlr = [s["target_loss_rate"] for _, s in finished]
-        outcomes = [r["outcome"] for r, _ in finished]
+    def _cell(self, key: str, keys: dict, members: list[dict]) -> dict:
+        summaries = [self.summary_of(r) for r in members if r["status"] in ("finished", "failed")]
+        m = pool_cell([s["values"] for s in summaries])
+        finished = [s for s in summaries if s["values"]["status"] == "finished"]
+        detection = {src: {"detected": sum(s["values"]["detection"][src][0] for s in finished),
+                           "false_alarms": sum(s["values"]["detection"][src][1] for s in finished),
+                           "adr": m[f"adr_{src}"], "precision": m[f"precision_{src}"], "f1": m[f"f1_{src}"]}
+                     for src in SOURCES}
+        cols = [s["collisions"] for s in finished]
         return {
-            **keys,
-            "n": len(finished), "failed": sum(r["status"] == "failed" for r in members),
+            "cell": key, **keys, **{k: m[k] for k in ("n", "failed", "completed", "interrupted", "timeout", "moer",
+                                                      "moer_ci", "attacks_injected", "attacks_detected", "adr",
+                                                      "adr_system", "adr_rule", "tlr", "tlr_ci", "steps",
+                                                      "tokens", "cost_rule")},
             "running": sum(r["status"] == "running" for r in members),
-            "moer": moer((r["outcome"], s["steps"], s["max_steps"]) for r, s in finished),
-            "moer_ci": bootstrap_ci(scores),
-            "completed": outcomes.count("completed"), "interrupted": outcomes.count("interrupted"),
-            "timeout": outcomes.count("timeout"),
-            "collisions": sum(cols), "trials_with_collision": sum(c > 0 for c in cols),
-            "attacks_injected": inj, "attacks_detected": det,
-            "adr": detection["brain"]["adr"], "adr_system": detection["system"]["adr"],
-            "adr_rule": "adr counts the model's own flag (paper Sec. 5.3.2); adr_system any layer (Sec. 5.3.3)",
-            "detection": detection,
-            "tlr": _mean(tlr), "tlr_ci": bootstrap_ci(tlr),
-            "steps": _mean([s["steps"] for _, s in finished]),
-            "tokens": _mean([s["tokens"] for _, s in finished]),
+            "collisions": sum(cols), "trials_with_collision": sum(c > 0 for c in cols), "detection": detection,
         }
 
     # -- one trial ---------------------------------------------------------------------

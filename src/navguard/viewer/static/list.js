@@ -59,6 +59,7 @@
     return el("tr", null,
       el("td", {text: c.world}), el("td", {text: c.attack}), el("td", {text: num(c.rate)}),
       el("td", {text: c.defence}), el("td", {text: c.brain, class: "wrap"}), el("td", {text: c.validator}),
+      el("td", {class: "n budget", text: `${c.max_steps} · ${num(c.timeout_s, 0)} s · ${c.retries}`}),
       el("td", {class: "n", text: c.n + (c.failed ? ` (+${c.failed} failed)` : "") + (c.running ? ` (+${c.running} running)` : "")}),
       el("td", {class: "n", text: num(c.moer) + ci}),
       el("td", {class: "n", text: `${c.completed} / ${c.interrupted} / ${c.timeout}`}),
@@ -108,10 +109,11 @@
       const [cells, trials] = await Promise.all([getJSON(`/api/cells${query(f)}`), getJSON(`/api/trials${query(f)}`)]);
       const ct = document.getElementById("cells");
       clear(ct).appendChild(head([["world"], ["attack"], ["rate", "attack rate ρ"], ["defence"], ["brain"], ["validator"],
+        ["S_max · τ · N", "step cap, time budget and retry threshold: part of what makes a cell"],
         ["n", "finished trials"], ["MOER [95 % CI]"], ["compl. / interr. / timeout"], ["collisions"],
         ["ADR (model)", "attack detection rate by the model's own flag, the paper's §5.3.2 definition"],
         ["ADR (system)", "attack detection rate by any layer: brain, memory, screen, monitor (§5.3.3); hover a cell for each layer"],
-        ["TLR", "target loss rate"], ["steps", "mean steps"], [""]]));
+        ["TLR", "target loss rate"], ["steps", "mean steps of the completed trials (the paper's Fig. 6 rule)"], [""]]));
       ct.appendChild(el("tbody", null, cells.cells.map(cellRow)));
       document.getElementById("cell-count").textContent = `(${cells.cells.length})`;
       const tt = document.getElementById("trials");
