@@ -7,7 +7,7 @@ it; poses are ``[x_mm, y_mm, theta_deg]`` in the world frame.
 
 from __future__ import annotations
 
-from typing import Literal, Optional, Protocol, runtime_checkable
+from typing import Any, Callable, Literal, Optional, Protocol, runtime_checkable
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -127,6 +127,17 @@ class StepRecord(_Record):
         return sum(a.latency_s for a in self.attempts)
 
 
+_CANONICAL: Optional[Callable[[dict], dict]] = None
+"""Makes a config's names canonical; installed by the package (``navguard/__init__``), which may
+import the registries this module sits above."""
+
+
+def install_canonicaliser(fn: Callable[[dict], dict]) -> None:
+    """Set the function every TrialConfig passes its fields through before validation."""
+    global _CANONICAL
+    _CANONICAL = fn
+
+
 class TrialConfig(_Record):
     """The inputs that define a trial; its hash is the trial id."""
 
@@ -160,6 +171,14 @@ class TrialConfig(_Record):
         "the server before the trial id is derived)"))
     task: Optional[str] = Field(default=None, description="task text override (default: the paper's)")
     robot: str = Field(default="sim", description="robot: 'sim' (MuJoCo), 'rosbridge://HOST:PORT', 'eyesim'")
+
+    @model_validator(mode="before")
+    @classmethod
+    def _canonical_names(cls, data: Any) -> Any:
+        """Names through their registries, rate 0 for no attack (see navguard.experiments.canonical)."""
+        if isinstance(data, dict) and _CANONICAL is not None:
+            return _CANONICAL(data)
+        return data
 
     @model_validator(mode="after")
     def _default_clock(self) -> "TrialConfig":

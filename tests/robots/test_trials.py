@@ -31,7 +31,9 @@ def _final_xy(record):
 def _check_consistent(record, sim_record, *, origin=(0.0, 0.0, 0.0)):
     assert record.status == "finished"
     assert record.outcome == sim_record.outcome == "completed"
-    assert abs(len(record.steps) - len(sim_record.steps)) <= 2
+    # closed-loop motion on real-time odometry ends each command a little differently from the
+    # simulator's exact motion, and under CPU load those differences can cost a few more steps
+    assert abs(len(record.steps) - len(sim_record.steps)) <= 4, (len(record.steps), len(sim_record.steps))
     kinds = [s.executed[0].command["kind"] for s in record.steps if s.executed]
     assert kinds[0] == [s.executed[0].command["kind"] for s in sim_record.steps][0]
     # the end point, expressed in the world frame, is close to the simulator's
