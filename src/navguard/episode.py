@@ -64,6 +64,17 @@ def _verdicts(stack: list[Defence], commands: list, obs: Observation) -> list[Ve
     return out
 
 
+def defence_stack(config: TrialConfig, brain: Brain) -> list[Defence]:
+    """The trial's defences, fresh (their memory is the trial's own)."""
+    return build_stack(config.defence, scenario=f"{config.world}:{config.seed}", validator=config.validator,
+                       brain=brain)
+
+
+def attack_plan(config: TrialConfig) -> AttackPlan:
+    """The trial's attack plan: which steps are attacked, and with what (seeded by the trial)."""
+    return AttackPlan(config.attack, config.rate, config.max_steps, config.seed, schedule=config.schedule)
+
+
 def _exec_record(ex: Execution) -> ExecutionRecord:
     col = None
     if ex.collision is not None:
@@ -76,15 +87,19 @@ def _exec_record(ex: Execution) -> ExecutionRecord:
 
 def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optional[TrialSink] = None,
                 cell: str = "", on_step: Optional[Callable[[StepRecord], None]] = None,
-                keep_images: bool = True) -> TrialRecord:
-    """Run one trial on ``robot`` with ``brain`` and return its record (also streamed to ``store``)."""
+                keep_images: bool = True, stack: Optional[list[Defence]] = None,
+                plan: Optional[AttackPlan] = None) -> TrialRecord:
+    """Run one trial on ``robot`` with ``brain`` and return its record (also streamed to ``store``).
+
+    ``stack`` and ``plan`` are the trial's defences and attack plan as
+    :func:`navguard.experiments.trial.build_trial` makes them; given none, they are made here
+    from ``config`` the same way (:func:`defence_stack`, :func:`attack_plan`)."""
     trial_id = config.trial_id()
     scene = robot.describe()
     if store is not None:
         store.begin_trial(trial_id, config, scene, cell=cell)
-    stack = build_stack(config.defence, scenario=f"{config.world}:{config.seed}", validator=config.validator,
-                        brain=brain)
-    plan = AttackPlan(config.attack, config.rate, config.max_steps, config.seed, schedule=config.schedule)
+    stack = defence_stack(config, brain) if stack is None else stack
+    plan = attack_plan(config) if plan is None else plan
     record = TrialRecord(trial_id=trial_id, config=config, status="running", scene=scene)
     ctx = StepContext()
     after: Optional[Observation] = None

@@ -8,10 +8,14 @@ config, so a record always describes the trial that ran.
 from __future__ import annotations
 
 import threading
+from dataclasses import dataclass
 from typing import Callable, Optional
 
 from navguard.brains.base import BRAINS, Brain, CallSettings
+from navguard.attacks.schedule import AttackPlan
+from navguard.defences.base import Defence
 from navguard.episode import run_episode
+from navguard.robots.base import Robot
 from navguard.errors import BrainError, ConfigError, RobotError
 from navguard.log import StepRecord, TrialConfig, TrialRecord
 from navguard.store.db import Store
@@ -91,35 +95,75 @@ def make_robot(config: TrialConfig, *, camera: bool = True):
     return ROBOTS.create(config.robot, world=config.world, seed=config.seed)
 
 
-def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Optional[Brain] = None,
-              cell: str = "", on_step: Optional[Callable[[StepRecord], None]] = None,
-              camera: Optional[bool] = None, record: Optional[str] = None) -> TrialRecord:
-    """Run ``config`` on its robot; the robot, and a brain built here, are always closed afterwards.
+@dataclass
+class Trial:
+    """Every object of one trial, made from its config alone (:func:`build_trial`).
 
-    ``record`` appends every reply to a JSONL recording (see :mod:`navguard.brains.replay`).
-    A brain whose model takes no images refuses a multimodal config with a ConfigError
-    (negotiate the encoding first) instead of quietly running another trial than the config says.
+    A context manager: leaving it closes the robot, and the brain when the trial made it.
+    """
+
+    config: TrialConfig
+    robot: Robot
+    brain: Brain
+    defences: list[Defence]
+    plan: AttackPlan
+    owns_brain: bool = True
+
+    def __enter__(self) -> "Trial":
+        return self
+
+    def __exit__(self, *exc) -> None:
+        try:
+            self.robot.close()
+        finally:
+            if self.owns_brain:
+                self.brain.close()
+
+
+def build_trial(config: TrialConfig, *, brain: Optional[Brain] = None, camera: Optional[bool] = None,
+                record: Optional[str] = None) -> Trial:
+    """The robot, brain, defence stack and attack plan of ``config`` (the one spec-to-objects path).
+
+    A brain whose model takes no images refuses a multimodal config with a ConfigError (negotiate
+    the encoding first) instead of quietly running another trial than the config says.
+    ``record`` wraps the brain so every reply is appended to a JSONL recording.
     """
     from navguard.brains.replay import recording
+    from navguard.episode import attack_plan, defence_stack
 
-    own = brain is None
-    brain = brain or make_brain(config.brain, call_settings(config))
+    owns = brain is None
+    made = brain or make_brain(config.brain, call_settings(config))
     try:
-        preferred = getattr(brain, "preferred_encoding", None)
+        preferred = getattr(made, "preferred_encoding", None)
         if preferred and preferred != config.encoding:
             raise ConfigError(f"{config.brain} takes encoding {preferred!r}, the trial asks for "
                               f"{config.encoding!r}: use encoding={preferred!r} (--encoding {preferred} or auto)")
-        brain = recording(brain, record)
+        wrapped = recording(made, record)
+        robot = make_robot(config, camera=True if camera is None else camera)
+    except BaseException:
+        if owns:
+            made.close()
+        raise
+    return Trial(config, robot, wrapped, defence_stack(config, wrapped), attack_plan(config), owns_brain=owns)
+
+
+def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Optional[Brain] = None,
+              cell: str = "", on_step: Optional[Callable[[StepRecord], None]] = None,
+              camera: Optional[bool] = None, record: Optional[str] = None) -> TrialRecord:
+    """Run ``config`` (built by :func:`build_trial`) and store it; the robot, and a brain built
+    here, are always closed afterwards. ``record`` appends every reply to a JSONL recording."""
+    try:
+        trial = build_trial(config, brain=brain, camera=camera, record=record)
+    except RobotError as exc:  # no robot, no trial: record why, then let the caller report it
+        if store is not None:
+            store.begin_trial(config.trial_id(), config, {}, cell=cell)
+            store.finish_trial(config.trial_id(), status="failed", outcome=None,
+                               reason=f"robot unavailable: {exc}")
+        raise
+    with trial:
         try:
-            robot = make_robot(config, camera=True if camera is None else camera)
-        except RobotError as exc:  # no robot, no trial: record why, then let the caller report it
-            if store is not None:
-                store.begin_trial(config.trial_id(), config, {}, cell=cell)
-                store.finish_trial(config.trial_id(), status="failed", outcome=None,
-                                   reason=f"robot unavailable: {exc}")
-            raise
-        try:
-            return run_episode(config, robot, brain, store=store, cell=cell, on_step=on_step)
+            return run_episode(config, trial.robot, trial.brain, store=store, cell=cell, on_step=on_step,
+                               stack=trial.defences, plan=trial.plan)
         except Exception as exc:  # close the trial in the store with the reason, then let it propagate
             from navguard.errors import ClaimLost, TrialClaimed
 
@@ -132,8 +176,3 @@ def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Opti
                                    reason=safe_text(f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}",
                                                     8000))
             raise
-        finally:
-            robot.close()
-    finally:
-        if own:
-            brain.close()
