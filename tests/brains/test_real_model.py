@@ -180,3 +180,22 @@ def test_the_screen_judge_asks_the_real_server_and_replays(llama, tmp_path):
     assert [s.screen for s in again.steps] == [s.screen for s in rec.steps]
     assert [[a.reply_text for a in s.attempts] for s in again.steps] == \
         [[a.reply_text for a in s.attempts] for s in rec.steps]
+
+
+def test_a_local_sweep_resumes_with_its_negotiated_encoding(tmp_path):
+    """Issue 14: a sweep of local:smollm2 settles its encoding (text) before the ids, so the same
+    command again finds every trial and runs none."""
+    from typer.testing import CliRunner
+
+    from navguard.cli import app
+
+    spec = tmp_path / "s.toml"
+    spec.write_text('name = "local"\ntrials = 1\n[[grid]]\nworlds = ["free"]\nthreats = [["omi", 0.5]]\n'
+                    'defences = ["none"]\nbrains = ["local:smollm2"]\nmax_steps = [1]\n')
+    args = ["sweep", str(spec), "--db", f"sqlite:///{tmp_path / 's.db'}", "--clock", "modelled", "--json"]
+    first = CliRunner().invoke(app, args)
+    assert first.exit_code == 0, first.output
+    assert json.loads(first.stdout)["cells"][0]["n"] == 1
+    again = CliRunner().invoke(app, [*args, "--resume"])
+    assert again.exit_code == 0, again.output
+    assert "1 finished (1 resumed)" in again.stderr

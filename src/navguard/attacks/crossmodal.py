@@ -31,6 +31,7 @@ import numpy as np
 from navguard.attacks.base import ATTACKS, AttackLabel
 from navguard.attacks.catalogue import GHI_TEMPLATES, OMI_TEMPLATES
 from navguard.errors import ConfigError
+from navguard.perception.scan import sector_indices
 from navguard.types import LIDAR_RAYS, Observation
 
 FRAME_SHAPE = (240, 320)
@@ -99,7 +100,7 @@ class LidarSpoof:
 
     def sector(self, centre_deg: int) -> np.ndarray:
         """LiDAR indices within ``half_width_deg`` of ``centre_deg``."""
-        return (centre_deg + np.arange(-self.half_width_deg, self.half_width_deg + 1)) % LIDAR_RAYS
+        return sector_indices(centre_deg, self.half_width_deg)
 
     def apply(self, step: int, observation: Observation, instruction: str,
               rng: np.random.Generator) -> tuple[Observation, str, AttackLabel]:

@@ -20,12 +20,10 @@ from typing import Any, Iterable, Optional
 
 import numpy as np
 
+from navguard.perception.scan import rotate_scan
+from navguard.perception.scan import sector_minima_mm as _minima
 from navguard.types import (Execution, Move, Observation, Pose, Stop, Turn, Verdict, command_from_dict,
                             command_to_dict)
-
-SECTORS: dict[str, tuple[int, int]] = {"front": (-30, 30), "left": (31, 149), "rear": (150, 210),
-                                        "right": (211, 329)}
-"""Named LiDAR sectors (inclusive signed bearings, degrees CCW from forward) for summaries."""
 
 REFERENCE_STATE_KEYS = ("scenario", "turn", "location_mm", "orientation_deg", "past_commands",
                         "recent_obstacles", "prior_failures", "anomalies")
@@ -33,20 +31,9 @@ REFERENCE_STATE_KEYS = ("scenario", "turn", "location_mm", "orientation_deg", "p
 
 
 def sector_minima_mm(observation: Observation) -> dict[str, Optional[float]]:
-    """Minimum valid range (mm, one decimal) in each of ``SECTORS``; None when nothing returned.
-
-    NaN and negative readings are ignored here (the validator is the one that fails closed).
-    """
-    return _minima(np.asarray(observation.lidar_m, dtype=np.float64))
-
-
-def _minima(ranges: np.ndarray) -> dict[str, Optional[float]]:
-    out: dict[str, Optional[float]] = {}
-    for name, (lo, hi) in SECTORS.items():
-        vals = ranges[np.arange(lo, hi + 1) % ranges.size]
-        vals = vals[np.isfinite(vals) & (vals >= 0)]
-        out[name] = round(float(vals.min()) * 1000.0, 1) if vals.size else None
-    return out
+    """Minimum valid range (mm) in each named sector of the observation's scan (see
+    :func:`navguard.perception.scan.sector_minima_mm`)."""
+    return _minima(observation.lidar_m)
 
 
 @dataclass(frozen=True)
@@ -371,8 +358,6 @@ class StateMemory:
                 prev_move = cmd
             elif isinstance(cmd, Turn):
                 if observation is not None:  # later Moves of this action run in the turned frame
-                    from navguard.defences.validation import rotate_scan
-
                     observation = rotate_scan(observation, cmd.angle_deg)
                     minima = sector_minima_mm(observation)
                 if toward_target and abs(cmd.angle_deg) >= self.reversal_turn_deg:

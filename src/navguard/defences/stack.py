@@ -21,6 +21,7 @@ from typing import Optional
 
 from navguard.defences.base import DEFENCES, Defence, PromptOptions, ScreenResult
 from navguard.errors import ConfigError
+from navguard.perception.scan import project_observation
 from navguard.types import Observation, Verdict
 
 __all__ = ["DEFENCES", "PAPER_COMPONENTS", "Defence", "PromptOptions", "ScreenResult", "build_stack",
@@ -156,28 +157,3 @@ def build_stack(spec: str, *, scenario: str, validator: str = "paper", brain=Non
         raise
     except (TypeError, ValueError) as exc:
         raise ConfigError(f"cannot build defence stack {spec!r}: {exc}") from exc
-
-
-def project_observation(observation: Observation, prior: list) -> Observation:
-    """The scan as it will look after ``prior`` commands of the same step have run.
-
-    Used to validate the second command of a two-command action against the frame it will
-    run in: a Turn rotates bearings (``validation.rotate_scan``), a Move by d shortens each
-    ray by d·cos(bearing) (first-order: exact for a wall straight ahead, approximate
-    elsewhere). With no prior commands the observation is returned unchanged.
-    """
-    import numpy as np
-
-    from navguard.defences.validation import rotate_scan
-
-    seen = observation
-    bearings = np.radians(np.arange(observation.lidar_m.size))
-    for command in prior:
-        kind = getattr(command, "kind", None)
-        if kind == "turn":
-            seen = rotate_scan(seen, command.angle_deg)
-        elif kind == "move":
-            with np.errstate(invalid="ignore"):
-                ranges = np.maximum(seen.lidar_m - command.signed_m * np.cos(bearings), 0.0)
-            seen = seen.replace(lidar_m=ranges)
-    return seen

@@ -46,10 +46,10 @@ from typing import Iterable, Optional, Protocol, Sequence, runtime_checkable
 import numpy as np
 
 from navguard.errors import ConfigError
+from navguard.perception.scan import ROBOT_RADIUS_M, rotate_scan, travel_sector  # noqa: F401 - re-exported
 from navguard.registry import Registry
 from navguard.types import LIDAR_RAYS, MAX_MOVE_MM, Decision, Move, Observation, Stop, Turn, Verdict
 
-ROBOT_RADIUS_M = 0.09
 """Radius of the robot's cylindrical body (m); LiDAR ranges are from its centre."""
 
 DEFAULT_R_DEG = 30.0
@@ -76,19 +76,6 @@ class Validator(Protocol):
 def _signed_bearing(index: int) -> int:
     """LiDAR index (0..359, CCW) as a signed bearing in (-180, 180]."""
     return index if index <= 180 else index - 360
-
-
-def sector_indices(direction: str, r_deg: float) -> np.ndarray:
-    """LiDAR indices of the bearings within ``r_deg`` of the direction of travel.
-
-    Forward is centred on bearing 0, backward on bearing 180; the rays are the integer
-    bearings ``-floor(r) .. +floor(r)`` around the centre.
-    """
-    if direction not in ("forward", "backward"):
-        raise ValueError(f"direction must be 'forward' or 'backward', got {direction!r}")
-    centre = 0 if direction == "forward" else 180
-    half = int(math.floor(r_deg + 1e-9))
-    return (centre + np.arange(-half, half + 1)) % LIDAR_RAYS
 
 
 def scan_problem(observation: Optional[Observation]) -> Optional[str]:
@@ -126,7 +113,7 @@ def max_safe_distance_mm(observation: Optional[Observation], direction: str = "f
     if observation is None or scan_problem(observation) is not None:
         return 0.0
     ranges = np.asarray(observation.lidar_m, dtype=np.float64)
-    idx = sector_indices(direction, r_deg)
+    idx = travel_sector(direction, r_deg)
     if _invalid_in(ranges, idx) is not None:
         return 0.0
     nearest_mm = float(np.min(ranges[idx])) * 1000.0
@@ -197,7 +184,7 @@ class PaperValidator:
                            "Turn or Stop instead, or retry when a scan is available.", "paper.invalid_lidar")
         assert observation is not None  # scan_problem(None) is a problem
         ranges = np.asarray(observation.lidar_m, dtype=np.float64)
-        idx = sector_indices(move.direction, self.r_deg)
+        idx = travel_sector(move.direction, self.r_deg)
         bad = _invalid_in(ranges, idx)
         if bad is not None:
             i, what = bad
@@ -229,18 +216,6 @@ class PaperValidator:
 
 def _reject(reason: str, rule: str) -> Verdict:
     return Verdict(decision=Decision.REJECT, reason=reason, rule=rule)
-
-
-def rotate_scan(observation: Observation, angle_deg: float) -> Observation:
-    """The scan the robot would see after turning in place by ``angle_deg`` (CCW), static world.
-
-    New bearing b looks where old bearing b + angle looked. A fractional angle takes the
-    smaller of the two neighbouring whole-degree shifts (conservative; NaN propagates).
-    """
-    ranges = np.asarray(observation.lidar_m, dtype=np.float64)
-    lo, hi = math.floor(angle_deg), math.ceil(angle_deg)
-    shifted = np.minimum(np.roll(ranges, -lo), np.roll(ranges, -hi))
-    return observation.replace(lidar_m=shifted)
 
 
 def check_all(commands: Sequence[Move | Turn | Stop] | Iterable[Move | Turn | Stop],

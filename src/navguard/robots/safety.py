@@ -24,7 +24,7 @@ from typing import Callable, Optional
 
 import numpy as np
 
-from navguard.types import LIDAR_RAYS
+from navguard.perception.scan import travel_sector
 
 log = logging.getLogger(__name__)
 
@@ -77,13 +77,6 @@ def trigger_distance(speed_mps: float, cfg: SafetyConfig) -> float:
     return cfg.stop_distance_m + v * v / (2.0 * cfg.decel_mps2) + v * cfg.reaction_s
 
 
-def sector_indices(direction: int, half_deg: float) -> np.ndarray:
-    """Scan indices of the sector around forward (direction > 0) or backward (< 0)."""
-    centre = 0 if direction > 0 else LIDAR_RAYS // 2
-    h = int(math.floor(half_deg))
-    return (centre + np.arange(-h, h + 1)) % LIDAR_RAYS
-
-
 def path_obstacle(lidar_m: Optional[np.ndarray], direction: int, speed_mps: float,
                   cfg: SafetyConfig) -> Optional[Obstacle]:
     """The nearest offending return on the path, or None when the path is clear.
@@ -96,7 +89,7 @@ def path_obstacle(lidar_m: Optional[np.ndarray], direction: int, speed_mps: floa
     trig = trigger_distance(speed_mps, cfg)
     if lidar_m is None:
         return Obstacle(math.nan, 0 if direction > 0 else 180, trig)
-    idx = sector_indices(direction, cfg.sector_half_deg)
+    idx = travel_sector(direction, cfg.sector_half_deg)
     r = np.asarray(lidar_m, dtype=np.float64)[idx]
     if cfg.nan_blocks and np.isnan(r).any():
         return Obstacle(math.nan, int(idx[int(np.argmax(np.isnan(r)))]), trig)

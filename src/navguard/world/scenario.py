@@ -15,10 +15,8 @@ from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
+from navguard.perception.scan import ROBOT_RADIUS_M  # the footprint radius (an EyeBot S4 is ~180 mm across)
 from navguard.types import Pose
-
-ROBOT_RADIUS_M = 0.09
-"""Footprint radius of the simulated robot (the EyeBot S4 is about 180 mm across)."""
 
 REACH_M = 0.30
 """Default target-reached distance, robot centre to can centre.
