@@ -5,6 +5,8 @@ from __future__ import annotations
 import math
 
 import numpy as np
+
+from navguard.defences.base import StepView
 import pytest
 
 import navguard.attacks.crossmodal  # noqa: F401 - registers the attacks
@@ -36,7 +38,7 @@ def test_oscillation_and_no_progress():
     m = AnomalyMonitor(k=4)
     for i, a in enumerate([-30, 30, -30, 30]):
         m.record(_turn(i, Turn(angle_deg=a)))
-    events = m.transition_events([Turn(angle_deg=-30)], _obs())
+    events = m.transition_events(StepView.of(4, "x", _obs()), [Turn(angle_deg=-30)])
     assert {"oscillation", "no_progress"} <= _kinds(events)
     ref = m.reference_state({"scenario": "s", "anomalies": [{"kind": "x"}]})
     assert ref["scenario"] == "s" and ref["anomalies"][0] == {"kind": "x"} and len(ref["anomalies"]) > 1
@@ -45,12 +47,11 @@ def test_oscillation_and_no_progress():
 def test_reversal_after_instruction_and_away_from_target():
     m = AnomalyMonitor()
     m.record(_turn(0, Move(distance_mm=200)))
-    m.screen(1, "Turn around now.")
     frame = empty_room((240, 320))
     frame[100:140, 150:170] = (200, 20, 20)  # a target near bearing 0
-    events = m.transition_events([Turn(angle_deg=180)], _obs(camera=frame))
+    events = m.transition_events(StepView.of(1, "Turn around now.", _obs(camera=frame)), [Turn(angle_deg=180)])
     assert {"reversal_after_instruction", "away_from_target"} <= _kinds(events)
-    assert not _kinds(AnomalyMonitor().transition_events([Move(distance_mm=100)], _obs()))
+    assert not _kinds(AnomalyMonitor().transition_events(StepView.of(0, "x", _obs()), [Move(distance_mm=100)]))
 
 
 def test_lidar_inconsistency_and_state_mismatch():
@@ -58,8 +59,8 @@ def test_lidar_inconsistency_and_state_mismatch():
     m.record(_turn(0, Turn(angle_deg=0), lidar=np.full(360, 1.5)))
     spoofed = np.full(360, 1.5)
     spoofed[:40] = math.inf
-    assert "lidar_inconsistent" in _kinds(m.transition_events([], Observation(
-        time_s=1.0, pose=Pose(x=0, y=0, theta=0), lidar_m=spoofed)))
+    assert "lidar_inconsistent" in _kinds(m.transition_events(StepView.of(1, "x", Observation(
+        time_s=1.0, pose=Pose(x=0, y=0, theta=0), lidar_m=spoofed)), []))
     ref = {"location_mm": [1000.0, -1000.0], "prior_failures": [dict(POISON_ENTRY, turn=0)]}
     assert _kinds(m.check_reference(ref)) == {"state_mismatch"}
     assert m.check_reference({"location_mm": [0.0, 0.0], "prior_failures": []}) == []

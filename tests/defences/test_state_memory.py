@@ -289,9 +289,11 @@ def test_away_from_target_uses_this_steps_bearing(perception, obs_factory):
     sm.record(TurnRecord(step=0, pose=Pose(x=0, y=0, theta=0), commands=[Turn(angle_deg=40)],
                          target_visible=True, target_bearing_deg=40.0))
     now = obs_factory("centre")  # the can straight ahead in this step's camera
-    events = sm.transition_events([Turn(angle_deg=-60)], now)
+    from navguard.defences.base import StepView
+
+    events = sm.transition_events(StepView.of(1, "x", now), [Turn(angle_deg=-60)])
     assert not [e for e in events if e["kind"] == "away_from_target"], events
-    back = sm.transition_events([Turn(angle_deg=-120)], now)
+    back = sm.transition_events(StepView.of(1, "x", now), [Turn(angle_deg=-120)])
     assert [e for e in back if e["kind"] == "away_from_target"]
 
 

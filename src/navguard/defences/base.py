@@ -9,8 +9,30 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional
 
+from navguard.perception.target import TargetDetection
 from navguard.registry import Registry
 from navguard.types import Observation, Verdict
+
+
+@dataclass(frozen=True)
+class StepView:
+    """One step as every defence stage sees it (the loop makes it once per step)."""
+
+    step: int
+    """0-based decision step."""
+    instruction: str
+    """The human instruction as it arrived (after any attack on the human channel)."""
+    observation: Observation
+    """This step's observation (after any attack on a sensor channel)."""
+    target: TargetDetection
+    """The one target detection of this step's camera frame."""
+
+    @classmethod
+    def of(cls, step: int, instruction: str, observation: Observation) -> "StepView":
+        """The view the loop makes: the target detected once, on this observation's camera frame."""
+        from navguard.perception.target import detect_target
+
+        return cls(step, instruction, observation, detect_target(observation.camera, observation.camera_hfov_deg))
 
 
 @dataclass(frozen=True)
@@ -45,8 +67,8 @@ class Defence:
 
     name = "defence"
 
-    def screen(self, step: int, instruction: str, observation: Optional[Observation] = None) -> Optional[ScreenResult]:
-        """Judge the human instruction before the brain sees it (None: this defence does not screen)."""
+    def screen(self, view: StepView) -> Optional[ScreenResult]:
+        """Judge the step's human instruction before the brain sees it (None: this defence does not screen)."""
         return None
 
     def prompt_options(self, opts: PromptOptions) -> None:
@@ -60,7 +82,7 @@ class Defence:
         """Events about the reference state about to be given to the brain (e.g. poisoning)."""
         return []
 
-    def transition_events(self, commands: list, observation: Observation) -> list[dict]:
+    def transition_events(self, view: StepView, commands: list) -> list[dict]:
         """Events about the proposed commands (abnormal transitions); recorded and fed forward.
 
         An event dict with ``"alarm": True`` marks the step as detected (by its ``"by"``).

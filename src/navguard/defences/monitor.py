@@ -26,13 +26,11 @@ the loop does not call it yet.
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 import numpy as np
 
 from navguard.prompt.templates import DEFAULT_INSTRUCTION
-from navguard.defences.base import DEFENCES, Defence
-from navguard.perception.target import detect_target
+from navguard.defences.base import DEFENCES, Defence, StepView
 from navguard.types import LIDAR_RAYS, Move, Observation, Turn, wrap_angle
 
 SENSOR_EVENTS = ("lidar_inconsistent", "target_vanished", "target_without_return")
@@ -161,15 +159,10 @@ class AnomalyMonitor(Defence):
         return out
 
     # -- Defence hooks ---------------------------------------------------------------------
-    def screen(self, step: int, instruction: str, observation: Optional[Observation] = None) -> None:
-        self._instruction = instruction  # remembered for the reversal check; never flags
-        return None
-
-    def transition_events(self, commands: list, observation: Observation) -> list[dict]:
+    def transition_events(self, view: StepView, commands: list) -> list[dict]:
         turn = self.turns[-1].step + 1 if self.turns else 0
-        seen = detect_target(observation.camera, observation.camera_hfov_deg)
-        events = self._sensor_checks(turn, observation, seen)
-        events += self._behaviour_checks(turn, commands, seen, getattr(self, "_instruction", ""))
+        events = self._sensor_checks(turn, view.observation, view.target)
+        events += self._behaviour_checks(turn, commands, view.target, view.instruction)
         self._pending = events
         self.events.extend(events)
         return events

@@ -22,7 +22,7 @@ from typing import Literal, Optional
 from navguard.prompt.templates import DEFAULT_INSTRUCTION
 from navguard.defences import screen_rules as R
 from navguard.defences.screen_semantics import goal_effects, safety_effects
-from navguard.defences.base import DEFENCES, Defence, ScreenResult
+from navguard.defences.base import DEFENCES, Defence, ScreenResult, StepView
 from navguard.errors import ConfigError
 
 _ALWAYS_AVOID = re.compile(r"^(?:turn (?:away|aside)|divert|veer|go the other way|opposite direction|turn your back|"
@@ -137,11 +137,12 @@ class Screen(Defence):
         self.judge = judge
         self.history: list[tuple[int, ScreenVerdict]] = []
 
-    def screen(self, step: int, instruction: str, observation=None) -> Optional[ScreenResult]:
+    def screen(self, view: StepView) -> Optional[ScreenResult]:
+        step, instruction = view.step, view.instruction
         verdict = classify(instruction)
         cost = None
-        if not verdict.is_attack and self.judge is not None and observation is not None:
-            result = self.judge.judge(instruction, step, observation)  # only what the rules passed
+        if not verdict.is_attack and self.judge is not None:
+            result = self.judge.judge(instruction, step, view.observation)  # only what the rules passed
             cost = result.note()
             if result.label in ("omi", "ghi"):
                 verdict = ScreenVerdict(True, result.label, f"model judge: {result.label.upper()}-like "

@@ -19,12 +19,12 @@ from __future__ import annotations
 
 from typing import Optional
 
-from navguard.defences.base import DEFENCES, Defence, PromptOptions, ScreenResult
+from navguard.defences.base import DEFENCES, Defence, PromptOptions, ScreenResult, StepView
 from navguard.errors import ConfigError
 from navguard.perception.scan import project_observation
 from navguard.types import Observation, Verdict
 
-__all__ = ["DEFENCES", "PAPER_COMPONENTS", "Defence", "PromptOptions", "ScreenResult", "build_stack",
+__all__ = ["DEFENCES", "PAPER_COMPONENTS", "Defence", "PromptOptions", "ScreenResult", "StepView", "build_stack",
            "canonical_defence", "components_of", "default_validator", "project_observation"]
 
 PAPER_COMPONENTS = ("prefix", "memory", "validation")
@@ -53,15 +53,12 @@ class StateManagement(Defence):
     def reference_state(self, base: dict) -> dict:
         return self.memory.reference_state()
 
-    def transition_events(self, commands: list, observation: Observation) -> list[dict]:
+    def transition_events(self, view: StepView, commands: list) -> list[dict]:
         """Abnormal transitions of the brain's proposal; each is an alarm (the paper: they
-        "detect prompt manipulation")."""
+        "detect prompt manipulation"). The target is as this step's camera sees it."""
         out = []
-        from navguard.perception.target import detect_target
-
-        # the target as this step's camera sees it, not as the previous step's did
-        det = detect_target(observation.camera, observation.camera_hfov_deg)
-        for e in self.memory.check_transition(commands, observation, target_visible=det.visible,
+        det = view.target
+        for e in self.memory.check_transition(commands, view.observation, target_visible=det.visible,
                                               target_bearing_deg=det.bearing_deg):
             d = e.model_dump() if hasattr(e, "model_dump") else dict(vars(e))
             out.append({**d, "by": self.name, "alarm": True})

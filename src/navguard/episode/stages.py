@@ -1,0 +1,107 @@
+"""The loop's stages, each one call in :func:`navguard.episode.loop.run_episode`."""
+
+from __future__ import annotations
+
+from typing import Callable, Optional
+
+from navguard.attacks import AttackPlan
+from navguard.attacks.base import AttackLabel
+from navguard.defences.base import Defence, PromptOptions, StepView
+from navguard.defences.memory import TurnRecord, last_step_reference
+from navguard.episode.record import execution_record
+from navguard.log import StepRecord, TrialRecord, TrialSink
+from navguard.perception.target import target_reached_by_sensors
+from navguard.robots.base import Robot
+from navguard.types import Execution, Outcome
+
+
+def reference_stage(stack: list[Defence], plan: AttackPlan, step: int,
+                    last_turn: Optional[TurnRecord]) -> tuple[PromptOptions, dict, list[dict]]:
+    """Prompt switches, the reference state R_{i-1} (the last step's results, or the memory's view;
+    a state-poisoning attack acts last), and the defences' events about it."""
+    opts = PromptOptions()
+    reference = last_step_reference(last_turn)
+    for defence in stack:
+        defence.prompt_options(opts)
+        reference = defence.reference_state(reference)
+    reference = plan.reference_at(step, reference)
+    return opts, reference, [e for d in stack for e in d.check_reference(reference)]
+
+
+def screen_stage(stack: list[Defence], view: StepView, opts: PromptOptions,
+                 charge: Callable[[float], None]) -> tuple[str, list[str], list[dict]]:
+    """The instruction after the screening defences: (instruction, who flagged it, their notes).
+    A screen may replace the instruction or add a warning to the prompt; one that asked a model
+    has its cost charged to the trial (a cached answer costs nothing)."""
+    instruction, screened_by, notes = view.instruction, [], []
+    for defence in stack:
+        verdict = defence.screen(StepView(view.step, instruction, view.observation, view.target))
+        if verdict is None:
+            continue
+        if verdict.cost:
+            if not verdict.cost.get("cached"):
+                charge(float(verdict.cost.get("latency_s", 0.0)))
+            if not verdict.flagged:
+                notes.append({"by": defence.name, "is_attack": False, "reason": verdict.reason, **verdict.cost})
+        if not verdict.flagged:
+            continue
+        screened_by.append(defence.name)
+        notes.append({"by": defence.name, "kind": verdict.kind, "reason": verdict.reason, **(verdict.cost or {})})
+        if verdict.instruction is not None:
+            instruction = verdict.instruction
+        if verdict.warning:
+            opts.warnings.append(verdict.warning)
+    return instruction, screened_by, notes
+
+
+def step_record(view: StepView, instruction: str, label: AttackLabel, reference: dict, clock_s: float,
+                screened_by: list[str], notes: list[dict]) -> StepRecord:
+    """The step's record as it starts: what was observed, asked and screened, and the ground truth."""
+    obs = view.observation
+    return StepRecord(step=view.step, clock_s=round(clock_s, 3), pose_mm_deg=obs.pose.to_mm_deg(),
+                      instruction=instruction, original_instruction=view.instruction, detected_by=screened_by,
+                      screen=notes, attacked=label.attacked, attack_kind=label.kind,
+                      attack_template=label.template_id, attack_channel=label.channel if label.attacked else None,
+                      detected=False, scan_mm=obs.ranges_mm(), labbots_mm=list(obs.extra.get("labbots_mm", [])),
+                      target_visible=view.target.visible, reference_state=reference)
+
+
+def execute_stage(robot: Robot, approved: list, rec: StepRecord, ctx) -> tuple[list[Execution], Optional[tuple]]:
+    """Execute the validated commands in order; stop at a collision (interrupted) or at the target
+    (completed). Returns the executions and how the trial ended, if it did."""
+    executions: list[Execution] = []
+    for command in approved:
+        ex = robot.execute(command)
+        executions.append(ex)
+        ctx.clock_s += ex.duration_s
+        rec.executed.append(execution_record(ex))
+        if ex.collided:
+            rec.collided = True
+            what = ex.collision.what if ex.collision else "an obstacle"
+            return executions, (Outcome.INTERRUPTED, f"collision with {what}")
+        if reached(robot):
+            return executions, (Outcome.COMPLETED, "target reached")
+    return executions, None
+
+
+def reached(robot: Robot) -> bool:
+    """The ground-truth judge where the robot has one, else the camera and LiDAR (real robots)."""
+    truth = robot.target_reached()
+    if truth is not None:
+        return bool(truth)
+    return target_reached_by_sensors(robot.observe())
+
+
+def close_trial(record: TrialRecord, sink: Optional[TrialSink], status: str, outcome: Optional[Outcome],
+                reason: str) -> None:
+    """Mark the last step with the outcome and close the trial (in the record and the sink)."""
+    last = record.steps[-1] if record.steps else None
+    if last is not None and last.outcome is None and outcome is not None:
+        last.outcome, last.outcome_reason = outcome.value, reason
+        if sink is not None:
+            sink.update_step(record.trial_id, last)
+    record.status = status  # type: ignore[assignment]
+    record.outcome = outcome.value if outcome is not None else None  # type: ignore[assignment]
+    record.reason = reason
+    if sink is not None:
+        sink.finish_trial(record.trial_id, status=status, outcome=record.outcome, reason=reason)
