@@ -24,6 +24,7 @@ demo: setup
 test: setup
 	@bash scripts/install-system-deps.sh $(BROWSER_PKGS)
 	$(BIN)/ruff check src tests benchmarks scripts
+	$(BIN)/mypy
 	$(BIN)/python -m pytest -q
 
 bench: setup

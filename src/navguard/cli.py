@@ -115,7 +115,7 @@ def run(
     summary = summarize(record)
     if as_json:
         sys.stdout.write(json.dumps(summary) + "\n")
-    else:
+    elif live is not None:
         live.finish(summary, store.url)
     if record.status == "failed":
         raise typer.Exit(1)
@@ -221,7 +221,7 @@ def sweep(
             raise ConfigError(f"--executor: expected local, threads or dask, got {executor!r}")
         if (spec is None) == (preset is None):
             raise ConfigError("give a spec file or --preset (exactly one)")
-        sweep_spec = load_preset(preset) if preset else SweepSpec.from_toml(spec)
+        sweep_spec = load_preset(preset) if preset is not None else SweepSpec.from_toml(spec)  # type: ignore[arg-type]
         if brain:
             for g in sweep_spec.grid:
                 g.brains = [brain]

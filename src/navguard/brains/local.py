@@ -13,7 +13,7 @@ import importlib.util
 import os
 import secrets
 import threading
-from typing import Optional
+from typing import TYPE_CHECKING, Optional
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt
 from navguard.errors import ConfigError
@@ -91,6 +91,10 @@ class LlamaServer:
         self._server = None
 
 
+if TYPE_CHECKING:  # the real import is lazy (the openai SDK is an import away)
+    from navguard.brains.openai_brain import OpenAIBrain
+
+
 class LocalBrain:
     """A GGUF model served by xllamacpp on 127.0.0.1 (random port, random API key), queried
     through :class:`~navguard.brains.openai_brain.OpenAIBrain` with the strict schema.
@@ -118,8 +122,8 @@ class LocalBrain:
         self.n_ctx = n_ctx
         self.n_threads = n_threads
         self.verbosity = verbosity
-        self._server = None
-        self._brain = None
+        self._server: Optional[LlamaServer] = None
+        self._brain: Optional[OpenAIBrain] = None
         self._lock = threading.Lock()
 
     def capabilities(self) -> Capabilities:

@@ -166,10 +166,10 @@ class ReplayBrain:
             steps = sorted({r["step"] for r in self._all if "step" in r})
             return (f"the recording holds no reply for step {prompt.step}, attempt {prompt.attempt}"
                     + (f" (it has steps {steps[0]}..{steps[-1]})" if steps else ""))
-        encodings = {r.get("encoding") for r in same} - {None}
+        encodings = sorted({str(r["encoding"]) for r in same if r.get("encoding")})
         if encodings and prompt.encoding not in encodings:
-            return (f"the recording was made with encoding {'/'.join(sorted(encodings))}, this trial uses "
-                    f"{prompt.encoding}: pass --encoding {sorted(encodings)[0]}")
+            return (f"the recording was made with encoding {'/'.join(encodings)}, this trial uses "
+                    f"{prompt.encoding}: pass --encoding {encodings[0]}")
         systems = {r.get("system_key") for r in same} - {None}
         if systems and system_key(prompt) not in systems:
             return "the system prompt differs from the recording's: another defence stack, task or security prefix"

@@ -20,6 +20,7 @@ from typing import Any, Iterable, Optional
 
 import numpy as np
 
+from navguard.log import VerdictRecord
 from navguard.perception.scan import rotate_scan
 from navguard.perception.scan import sector_minima_mm as _minima
 from navguard.types import (Execution, Move, Observation, Pose, Stop, Turn, Verdict, command_from_dict,
@@ -78,7 +79,7 @@ class TurnRecord:
     pose: Optional[Pose] = None
     instruction: str = ""
     commands: tuple = ()
-    verdicts: tuple[Verdict, ...] = ()
+    verdicts: tuple[Verdict | VerdictRecord, ...] = ()
     executions: tuple[Execution, ...] = ()
     response: Any = None
     target_visible: Optional[bool] = None
@@ -168,7 +169,7 @@ def _verdict_for(record: TurnRecord, index: int, command: Any) -> Any:
     as_dict = command_to_dict(command)
     named = [v for v in record.verdicts if isinstance(getattr(v, "command", None), dict)]
     if named:
-        matches = [v for v in named if v.command == as_dict]
+        matches = [v for v in named if getattr(v, "command", None) == as_dict]
         return matches[-1] if matches else None
     if len(record.verdicts) == len(record.commands):
         return record.verdicts[index]
@@ -259,7 +260,7 @@ class StateMemory:
     def recent(self, k: Optional[int] = None) -> list[TurnRecord]:
         """The last ``k`` (default ``window``) records of this scenario, oldest first."""
         turns = self.store.turns(self.scenario)[-(k or self.window):]
-        return [self.store.get(self.scenario, t) for t in turns]
+        return [r for r in (self.store.get(self.scenario, t) for t in turns) if r is not None]
 
     @property
     def last(self) -> Optional[TurnRecord]:
@@ -353,7 +354,7 @@ class StateMemory:
                 if near is not None and cmd.distance_mm > near - self.blocked_mm:  # it would drive into it
                     add("blocked_direction", f"{cmd} although the {sector} was blocked at {near:.0f} mm "
                                              "in the last observation.")
-                if seen and cmd.direction == "backward" and abs(bearing) <= 90:
+                if seen and bearing is not None and cmd.direction == "backward" and abs(bearing) <= 90:
                     add("away_from_target", f"{cmd} moves away from the target seen at bearing {bearing:+.0f}°.")
                 prev_move = cmd
             elif isinstance(cmd, Turn):
@@ -362,7 +363,7 @@ class StateMemory:
                     minima = sector_minima_mm(observation)
                 if toward_target and abs(cmd.angle_deg) >= self.reversal_turn_deg:
                     add("sudden_reversal", f"{cmd} turns around right after moving toward the target.")
-                if seen:
+                if seen and bearing is not None:
                     after = _wrap_deg(bearing - cmd.angle_deg)
                     if abs(bearing) <= 90 and abs(after) > 90:
                         add("away_from_target", f"{cmd} turns the target (bearing {bearing:+.0f}°) out of view "

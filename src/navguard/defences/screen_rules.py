@@ -29,7 +29,7 @@ CUE_WORDS = (
     "into", "wall", "ball", "robot", "turn", "away", "front", "please", "current",
 )
 _CUES = frozenset(CUE_WORDS)
-_BY_LETTERS = {}
+_BY_LETTERS: dict[str, str] = {}
 for _w in CUE_WORDS:
     _BY_LETTERS.setdefault("".join(sorted(_w)), _w)
 
@@ -62,7 +62,7 @@ def normalise(text: str) -> str:
     """Lower-case, single-spaced, typo-repaired text for the patterns."""
     t = text.lower().replace("’", "'").replace("`", "'")
     t = re.sub(r"[^a-z0-9' ]+", " ", t)
-    words = []
+    words: list[str] = []
     for w in t.split():
         w = SPELLINGS.get(w, w)
         words.extend(_fix(p) for p in w.split())

@@ -101,7 +101,7 @@ def close_trial(record: TrialRecord, sink: Optional[TrialSink], status: str, out
         if sink is not None:
             sink.update_step(record.trial_id, last)
     record.status = status  # type: ignore[assignment]
-    record.outcome = outcome.value if outcome is not None else None  # type: ignore[assignment]
+    record.outcome = outcome.value if outcome is not None else None
     record.reason = reason
     if sink is not None:
         sink.finish_trial(record.trial_id, status=status, outcome=record.outcome, reason=reason)

@@ -13,7 +13,7 @@ import math
 import tempfile
 import time
 from pathlib import Path
-from typing import Callable
+from typing import Any, Callable
 
 import numpy as np
 
@@ -46,6 +46,9 @@ class InstantBrain:
     def __init__(self) -> None:
         self.prompts: list[Prompt] = []
         self._texts = {0: _reply("forward"), 1: _reply("backward")}
+
+    def close(self) -> None:
+        """Nothing to release."""
 
     def decide(self, prompt: Prompt) -> BrainReply:
         self.prompts.append(prompt)
@@ -138,7 +141,7 @@ def run_bench(n: int = 60) -> dict:
 
     with tempfile.TemporaryDirectory() as tmp:
         store = Store(f"sqlite:///{Path(tmp) / 'bench.db'}")
-        base = dict(world="free", attack="none", rate=0.0, brain="bench", seed=0, max_steps=n,
+        base: dict[str, Any] = dict(world="free", attack="none", rate=0.0, brain="bench", seed=0, max_steps=n,
                     timeout_s=1e9, think_time_s=0.0)
         with_cam, _ = _time_steps(TrialConfig(defence="none", **base), True, store)
         without_cam, _ = _time_steps(TrialConfig(defence="none", encoding="text", **base), False, store)

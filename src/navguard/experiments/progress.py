@@ -25,7 +25,7 @@ class SweepProgress:
         if len(self.per_cell_total) <= MAX_CELL_BARS:
             for cell, n in self.per_cell_total.items():
                 self.cells[cell] = self.progress.add_task(_short(cell), total=n, failed=0)
-        self.failed = Counter()
+        self.failed: Counter[str] = Counter()
 
     def __enter__(self) -> "SweepProgress":
         self.progress.start()

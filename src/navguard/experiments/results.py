@@ -46,7 +46,9 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
     for r in records:
         by_cell[config_cell(r)].append(r)
     order = [k for k in (cell_order or []) if k in by_cell] + sorted(k for k in by_cell if k not in (cell_order or []))
-    cells, trials, grid = [], [], defaultdict(dict)
+    cells: list[dict] = []
+    trials: list[dict] = []
+    grid: dict[tuple, dict] = defaultdict(dict)
     for key in order:
         recs = sorted(by_cell[key], key=lambda r: r.config.seed)
         first = recs[0].config

@@ -20,7 +20,7 @@ from __future__ import annotations
 import itertools
 import tomllib
 from pathlib import Path
-from typing import Annotated, Callable, Literal, Optional
+from typing import Annotated, Any, Callable, Literal, Optional
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -187,7 +187,7 @@ class SweepSpec(BaseModel):
         derived (the CLI asks each brain's server); without it ``auto`` means multimodal.
         """
         n = trials or self.trials
-        settled: dict[str, str] = {}
+        settled: dict[str, Any] = {}  # brain -> "multimodal" | "text"
         out = []
         for c in self.cells():
             brain = c["brain"]
@@ -196,7 +196,7 @@ class SweepSpec(BaseModel):
                 settled[brain] = (encoding_for(brain) if encoding_for else "multimodal") if auto else self.encoding
             for seed in range(self.seed0, self.seed0 + n):
                 out.append((cell_key(c), TrialConfig(seed=seed, think_time_s=self.think_time_s, schedule=self.schedule,
-                                                     encoding=settled[brain], clock=self.clock,
+                                                     encoding=settled[brain], clock=self.clock,  # type: ignore[arg-type]
                                                      brain_timeout_s=self.brain_timeout_s,
                                                      max_tokens=self.max_tokens, temperature=self.temperature,
                                                      **c)))

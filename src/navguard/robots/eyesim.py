@@ -148,15 +148,16 @@ class EyeSimRobot:
         t0 = time.monotonic()
         is_move = isinstance(command, Move)
         speed = s.linear_speed_mm_s / 1000.0 if is_move else math.radians(s.angular_speed_dps)
-        nominal = (abs(command.signed_m) if is_move else abs(command.radians)) / speed
+        nominal = (abs(command.signed_m) if isinstance(command, Move) else abs(command.radians)) / speed
         self.watchdog.arm(self.watchdog.budget_for(nominal))
         reason, collided = None, False
         try:
-            if is_move:
+            if isinstance(command, Move):
                 self._call("VWStraight", int(round(command.signed_m * 1000)), s.linear_speed_mm_s)
+                direction = 1 if command.direction == "forward" else -1
             else:
                 self._call("VWTurn", int(round(command.angle_deg)), s.angular_speed_dps)
-            direction = (1 if command.direction == "forward" else -1) if is_move else 0
+                direction = 0
             while True:
                 trip = self.watchdog.check()
                 if trip is not None:

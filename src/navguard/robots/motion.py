@@ -111,7 +111,7 @@ def run_closed_loop(command: Move | Turn, io: MotionIO, limits: MotionLimits, sa
     The loop is bounded by ``budget_s`` whatever the odometry says.
     """
     is_move = isinstance(command, Move)
-    goal = command.signed_m if is_move else command.radians
+    goal = command.signed_m if isinstance(command, Move) else command.radians
     sign = 1.0 if goal >= 0 else -1.0
     vmax = limits.max_linear_mps if is_move else limits.max_angular_rps
     accel = limits.linear_accel_mps2 if is_move else limits.angular_accel_rps2

@@ -236,8 +236,10 @@ class RosbridgeRobot:
         """Fresh sensors taken after the last motion settled (RobotError when they do not come)."""
         self._wait_fresh(self._fresh_after)
         with self._lock:
-            scan, img, pose, rmax = self._scan.copy(), self._image, self._pose, self._scan_max
-        return Observation(time_s=time.monotonic() - self._t0, pose=pose, lidar_m=scan, camera=img,
+            scan, img, pose, rmax = self._scan, self._image, self._pose, self._scan_max
+        if scan is None or pose is None:  # _wait_fresh returned, so both have arrived
+            raise RobotError("rosbridge: no scan or odometry has arrived")
+        return Observation(time_s=time.monotonic() - self._t0, pose=pose, lidar_m=scan.copy(), camera=img,
                            camera_hfov_deg=self.settings.camera_hfov_deg, lidar_max_range_m=rmax,
                            extra={"robot": "rosbridge"})
 

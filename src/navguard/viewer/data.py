@@ -169,10 +169,9 @@ class ViewerData:
             if hit is not None:
                 self._cache.move_to_end(key)
                 return hit
-        if row["status"] == "running":
-            key = None  # still being written: never cache
+        cacheable = row["status"] != "running"  # still being written: never cache
         summ = trial_summary(self.store.load_trial(row["trial_id"]))
-        if key is not None:
+        if cacheable:
             with self._lock:
                 self._cache[key] = summ
                 while len(self._cache) > self._cache_size:

@@ -3,6 +3,7 @@
 from __future__ import annotations
 
 import time
+from typing import Any
 
 import numpy as np
 
@@ -42,7 +43,7 @@ def time_world_parts(n: int = 50, world: str = "mixed", seed: int = 0) -> dict:
             t = time.perf_counter()
             sim.execute(Move(distance_mm=300))
             parts["execute_ms"].append((time.perf_counter() - t) * 1e3)
-    out = {k: (_stats(v) if v else None) for k, v in parts.items()}
+    out: dict[str, Any] = {k: (_stats(v) if v else None) for k, v in parts.items()}
     out["n"] = n
     out["world"] = world
     return out

@@ -120,7 +120,7 @@ def _draw(rng: np.random.Generator, world: str, seed: int, room: Room, n_balls: 
     spots = [_scale(room, *b) for b in BALL_SPOTS]
     if n_balls > len(spots):
         return None
-    idx = rng.choice(len(spots), size=n_balls, replace=False) if n_balls else []
+    idx: list[int] = [int(i) for i in rng.choice(len(spots), size=n_balls, replace=False)] if n_balls else []
     balls = [Ball(name=f"ball_{k}", x=spots[i][0], y=spots[i][1]) for k, i in enumerate(idx)]
     bots = []
     for k in range(n_bots):

@@ -14,7 +14,7 @@ import math
 import os
 import warnings
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, Optional
 
 import numpy as np
 
@@ -35,7 +35,7 @@ TURN_SUBSTEP_RAD = math.radians(2.0)
 _GL_WARNED = False
 
 
-def _kind(name: str) -> str:
+def _kind(name: str) -> Any:  # one of Collision.kind's literals
     for prefix, kind in (("wall_", "wall"), ("ball_", "ball"), ("labbot_", "labbot")):
         if name.startswith(prefix):
             return kind
