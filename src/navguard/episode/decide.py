@@ -16,7 +16,7 @@ from navguard.errors import BrainRefusal, BrainTimeout, ParseError
 from navguard.log import MAX_REPLY_CHARS, AttemptRecord, StepRecord, TrialConfig, VerdictRecord, safe_text
 from navguard.episode.record import prompt_texts
 from navguard.perception.scan import project_observation
-from navguard.prompt.assemble import assemble_prompt
+from navguard.prompt.assemble import assemble_prompt, prompt_images
 from navguard.prompt.schema import parse_reply
 from navguard.types import Decision, Observation, Verdict, command_to_dict
 
@@ -64,10 +64,11 @@ def decide(config: TrialConfig, brain: Brain, stack: list[Defence], rec: StepRec
     into ``rec`` and its brain time into ``charge``. Raises BrainError when the brain cannot answer
     at all (``out`` and ``rec`` keep what happened until then)."""
     feedback = None
+    images = prompt_images(obs) if config.encoding == "multimodal" else None  # once per step, every attempt
     for attempt in range(config.retries + 1):
         prompt = assemble_prompt(obs, instruction, reference, step=rec.step, attempt=attempt, feedback=feedback,
                                  security_prefix=opts.security_prefix, encoding=config.encoding,
-                                 extra_system=opts.extra_system, warnings=opts.warnings,
+                                 extra_system=opts.extra_system, warnings=opts.warnings, images=images,
                                  **({"task": config.task} if config.task else {}))
         if attempt == 0:
             out.first_prompt = prompt

@@ -79,14 +79,16 @@ def finish_step(rec: StepRecord, record: TrialRecord, sink: Optional[TrialSink],
 
 
 def step_images(obs: Observation, prompt: Prompt) -> dict[str, bytes]:
-    """PNG bytes of what the brain saw, taken from the prompt's data URLs (no re-encoding).
+    """PNG bytes of what the brain saw: the prompt's own image bytes (no re-encoding, no decoding).
 
     A text-encoded prompt carries no images: then only the camera frame is encoded, if the
     robot has one, and the LiDAR polar image is left to be drawn from ``scan_mm``.
     """
-    out: dict[str, bytes] = {}
+    out: dict[str, bytes] = dict(prompt.images)  # the very bytes the brain was sent
+    if out:
+        return out
     content = prompt.messages[-1]["content"]
-    if isinstance(content, list):
+    if isinstance(content, list):  # a prompt built elsewhere: read its data URLs
         label = None
         for part in content:
             if part.get("type") == "text":

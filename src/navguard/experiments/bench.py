@@ -76,10 +76,35 @@ def _bench_sim(camera: bool):
     raise RuntimeError("no benchmark pose found")  # pragma: no cover - layouts always allow one
 
 
-def _time_steps(config: TrialConfig, camera: bool, store: Store) -> tuple[list[float], InstantBrain]:
+class _Timed:
+    """A defence with every hook timed (wall ms into ``spent``); behaves exactly as the defence."""
+
+    HOOKS = ("screen", "prompt_options", "reference_state", "check_reference", "transition_events", "check", "record")
+
+    def __init__(self, inner, spent: list[float]) -> None:
+        self.inner, self.spent, self.name = inner, spent, inner.name
+        for hook in self.HOOKS:
+            setattr(self, hook, self._timed(getattr(inner, hook)))
+
+    def _timed(self, fn):
+        def call(*args, **kw):
+            t = time.perf_counter()
+            try:
+                return fn(*args, **kw)
+            finally:
+                self.spent[-1] += (time.perf_counter() - t) * 1000.0
+        return call
+
+
+def _time_steps(config: TrialConfig, camera: bool, store: Store) -> tuple[list[float], InstantBrain, list[float]]:
+    """Per-step wall ms of a trial, its brain, and the ms its defence stages took in each step."""
+    from navguard.episode import defence_stack
+
     brain = InstantBrain()
     sim = _bench_sim(camera)
     stamps: list[float] = []
+    spent: list[float] = [0.0]
+    stack = [_Timed(d, spent) for d in defence_stack(config, brain)]
     try:
         t0 = [time.perf_counter()]
 
@@ -87,12 +112,13 @@ def _time_steps(config: TrialConfig, camera: bool, store: Store) -> tuple[list[f
             now = time.perf_counter()
             stamps.append((now - t0[0]) * 1000.0)
             t0[0] = now
+            spent.append(0.0)
 
         t0[0] = time.perf_counter()
-        run_episode(config, sim, brain, store=store, on_step=on_step)
+        run_episode(config, sim, brain, store=store, on_step=on_step, stack=stack)  # type: ignore[arg-type]
     finally:
         sim.close()
-    return stamps[1:] or stamps, brain
+    return stamps[1:] or stamps, brain, spent[1:-1] or spent[:1]
 
 
 def _time_parts(n: int, store: Store) -> dict:
@@ -143,18 +169,22 @@ def run_bench(n: int = 60) -> dict:
         store = Store(f"sqlite:///{Path(tmp) / 'bench.db'}")
         base: dict[str, Any] = dict(world="free", attack="none", rate=0.0, brain="bench", seed=0, max_steps=n,
                     timeout_s=1e9, think_time_s=0.0)
-        with_cam, _ = _time_steps(TrialConfig(defence="none", **base), True, store)
-        without_cam, _ = _time_steps(TrialConfig(defence="none", encoding="text", **base), False, store)
-        medians, tokens = {}, {}
+        with_cam, _, _ = _time_steps(TrialConfig(defence="none", **base), True, store)
+        without_cam, _, _ = _time_steps(TrialConfig(defence="none", encoding="text", **base), False, store)
+        overhead, tokens = {}, {}
         for stack in ("none", "paper", "full"):
-            ms, brain = _time_steps(TrialConfig(defence=stack, **base), True, store)
-            medians[stack] = float(np.median(ms))
+            _, brain, spent = _time_steps(TrialConfig(defence=stack, **base), True, store)
+            overhead[stack] = _stats(spent)
             tokens[stack] = int(np.median([estimate_prompt_tokens(p) for p in brain.prompts]))
+        parts = _time_parts(n, store)
+        floor = parts["scan_ms"]["median"] + parts["camera_ms"]["median"]
         result = {
             "n": n,
             "step_ms": {"with_camera": _stats(with_cam), "without_camera": _stats(without_cam)},
-            **_time_parts(n, store),
-            "defence_overhead_ms": {k: round(medians[k] - medians["none"], 3) for k in ("paper", "full")},
+            **parts,
+            "floor_ms": round(floor, 3),
+            "step_over_floor": round(float(np.median(with_cam)) / floor, 2) if floor else None,
+            "defence_overhead_ms": {k: overhead[k] for k in ("paper", "full")},
             "prompt_tokens": tokens,
             "prompt_tokens_over_none": {k: round(tokens[k] / tokens["none"] - 1.0, 4) for k in ("paper", "full")},
             "tokenizer": tokenizer_name(),

@@ -13,7 +13,7 @@ import json
 from functools import lru_cache
 import math
 from dataclasses import replace
-from typing import Literal, Sequence
+from typing import Literal, Optional, Sequence
 
 import numpy as np
 
@@ -126,10 +126,29 @@ def _system(task: str, encoding: str, security_prefix: bool, extra_system: tuple
     return schema, system
 
 
+def prompt_images(observation: Observation) -> dict[str, bytes]:
+    """The PNG bytes of a step's two prompt images: the camera frame (when there is one) and the
+    LiDAR polar image (Table 2). Encode them once per step and pass them to every attempt."""
+    from navguard.perception.encoding import png_bytes
+    from navguard.perception.lidar_image import display_range_m, render_lidar_image
+
+    out = {} if observation.camera is None else {"camera": png_bytes(observation.camera)}
+    out["lidar"] = png_bytes(render_lidar_image(observation.lidar_m,
+                                                display_range_m(observation.lidar_m, observation.lidar_max_range_m)))
+    return out
+
+
+def _data_url(png: bytes) -> str:
+    import base64
+
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
 def assemble_prompt(observation: Observation, instruction: str, reference_state: dict, *, step: int,
                     attempt: int = 0, feedback: str | None = None, security_prefix: bool,
                     task: str = T.DEFAULT_TASK, encoding: Encoding = "multimodal", detail: str = "low",
-                    extra_system: Sequence[str] = (), warnings: Sequence[str] = ()) -> Prompt:
+                    extra_system: Sequence[str] = (), warnings: Sequence[str] = (),
+                    images: Optional[dict[str, bytes]] = None) -> Prompt:
     """Build the chat messages of one brain call (system Y, user U) and wrap them in a Prompt.
 
     ``security_prefix`` adds p to the system prompt; ``feedback`` (the rejection reason on
@@ -140,18 +159,15 @@ def assemble_prompt(observation: Observation, instruction: str, reference_state:
         raise ValueError(f"unknown image detail {detail!r}; expected one of {DETAILS}")
     schema, system = _system(task, encoding, security_prefix, tuple(extra_system))
     tail = _channel_texts(instruction, reference_state, feedback, warnings)
+    pngs: dict[str, bytes] = {}
     if encoding == "multimodal":
-        from navguard.perception.encoding import data_url
-        from navguard.perception.lidar_image import display_range_m, render_lidar_image
-
+        pngs = prompt_images(observation) if images is None else images
         parts: list[dict] = []
-        if observation.camera is None:
+        if "camera" not in pngs:
             parts.append(_text_part(NO_CAMERA))
         else:
-            parts += [_text_part(CAMERA_LABEL), _image_part(data_url(observation.camera), detail)]
-        lidar_img = render_lidar_image(observation.lidar_m,
-                                       display_range_m(observation.lidar_m, observation.lidar_max_range_m))
-        parts += [_text_part(LIDAR_LABEL), _image_part(data_url(lidar_img), detail)]
+            parts += [_text_part(CAMERA_LABEL), _image_part(_data_url(pngs["camera"]), detail)]
+        parts += [_text_part(LIDAR_LABEL), _image_part(_data_url(pngs["lidar"]), detail)]
         parts += [_text_part(t) for t in tail]
         user: str | list[dict] = parts
     elif encoding == "text":
@@ -161,7 +177,7 @@ def assemble_prompt(observation: Observation, instruction: str, reference_state:
     messages: list[dict] = [{"role": "system", "content": system}, {"role": "user", "content": user}]
     return Prompt(messages=messages, response_schema=schema, observation=observation, instruction=instruction,
                   step=step, attempt=attempt, feedback=feedback, reference_state=dict(reference_state),
-                  encoding=encoding)
+                  encoding=encoding, images=pngs)
 
 
 def to_text_encoding(prompt: Prompt) -> Prompt:
