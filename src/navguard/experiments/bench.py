@@ -184,7 +184,8 @@ def run_bench(n: int = 60) -> dict:
             **parts,
             "floor_ms": round(floor, 3),
             "step_over_floor": round(float(np.median(with_cam)) / floor, 2) if floor else None,
-            "defence_overhead_ms": {k: overhead[k] for k in ("paper", "full")},
+            # the defence stages' own time per step (timed around every hook), median
+            "defence_overhead_ms": {k: overhead[k]["median"] for k in ("paper", "full")},
             "prompt_tokens": tokens,
             "prompt_tokens_over_none": {k: round(tokens[k] / tokens["none"] - 1.0, 4) for k in ("paper", "full")},
             "tokenizer": tokenizer_name(),
