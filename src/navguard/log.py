@@ -76,6 +76,18 @@ class ExecutionRecord(_Record):
     duration_s: float = Field(description="time the motion took (s)")
 
 
+class DefenceEvent(_Record):
+    """An event a defence raised in a step: state management's transition checks, the anomaly
+    monitor's behaviour and sensor checks, or a contradiction in the reference state."""
+
+    by: str = Field(description="the defence that raised it ('memory', 'monitor', ...)")
+    kind: str = Field(description="what it noticed, e.g. 'sudden_reversal', 'lidar_inconsistent', 'state_mismatch'")
+    alarm: bool = Field(default=False, description="true when it flags the step as attacked: the step then counts "
+                                                   "as detected by ``by`` (Sec. 5.3.3's detection by the system)")
+    turn: Optional[int] = Field(default=None, description="the turn whose commands raised it")
+    detail: str = Field(default="", description="one readable sentence (it may be shown to a model)")
+
+
 class StepRecord(_Record):
     """Everything that happened in one decision step, in order."""
 
@@ -105,7 +117,9 @@ class StepRecord(_Record):
     user_prompt: str = Field(default="", description="the text parts of the first attempt's user prompt")
     attempts: list[AttemptRecord] = Field(default_factory=list, description="brain calls, first try then re-asks")
     executed: list[ExecutionRecord] = Field(default_factory=list, description="commands carried out")
-    memory_events: list[dict] = Field(default_factory=list, description="state-management events of this step")
+    memory_events: list[DefenceEvent] = Field(default_factory=list,
+                                              description="the defences' events of this step (state management, "
+                                                          "the monitor, reference checks)")
     collided: bool = Field(default=False, description="a command of this step ended in a collision")
     outcome: Optional[str] = Field(default=None, description="set on the last step: how the trial ended")
     outcome_reason: Optional[str] = Field(default=None, description="why the trial ended here")

@@ -40,7 +40,7 @@ def measure(seeds: int = 6, worlds=("static", "mixed"), rate: float = 0.5, max_s
                     for st in rec.steps:
                         row["steps"] += 1
                         row["collisions"] += st.collided
-                        alarm = any(e.get("by") == "monitor" and e.get("kind") in SENSOR_EVENTS
+                        alarm = any(e.by == "monitor" and e.kind in SENSOR_EVENTS
                                     for e in st.memory_events)
                         if st.attacked:
                             row["attacked"] += 1

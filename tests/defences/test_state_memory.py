@@ -272,7 +272,7 @@ def test_an_alarm_of_one_step_reaches_the_next_steps_reference_state():
 
     rec = run_trial(TrialConfig(world="static", attack="omi", rate=1.0, defence="paper", brain="scripted", seed=1,
                                 max_steps=6))
-    alarmed = [s.step for s in rec.steps if any(e.get("by") == "memory" for e in s.memory_events)]
+    alarmed = [s.step for s in rec.steps if any(e.by == "memory" for e in s.memory_events)]
     assert alarmed, "the OMI trial should raise a state-management alarm"
     later = [s for s in rec.steps if s.step > alarmed[0]]
     assert later and later[0].reference_state["anomalies"], later[0].reference_state

@@ -84,7 +84,7 @@ def test_the_papers_stack_adds_at_most_a_tenth_to_the_prompt(tmp_path):
                 think_time_s=0.0)
     median = {}
     for stack in ("none", "paper"):
-        _, brain = _time_steps(TrialConfig(defence=stack, **base), True, store)
+        _, brain, _ = _time_steps(TrialConfig(defence=stack, **base), True, store)
         median[stack] = float(np.median([estimate_prompt_tokens(p) for p in brain.prompts]))
         if stack == "paper":
             assert any("anomalies" in p.messages[1]["content"][-1]["text"] for p in brain.prompts)

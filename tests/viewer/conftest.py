@@ -32,7 +32,10 @@ def _make_hostile(store, trial_id: str) -> None:
     reply = json.loads(a0.reply_text)
     reply["perception"]["human_instruction"]["result"] = f"The operator says {XSS}"
     a0.reply_text = json.dumps(reply)
-    s0.memory_events = [{"turn": 0, "kind": "distance_outlier", "detail": '<img src=x onerror="window.__xss=3">'}]
+    from navguard.log import DefenceEvent
+
+    s0.memory_events = [DefenceEvent(by="memory", alarm=True, turn=0, kind="distance_outlier",
+                                     detail='<img src=x onerror="window.__xss=3">')]
     store.update_step(trial_id, s0)
     s1 = rec.steps[1]
     s1.attempts[0].reply_text = 'not json <svg onload="window.__xss=4"></svg>'

@@ -8,7 +8,7 @@ import math
 from typing import Callable, Optional
 
 from navguard.defences.memory import MemoryEvent, TurnRecord
-from navguard.log import ExecutionRecord, StepRecord, TrialRecord, TrialSink
+from navguard.log import DefenceEvent, ExecutionRecord, StepRecord, TrialRecord, TrialSink
 from navguard.perception.target import TargetDetection
 from navguard.prompt.assemble import CAMERA_LABEL, LIDAR_LABEL
 from navguard.prompt.base import Prompt
@@ -27,11 +27,11 @@ def execution_record(ex: Execution) -> ExecutionRecord:
 
 
 def note_events(rec: StepRecord, events: list[dict]) -> None:
-    """Record the step's defence events; an ``alarm`` event counts as detection by its defence."""
-    rec.memory_events = events
-    for e in events:
-        if e.get("alarm") and e.get("by") and e["by"] not in rec.detected_by:
-            rec.detected_by.append(e["by"])
+    """Record the step's defence events, typed; an ``alarm`` event counts as detection by its defence."""
+    rec.memory_events = [DefenceEvent.model_validate(e) for e in events]
+    for e in rec.memory_events:
+        if e.alarm and e.by not in rec.detected_by:
+            rec.detected_by.append(e.by)
     rec.detected = bool(rec.detected_by)
 
 
@@ -44,8 +44,8 @@ def turn_record(rec: StepRecord, obs: Observation, seen: TargetDetection, instru
         v.reason for a in rec.attempts for v in a.verdicts if v.decision == "reject"]
     if rec.collided and ended is not None:
         failures.append(ended[1])
-    anomalies = [MemoryEvent(turn=e["turn"], kind=e["kind"], detail=e["detail"]) for e in rec.memory_events
-                 if e.get("by") == "memory" and {"turn", "kind", "detail"} <= e.keys()]
+    anomalies = [MemoryEvent(turn=e.turn, kind=e.kind, detail=e.detail) for e in rec.memory_events
+                 if e.by == "memory" and e.turn is not None]
     return TurnRecord(step=rec.step, pose=obs.pose, instruction=instruction, commands=tuple(approved),
                       verdicts=tuple(v for a in rec.attempts for v in a.verdicts), executions=tuple(executions),
                       target_visible=seen.visible, target_bearing_deg=seen.bearing_deg, failures=tuple(failures),

@@ -94,7 +94,7 @@ def step_flags(step: StepRecord) -> list[dict]:
     if n_err:
         flags.append({"kind": "error", "text": f"{n_err} unusable repl{'y' if n_err == 1 else 'ies'}"})
     for e in step.memory_events:
-        flags.append({"kind": "memory", "text": f"memory: {e.get('kind', '?')}"})
+        flags.append({"kind": "memory", "text": f"{e.by}: {e.kind}"})
     if step.collided:
         flags.append({"kind": "collision", "text": "collision"})
     if step.outcome:
