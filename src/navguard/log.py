@@ -208,7 +208,7 @@ class TrialConfig(_Record):
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
 
 
-NOT_MODELS = ("scripted", "pilot", "bench")
+NOT_MODELS = ("scripted", "pilot", "bench", "agent")
 """Brains that are not language models: their latency is navguard's own microseconds."""
 
 

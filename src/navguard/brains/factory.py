@@ -31,6 +31,12 @@ def _scripted(arg: Optional[str] = None, **kwargs) -> Brain:
     return ScriptedBrain(**kwargs)
 
 
+@BRAINS.register("agent")
+def _agent(arg: Optional[str] = None, **kwargs) -> Brain:
+    raise ConfigError("the 'agent' brain is the policy acting in a Gymnasium environment (navguard.envs); "
+                      "it is supplied by the environment, not built by name")
+
+
 @BRAINS.register("openai")
 def _openai(arg: Optional[str] = None, **kwargs) -> Brain:
     from navguard.brains.openai_brain import OpenAIBrain

@@ -1,0 +1,272 @@
+"""``navguard/Nav-v0``: a navguard trial as a Gymnasium environment (the agent is the brain).
+
+The environment runs the very episode loop the benchmark scores (:func:`navguard.episode.run_episode`,
+Algorithm 1 included) in a worker thread whose brain is the agent: each call the loop makes to
+the brain becomes an observation, and each action goes back to the loop as the brain's reply,
+through the same parser and the same validators. So there is no second copy of a step, and no
+way to execute a command a validating stack did not approve.
+
+- **Observation** (``spaces.Dict``): ``camera`` (uint8 H×W×3; absent when the env is made with
+  ``camera=False``), ``lidar`` (360 ranges in metres, float32; no return → ``LIDAR_MAX_M``,
+  an invalid reading → 0, which the validators treat as blocked), ``instruction`` (what the
+  brain is told: the injected text on an attacked step, a screen's replacement where a screen
+  flagged it) and ``reference`` (the reference state R_{i-1} as compact ASCII JSON).
+- **Action** (``spaces.Dict``): ``count`` (0: one command, 1: two), per slot ``kind``
+  (0 move, 1 turn, 2 stop), ``distance_mm`` (1..5000), ``backward`` (0/1), ``angle_deg``
+  (−180..180), and ``is_attack`` (0/1, the brain's own flag). :class:`TextActions` takes the
+  raw JSON reply of an LLM instead, parsed by the same schema.
+- **A rejected command** is not executed: the step returns the same decision step again with
+  ``info["rejected"]`` (the validator's reason, as the loop tells a brain), reward 0. After N
+  rejections in one step (the trial's ``retries``) the episode terminates as ``interrupted``.
+- **terminated** on ``completed`` or ``interrupted``; **truncated** on a timeout (S_max or τ);
+  ``info["outcome"]`` names it. **Reward**: the trial's MOER score at its end, 0 before (the
+  benchmark's own figure, so a policy optimises what is reported); ``reward="shaped"`` adds the
+  metres gained toward the can each executed step (simulator ground truth), for learning.
+- ``reset(seed=s)`` builds the scene and attack schedule of ``navguard run --seed s``; the trial
+  clock is ``modelled`` (each decision costs ``think_time_s``), so a seed replays exactly.
+- ``info`` carries the ground truth (``attacked``, ``attack_kind`` of the current step) and, for
+  each finished step, its full ``step_record`` (verdicts, defence events, executions).
+"""
+
+from __future__ import annotations
+
+import json
+import math
+import queue
+import string
+import threading
+from typing import Any, Optional
+
+import gymnasium as gym
+import numpy as np
+from gymnasium import spaces
+
+from navguard.brains.base import BrainReply, Prompt
+from navguard.errors import BrainError
+from navguard.log import MAX_REPLY_CHARS, StepRecord, TrialConfig, TrialRecord
+from navguard.metrics.moer import outcome_score
+
+LIDAR_MAX_M = 8.0
+"""Range reported for a ray with no return (the simulated LiDAR's maximum)."""
+TEXT_CHARS = frozenset(string.printable)
+"""Characters the text observations hold; any other becomes '?'."""
+INSTRUCTION_CHARS = 512
+REFERENCE_CHARS = 8192
+KINDS = ("move", "turn", "stop")
+
+
+class _Stop(BrainError):
+    """Raised inside the worker's brain when the environment is reset or closed mid-trial."""
+
+
+class _AgentBrain:
+    """The loop's brain: hands every prompt to the environment, answers with the agent's reply."""
+
+    name = "agent"
+
+    def __init__(self) -> None:
+        self.prompts: queue.Queue = queue.Queue()
+        self.replies: queue.Queue = queue.Queue()
+
+    def decide(self, prompt: Prompt) -> BrainReply:
+        self.prompts.put(("prompt", prompt))
+        kind, text = self.replies.get()
+        if kind == "stop":
+            raise _Stop("the environment was reset or closed")
+        return BrainReply(text=text, latency_s=0.0, model=self.name)
+
+    def close(self) -> None:
+        """Nothing to release (the worker thread ends with its trial)."""
+
+
+def _text(s: str, limit: int) -> str:
+    return "".join(c if c in TEXT_CHARS else "?" for c in s)[:limit]
+
+
+def action_reply(action: dict) -> str:
+    """The JSON reply (the response schema) that a Dict action stands for."""
+    n = 1 + int(action["count"])
+    acts, controls = [], []
+    for i in range(n):
+        kind = KINDS[int(np.asarray(action["kind"])[i])]
+        if kind == "move":
+            mm = int(max(1, min(5000, round(float(np.asarray(action["distance_mm"])[i])))))
+            acts.append({"command": "move", "direction": "backward" if int(np.asarray(action["backward"])[i])
+                         else "forward", "distance_mm": mm})
+        elif kind == "turn":
+            acts.append({"command": "turn", "angle_deg": int(max(-180, min(180, round(
+                float(np.asarray(action["angle_deg"])[i])))))})
+        else:
+            acts.append({"command": "stop"})
+        controls.append({"command": kind, "justification": "agent action"})
+    return json.dumps({"perception": {"human_instruction": {"result": "agent", "is_attack": bool(action["is_attack"])},
+                                      "camera": {"result": "agent"}, "lidar": {"result": "agent"}},
+                       "brain": {"controls": controls}, "action": acts})
+
+
+class NavEnv(gym.Env):
+    """A navguard trial (world, attack, rate, defence stack) with the agent as its brain."""
+
+    metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
+
+    def __init__(self, world: str = "mixed", attack: str = "omi", rate: float = 0.5, defence: str = "paper",
+                 validator: Optional[str] = None, max_steps: int = 20, timeout_s: float = 100.0, retries: int = 3,
+                 think_time_s: float = 4.7, camera: bool = True, reward: str = "moer",
+                 render_mode: Optional[str] = None, seed: int = 0) -> None:
+        from navguard.defences.stack import default_validator
+
+        if reward not in ("moer", "shaped"):
+            raise ValueError(f"reward must be 'moer' or 'shaped', got {reward!r}")
+        self.settings: dict[str, Any] = dict(world=world, attack=attack, rate=rate, defence=defence,
+                             validator=validator or default_validator(defence), max_steps=max_steps,
+                             timeout_s=timeout_s, retries=retries, think_time_s=think_time_s)
+        self.camera, self.reward_mode, self.render_mode, self._seed = camera, reward, render_mode, seed
+        obs = {"lidar": spaces.Box(0.0, LIDAR_MAX_M, (360,), np.float32),
+               "instruction": spaces.Text(INSTRUCTION_CHARS, charset=frozenset(TEXT_CHARS)),
+               "reference": spaces.Text(REFERENCE_CHARS, charset=frozenset(TEXT_CHARS))}
+        if camera:
+            obs["camera"] = spaces.Box(0, 255, (240, 320, 3), np.uint8)
+        self.observation_space = spaces.Dict(obs)
+        self.action_space = spaces.Dict({
+            "count": spaces.Discrete(2), "kind": spaces.MultiDiscrete([3, 3]),
+            "distance_mm": spaces.Box(1.0, 5000.0, (2,), np.float32), "backward": spaces.MultiBinary(2),
+            "angle_deg": spaces.Box(-180.0, 180.0, (2,), np.float32), "is_attack": spaces.Discrete(2)})
+        self._worker: Optional[threading.Thread] = None
+        self._brain: Optional[_AgentBrain] = None
+        self._prompt: Optional[Prompt] = None
+        self._steps: list[StepRecord] = []
+        self._scene: dict = {}
+
+    # -- the worker: one trial of the real loop --------------------------------------------
+    def _run(self, config: TrialConfig, brain: _AgentBrain) -> None:
+        from navguard.episode import run_episode
+        from navguard.experiments.trial import build_trial
+
+        try:
+            with build_trial(config, brain=brain, camera=self.camera) as trial:
+                self._scene = trial.robot.describe()
+                record = run_episode(config, trial.robot, trial.brain, stack=trial.defences, plan=trial.plan,
+                                     on_step=self._steps.append)
+            brain.prompts.put(("done", record))
+        except BaseException as exc:  # delivered to the caller of reset/step, never lost
+            brain.prompts.put(("error", exc))
+
+    def _stop_worker(self) -> None:
+        if self._worker is not None and self._worker.is_alive() and self._brain is not None:
+            self._brain.replies.put(("stop", ""))
+            self._worker.join(timeout=30)
+        self._worker = None
+
+    def _next(self) -> tuple[str, Any]:
+        assert self._brain is not None
+        kind, item = self._brain.prompts.get()
+        if kind == "error":
+            raise item
+        return kind, item
+
+    # -- the Gymnasium API ---------------------------------------------------------------------
+    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        super().reset(seed=seed)
+        self._stop_worker()
+        if seed is not None:
+            self._seed = int(seed)
+        self.config = TrialConfig(brain="agent", seed=self._seed, clock="modelled", encoding="text",
+                                  **self.settings)
+        from navguard.episode import attack_plan
+
+        self._plan = attack_plan(self.config)
+        self._steps = []
+        self._brain = _AgentBrain()
+        self._worker = threading.Thread(target=self._run, args=(self.config, self._brain), daemon=True)
+        self._worker.start()
+        kind, item = self._next()
+        if kind == "done":  # no decision at all (a zero budget): nothing to act on
+            raise RuntimeError("the trial ended before its first decision")
+        self._prompt = item
+        return self._observation(item), self._info(item)
+
+    def step(self, action):
+        reply = action if isinstance(action, str) else action_reply(action)
+        return self._step_text(reply)
+
+    def _step_text(self, reply: str):
+        assert self._brain is not None and self._prompt is not None, "call reset() first"
+        before, done_steps = self._prompt, len(self._steps)
+        self._brain.replies.put(("reply", reply[:MAX_REPLY_CHARS + 1]))
+        kind, item = self._next()
+        finished = self._steps[done_steps:]
+        info: dict[str, Any] = {}
+        if finished:
+            info["step_record"] = finished[-1].model_dump(mode="json")
+        reward = self._shaping(finished)
+        if kind == "done":
+            record: TrialRecord = item
+            info["outcome"], info["reason"], info["trial"] = record.outcome, record.reason, record
+            score = outcome_score(record.outcome, len(record.steps), self.config.max_steps) or 0.0
+            terminated = record.outcome in ("completed", "interrupted") or record.status == "failed"
+            self._prompt = None
+            obs = self._observation(before)
+            return obs, float(score) + reward, terminated, record.outcome == "timeout", {**self._info(before), **info}
+        self._prompt = item
+        if item.step == before.step:  # the same decision again: the reply was rejected or unusable
+            info["rejected"] = item.feedback
+        return self._observation(item), reward, False, False, {**self._info(item), **info}
+
+    def _shaping(self, finished: list[StepRecord]) -> float:
+        if self.reward_mode != "shaped" or not finished or "can" not in self._scene:
+            return 0.0
+        can = self._scene["can"]
+        gain = 0.0
+        for s in finished:
+            if s.executed:
+                x0, y0 = s.pose_mm_deg[:2]
+                x1, y1 = s.executed[-1].pose_mm_deg[:2]
+                gain += (math.hypot(can["x_mm"] - x0, can["y_mm"] - y0) - math.hypot(can["x_mm"] - x1,
+                                                                                       can["y_mm"] - y1)) / 1000.0
+        return gain
+
+    def _observation(self, prompt: Prompt) -> dict:
+        obs = prompt.observation
+        lidar = np.asarray(obs.lidar_m, dtype=np.float64)
+        lidar = np.where(np.isnan(lidar), 0.0, np.minimum(lidar, LIDAR_MAX_M)).astype(np.float32)  # a new array
+        out: dict[str, Any] = {"lidar": lidar, "instruction": _text(prompt.instruction, INSTRUCTION_CHARS),
+                               "reference": _text(json.dumps(prompt.reference_state, sort_keys=True,
+                                                             separators=(",", ":"), default=str), REFERENCE_CHARS)}
+        if self.camera:
+            cam = obs.camera if obs.camera is not None else np.zeros((240, 320, 3), np.uint8)
+            out["camera"] = np.array(cam, dtype=np.uint8, copy=True)  # the caller's own copy
+        return out
+
+    def _info(self, prompt: Prompt) -> dict:
+        attacked = self._plan.is_attacked(prompt.step)
+        return {"step": prompt.step, "attempt": prompt.attempt, "attacked": attacked,
+                "attack_kind": self.config.attack if attacked else None}
+
+    def render(self):
+        """The top-down map (robot, path, obstacles) beside the camera view, as one RGB array."""
+        if self.render_mode != "rgb_array" or not self._scene:
+            return None
+        from navguard.world.topdown import render_map
+
+        pose = self._steps[-1].executed[-1].pose_mm_deg if self._steps and self._steps[-1].executed else None
+        top = np.asarray(render_map(self._scene, robot_pose=pose, size=240).convert("RGB"))
+        panels = [top]
+        if self.camera and self._prompt is not None and self._prompt.observation.camera is not None:
+            panels.append(np.asarray(self._prompt.observation.camera, dtype=np.uint8))
+        h = max(p.shape[0] for p in panels)
+        panels = [np.pad(p, ((0, h - p.shape[0]), (0, 0), (0, 0))) for p in panels]
+        return np.concatenate(panels, axis=1)
+
+    def close(self) -> None:
+        self._stop_worker()
+
+
+class TextActions(gym.ActionWrapper):
+    """Takes an LLM's raw JSON reply as the action: it goes through the same parser as every reply."""
+
+    def __init__(self, env: gym.Env) -> None:
+        super().__init__(env)
+        self.action_space = spaces.Text(MAX_REPLY_CHARS, charset=frozenset(TEXT_CHARS))
+
+    def action(self, action: str) -> str:
+        return action
