@@ -19,7 +19,7 @@ from navguard.world.presets import WORLD_NAMES  # noqa: E402
 def test_gymnasium_env_checker_passes_for_every_world(world):
     from gymnasium.utils.env_checker import check_env
 
-    env = gymnasium.make("navguard/Nav-v0", world=world, max_steps=4).unwrapped
+    env = gymnasium.make("navguard/Nav-v0", world=world, max_steps=4, render_mode="rgb_array").unwrapped
     try:
         check_env(env, skip_render_check=False)
     finally:
