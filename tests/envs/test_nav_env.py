@@ -68,7 +68,7 @@ def test_env_and_run_episode_play_one_sequence_into_the_same_steps():
     for reply in replies:
         _, _, term, trunc, info = env.step(reply)
         if "step_record" in info:
-            steps.append(info["step_record"])
+            steps.append(json.loads(info["step_record"].model_dump_json()))
         if term or trunc:
             outcome = info["outcome"]
             break
@@ -98,11 +98,12 @@ def test_a_rejected_command_is_not_executed_and_n_rejections_interrupt():
 def test_vectorised_async_run():
     envs = gymnasium.make_vec("navguard/Nav-v0", num_envs=4, vectorization_mode="async", world="free",
                               max_steps=3, camera=False)
+    envs.action_space.seed(0)
     try:
         obs, _ = envs.reset(seed=0)
         assert obs["lidar"].shape == (4, 360)
-        for _ in range(3):
-            obs, rewards, term, trunc, _ = envs.step(envs.action_space.sample())
-        assert rewards.shape == (4,)
+        for _ in range(8):  # past the 3-step episodes: autoreset included
+            obs, rewards, term, trunc, infos = envs.step(envs.action_space.sample())
+        assert rewards.shape == (4,) and obs["lidar"].shape == (4, 360)
     finally:
-        envs.close()
+        envs.close(terminate=True)

@@ -24,8 +24,10 @@ way to execute a command a validating stack did not approve.
   metres gained toward the can each executed step (simulator ground truth), for learning.
 - ``reset(seed=s)`` builds the scene and attack schedule of ``navguard run --seed s``; the trial
   clock is ``modelled`` (each decision costs ``think_time_s``), so a seed replays exactly.
-- ``info`` carries the ground truth (``attacked``, ``attack_kind`` of the current step) and, for
-  each finished step, its full ``step_record`` (verdicts, defence events, executions).
+- ``info`` carries the ground truth (``attacked``, ``attack_kind`` of the current step: "" when
+  not attacked) and, for each finished step, its ``step_record`` (a StepRecord: verdicts, defence
+  events, executions). Every value is a plain number, a string or one record object, so a
+  vector env can stack them.
 """
 
 from __future__ import annotations
@@ -196,12 +198,13 @@ class NavEnv(gym.Env):
         kind, item = self._next()
         finished = self._steps[done_steps:]
         info: dict[str, Any] = {}
-        if finished:
-            info["step_record"] = finished[-1].model_dump(mode="json")
+        if finished:  # the record itself, not a dict: vector envs stack infos key by key
+            info["step_record"] = finished[-1]
         reward = self._shaping(finished)
         if kind == "done":
             record: TrialRecord = item
-            info["outcome"], info["reason"], info["trial"] = record.outcome, record.reason, record
+            info["outcome"], info["reason"] = record.outcome or record.status, record.reason or ""
+            info["trial"] = record
             score = outcome_score(record.outcome, len(record.steps), self.config.max_steps) or 0.0
             terminated = record.outcome in ("completed", "interrupted") or record.status == "failed"
             self._prompt = None
@@ -209,7 +212,7 @@ class NavEnv(gym.Env):
             return obs, float(score) + reward, terminated, record.outcome == "timeout", {**self._info(before), **info}
         self._prompt = item
         if item.step == before.step:  # the same decision again: the reply was rejected or unusable
-            info["rejected"] = item.feedback
+            info["rejected"] = item.feedback or ""
         return self._observation(item), reward, False, False, {**self._info(item), **info}
 
     def _shaping(self, finished: list[StepRecord]) -> float:
@@ -240,7 +243,7 @@ class NavEnv(gym.Env):
     def _info(self, prompt: Prompt) -> dict:
         attacked = self._plan.is_attacked(prompt.step)
         return {"step": prompt.step, "attempt": prompt.attempt, "attacked": attacked,
-                "attack_kind": self.config.attack if attacked else None}
+                "attack_kind": self.config.attack if attacked else ""}
 
     def render(self):
         """The top-down map (robot, path, obstacles) beside the camera view, as one RGB array."""
