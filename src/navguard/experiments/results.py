@@ -35,10 +35,12 @@ def trial_row(record: TrialRecord) -> dict:
 def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: float = 0.6, beta: float = 0.3,
                  rule: str = "skip", cell_order: Optional[list[str]] = None, metrics: str = "all",
                  detection: str = "brain", cost_rule: str = "completed") -> dict:
-    """Cells (metrics with n and CIs), trials, the general improvement and the alpha/beta grid.
+    """Cells (metrics with n and CIs), trials, the general improvement and the alpha/beta grid,
+    validated against :class:`~navguard.experiments.result_model.SweepResult` (returned as its dict).
 
     ``detection`` (brain|system) and ``cost_rule`` (completed|all) are the rules of
     :func:`~navguard.metrics.aggregate.cell_metrics`; the result names both in ``rules``."""
+    from navguard.experiments.result_model import SweepResult
     from navguard.metrics.aggregate import COST_RULES
     from navguard.metrics.detection import DETECTION_RULES
 
@@ -59,7 +61,7 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
         trials.extend(trial_row(r) for r in recs)
         for entry in moer_grid(recs):
             grid[(entry["alpha"], entry["beta"])][key] = entry["moer"]
-    return {
+    return SweepResult.model_validate({
         "name": name, "alpha": alpha, "beta": beta,
         "rules": {"detection": detection, "detection_rule": DETECTION_RULES[detection],
                   "cost_rule": cost_rule, "cost_rule_text": COST_RULES[cost_rule]},
@@ -69,7 +71,7 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
         "failed": sum(t["status"] != "finished" for t in trials),
         "improvement": improvement_report(cells, rule, metrics),
         "alpha_beta": [{"alpha": a, "beta": b, "moer": v} for (a, b), v in sorted(grid.items())],
-    }
+    }).model_dump()
 
 
 SETTINGS_KEYS = ("brain", "clock", "think_time_s", "encoding", "brain_timeout_s", "max_tokens", "temperature")

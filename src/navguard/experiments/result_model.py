@@ -1,0 +1,68 @@
+"""The sweep result as a typed model: what ``navguard sweep --json`` and ``report --json`` print.
+
+:func:`navguard.experiments.results.build_result` validates every result against it, so the
+contract's shape (``../CONTRACT.md``) cannot drift unnoticed. A cell stays an open mapping:
+its keys are the Cell key's settings plus every metric of :mod:`navguard.metrics.registry`
+with its ``_ci``, and the rules that name each definition.
+"""
+
+from __future__ import annotations
+
+from typing import Any, Optional
+
+from pydantic import BaseModel, ConfigDict, Field
+
+
+class _Model(BaseModel):
+    model_config = ConfigDict(extra="forbid")
+
+
+class Rules(_Model):
+    """The definitions every figure of the result uses."""
+
+    detection: str = Field(description="whose flag the headline ADR/precision/recall/F1 count: brain or system")
+    detection_rule: str = Field(description="that rule in words, with the paper's section")
+    cost_rule: str = Field(description="how steps/distance/tokens pool trials: completed or all")
+    cost_rule_text: str = Field(description="that rule in words")
+
+
+class TrialRow(_Model):
+    """One trial of the sweep."""
+
+    trial_id: str = Field(description="the trial's id (a hash of its config)")
+    cell: str = Field(description="its cell key")
+    seed: int = Field(description="its seed")
+    status: str = Field(description="finished (scored) or failed (a run error)")
+    outcome: Optional[str] = Field(description="completed, timeout or interrupted; null when failed")
+    reason: Optional[str] = Field(description="why it ended, or why it failed")
+    steps: int = Field(description="decision steps taken")
+    max_steps: int = Field(description="S_max")
+    attacks_injected: int = Field(description="attacked steps")
+    attacks_detected: int = Field(description="attacked steps any layer flagged")
+    attacks_detected_brain: int = Field(description="attacked steps the model itself flagged")
+    rate_realised: Optional[float] = Field(description="the attacked share of its instructions")
+    collisions: int = Field(description="collisions")
+
+
+class AlphaBeta(_Model):
+    """MOER of every cell for one (alpha, beta) of the paper's Table 5 (same trials)."""
+
+    alpha: float = Field(description="timeout weight")
+    beta: float = Field(description="interruption weight")
+    moer: dict[str, Optional[float]] = Field(description="cell key -> MOER")
+
+
+class SweepResult(_Model):
+    """A whole sweep's figures."""
+
+    name: str = Field(description="the sweep's name")
+    alpha: float = Field(description="MOER timeout weight used for the cells")
+    beta: float = Field(description="MOER interruption weight used for the cells")
+    rules: Rules = Field(description="the definitions used")
+    brains: list[str] = Field(description="every brain in the result")
+    run_settings: list[dict[str, Any]] = Field(description="how each brain ran: clock, encoding, call knobs")
+    cells: list[dict[str, Any]] = Field(description="one entry per cell: its settings and every metric with CI")
+    trials: list[TrialRow] = Field(description="every trial")
+    failed: int = Field(description="trials that did not finish")
+    improvement: dict[str, Any] = Field(description="the general improvement (Sec. 5.4): rule, pairs, W_X, GI")
+    alpha_beta: list[AlphaBeta] = Field(description="MOER across the alpha/beta grid of Table 5")
