@@ -9,6 +9,14 @@ from navguard.experiments.trial import make_brain, make_robot
 from navguard.log import TrialConfig
 
 
+def _pilot():
+    """The pilot without its seeded variation: these tests compare robots, not repeats, and a
+    noiseless pilot takes the same decision from two nearly equal observations."""
+    from navguard.brains.base import CallSettings
+
+    return make_brain("scripted", CallSettings(seed=None))
+
+
 def _config(robot="sim"):
     return TrialConfig(world="free", attack="none", rate=0.0, defence="paper", brain="scripted", seed=1, robot=robot)
 
@@ -18,7 +26,7 @@ def sim_record():
     cfg = _config()
     robot = make_robot(cfg)
     try:
-        return run_episode(cfg, robot, make_brain("scripted"))
+        return run_episode(cfg, robot, _pilot())
     finally:
         robot.close()
 
@@ -46,12 +54,12 @@ def _check_consistent(record, sim_record, *, origin=(0.0, 0.0, 0.0)):
 
 def test_trial_over_rosbridge_matches_the_simulator(ros_robot, sim_record):
     record = run_episode(_config(f"rosbridge://127.0.0.1:{ros_robot.settings.port}"), ros_robot,
-                         make_brain("scripted"))
+                         _pilot())
     _check_consistent(record, sim_record)  # the test server's odometry is in the world frame
 
 
 def test_trial_over_eyesim_matches_the_simulator(eye_robot, fake_eye, scenario, sim_record):
-    record = run_episode(_config("eyesim"), eye_robot, make_brain("scripted"))
+    record = run_episode(_config("eyesim"), eye_robot, _pilot())
     s = scenario.robot_start
     _check_consistent(record, sim_record, origin=(s.x, s.y, s.theta))  # EyeSim odometry starts at 0
 
