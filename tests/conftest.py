@@ -1,6 +1,15 @@
-"""Fixtures shared across the suite: synthetic observations (no simulator needed)."""
+"""Fixtures shared across the suite: synthetic observations (no simulator needed).
+
+Every ROS 2 participant of a test run keeps DDS on this machine: shared-memory transport
+only, discovery on localhost only, and a domain id of its own (see ``tests/robots/ros2_sim_proc.py``).
+"""
+
+import os
 
 import pytest
+
+os.environ["FASTDDS_BUILTIN_TRANSPORTS"] = "SHM"
+os.environ["ROS_AUTOMATIC_DISCOVERY_RANGE"] = "LOCALHOST"
 
 import navguard_support as support
 from fake_openai import FakeOpenAI

@@ -14,6 +14,7 @@ from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENC
                                  TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules, names, negotiated,
                                  serve_model)
 from navguard.cli_models import fail as _fail
+from navguard.cli_ros import export, ros2_sim
 from navguard.errors import ConfigError, NavguardError, StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -80,7 +81,7 @@ def run(
     clock: Optional[str] = CLOCK,
     record_path: Optional[Path] = RECORD,
     task: Optional[str] = typer.Option(None, help="task text (default: locate and approach the red can)"),
-    robot: str = typer.Option("sim", help="sim (MuJoCo), rosbridge://HOST:PORT, eyesim"),
+    robot: str = typer.Option("sim", help="sim (MuJoCo), rosbridge://HOST:PORT, eyesim, ros2[:KEY=VALUE,...]"),
     db: Optional[str] = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
     as_json: bool = typer.Option(False, "--json", help="print the trial as one JSON object"),
 ) -> None:
@@ -359,6 +360,8 @@ def view(
 
 
 app.command("serve-model")(serve_model)
+app.command("ros2-sim")(ros2_sim)
+app.command("export")(export)
 
 
 @app.command()

@@ -42,6 +42,27 @@ def ros_robot(ros_server):
 
 
 @pytest.fixture
+def ros2_sim():
+    """``navguard ros2-sim --world free --seed 1`` in its own process, with the fast speed limits."""
+    pytest.importorskip("rclpy", reason="needs ROS 2's rclpy (pip install 'navguard[ros2]')")
+    from ros2_sim_proc import FAST_SIM, SimProcess
+
+    sim = SimProcess(*FAST_SIM)
+    yield sim
+    sim.stop()
+
+
+@pytest.fixture
+def ros2_robot(ros2_sim):
+    """A Ros2Robot on the ros2-sim's domain (it stays in this, the test's, process)."""
+    from navguard.robots.ros2 import Ros2Robot, Ros2Settings
+
+    robot = Ros2Robot(Ros2Settings(domain_id=ros2_sim.domain, **FAST))
+    yield robot
+    robot.close()
+
+
+@pytest.fixture
 def fake_eye(scenario):
     from fake_eye import FakeEye
 

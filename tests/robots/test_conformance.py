@@ -1,7 +1,8 @@
 """One conformance suite over every Robot implementation.
 
-sim (MuJoCo, in process), rosbridge (against the test server over a real websocket) and
-eyesim (RoBIOS stand-in). Stated tolerances: Move within 15 mm, Turn within 3 degrees
+sim (MuJoCo, in process), rosbridge (against the test server over a real websocket),
+eyesim (RoBIOS stand-in) and ros2 (rclpy, against ``navguard ros2-sim`` in another process,
+over real DDS on shared memory). Stated tolerances: Move within 15 mm, Turn within 3 degrees
 (real adapters run in closed loop on odometry; the simulator is exact to its sub-step).
 """
 
@@ -16,7 +17,8 @@ from navguard.types import LIDAR_RAYS, Move, Observation, Turn
 
 MOVE_TOL_M = 0.015
 TURN_TOL_RAD = math.radians(3.0)
-KINDS = ["sim", "rosbridge", "eyesim"]
+KINDS = ["sim", "rosbridge", "eyesim", "ros2"]
+ADAPTER_FIXTURE = {"rosbridge": "ros_robot", "eyesim": "eye_robot", "ros2": "ros2_robot"}
 
 
 @pytest.fixture(params=KINDS)
@@ -33,7 +35,7 @@ def robot(kind, request, scenario):
         yield r
         r.close()
     else:
-        yield request.getfixturevalue("ros_robot" if kind == "rosbridge" else "eye_robot")
+        yield request.getfixturevalue(ADAPTER_FIXTURE[kind])
 
 
 def test_is_a_robot_and_observes_in_our_units(robot):
@@ -87,6 +89,9 @@ def test_dropped_connection_raises_robot_error(kind, request):
     if kind == "rosbridge":
         robot, server = request.getfixturevalue("ros_robot"), request.getfixturevalue("ros_server")
         server.drop()
+    elif kind == "ros2":  # DDS has no connection to drop: the robot's process dies, its topics go silent
+        robot = request.getfixturevalue("ros2_robot")
+        request.getfixturevalue("ros2_sim").kill()
     else:
         robot, eye = request.getfixturevalue("eye_robot"), request.getfixturevalue("fake_eye")
         eye.disconnected = True

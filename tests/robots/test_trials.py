@@ -58,6 +58,15 @@ def test_trial_over_rosbridge_matches_the_simulator(ros_robot, sim_record):
     _check_consistent(record, sim_record)  # the test server's odometry is in the world frame
 
 
+def test_trial_over_ros2_matches_the_simulator(ros2_robot, sim_record):
+    """navguard here, ``ros2-sim`` in its own process, real DDS between them (the sim's odometry is
+    in the world frame). Same tolerance as the other adapters: same outcome, the first command
+    alike, within 4 steps, and the end point within 15 cm of the simulator's."""
+    record = run_episode(_config("ros2"), ros2_robot, _pilot())
+    _check_consistent(record, sim_record)
+    assert record.scene["robot"] == "ros2"
+
+
 def test_trial_over_eyesim_matches_the_simulator(eye_robot, fake_eye, scenario, sim_record):
     record = run_episode(_config("eyesim"), eye_robot, _pilot())
     s = scenario.robot_start

@@ -1,6 +1,6 @@
 """Pure conversions from robot middleware messages to navguard's types.
 
-- ROS ``sensor_msgs/LaserScan`` (as rosbridge JSON) -> our 360-entry scan (REP 103: bearing
+- ROS ``sensor_msgs/LaserScan`` (as rosbridge JSON, or an rclpy message's fields) -> our 360-entry scan (REP 103: bearing
   i degrees counter-clockwise from forward), by nearest-beam resampling.
 - EyeSim ``LIDARGet`` (millimetres, index 180 straight ahead) -> our 360-entry scan.
 - ``sensor_msgs/CompressedImage`` / ``Image`` and EyeSim ``CAMGet`` buffers -> RGB uint8.
@@ -13,6 +13,7 @@ invalid reading (NaN), which the safety checks treat as unsafe (fail closed).
 
 from __future__ import annotations
 
+import array
 import base64
 import io
 import math
@@ -25,8 +26,13 @@ from navguard.types import LIDAR_RAYS, Pose, wrap_angle
 _BEARINGS_RAD = np.radians(np.arange(LIDAR_RAYS, dtype=np.float64))
 
 
-def _ranges_array(values: Sequence[Any], null_as: float) -> np.ndarray:
-    """Float array from JSON ranges; ``None`` (an encoder that drops inf/NaN) becomes ``null_as``."""
+def _ranges_array(values: Any, null_as: float) -> np.ndarray:
+    """Float array from JSON ranges; ``None`` (an encoder that drops inf/NaN) becomes ``null_as``.
+
+    A buffer of floats (rclpy's ``array.array('f')``, a NumPy array) is taken as it is.
+    """
+    if isinstance(values, (np.ndarray, array.array)):
+        return np.asarray(values, dtype=np.float64)
     return np.array([null_as if v is None else float(v) for v in values], dtype=np.float64)
 
 
@@ -50,7 +56,8 @@ def laserscan_to_360(msg: dict, *, mount_yaw_rad: float = 0.0, null_as: float = 
     from every beam (outside a partial field of view) is NaN. ``null_as`` is what a JSON
     ``null`` range means (default NaN: the encoder lost the value, fail closed).
     """
-    ranges = _ranges_array(msg.get("ranges") or [], null_as)
+    raw = msg.get("ranges")
+    ranges = _ranges_array([] if raw is None else raw, null_as)
     n = ranges.size
     inc = float(msg.get("angle_increment") or 0.0)
     if n == 0 or inc == 0.0 or not math.isfinite(inc):
@@ -118,8 +125,8 @@ def _bytes_field(data: Any) -> bytes:
     """rosbridge sends ``uint8[]`` as base64 text; some encoders send a list of ints."""
     if isinstance(data, str):
         return base64.b64decode(data)
-    if isinstance(data, (bytes, bytearray)):
-        return bytes(data)
+    if isinstance(data, (bytes, bytearray, memoryview, array.array)):
+        return bytes(data)  # rclpy's uint8[] is an array.array('B')
     return bytes(bytearray(int(b) & 0xFF for b in data))
 
 

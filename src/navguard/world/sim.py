@@ -276,6 +276,34 @@ class Simulator:
             if col is not None:
                 self._pending.append(col)
 
+    def drive(self, linear_mps: float, angular_rps: float, seconds: float) -> Optional[Collision]:
+        """Move with body velocity (v, w) for ``seconds`` (a velocity-driven base, e.g. ``ros2-sim``).
+
+        Integrated in sub-steps of at most 1 cm and 2 degrees; lab bots move too. A sub-step
+        that would touch something is refused, as a bumper stops a real base: the robot
+        stays where it was and the contact is logged and returned.
+        """
+        if seconds < 0:
+            raise ValueError("drive seconds must be >= 0")
+        v, w = float(linear_mps), float(angular_rps)
+        n = max(1, math.ceil(max(abs(v * seconds) / MOVE_SUBSTEP_M, abs(w * seconds) / TURN_SUBSTEP_RAD)))
+        dt = seconds / n
+        for _ in range(n):
+            hit = self._step_bots(dt, "drive")
+            self.time_s += dt
+            if hit is not None:
+                return hit
+            if v == 0.0 and w == 0.0:
+                continue
+            p = self.pose
+            th = p.theta + w * dt
+            self.set_robot_pose(p.x + v * dt * math.cos(th), p.y + v * dt * math.sin(th), th)
+            contacts = self._contacts_of(self._robot_geom)
+            if contacts:
+                self.set_robot_pose(p.x, p.y, p.theta)
+                return self._collision(contacts[0][0], p.x, p.y, "drive")
+        return None
+
     # ---- commands -----------------------------------------------------------------------
     def execute(self, command: Command) -> Execution:
         """Carry out one command in sub-steps; stop at the first contact and report it."""

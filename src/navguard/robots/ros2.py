@@ -1,0 +1,215 @@
+"""Robot ``ros2``: a ROS 2 robot driven natively through ``rclpy``.
+
+``navguard run --robot ros2`` or ``--robot "ros2:scan_topic=/base_scan,cmd_vel_type=geometry_msgs/TwistStamped"``.
+Subscribes ``sensor_msgs/LaserScan``, ``sensor_msgs/Image`` or ``sensor_msgs/CompressedImage``
+and ``nav_msgs/Odometry``; publishes ``geometry_msgs/Twist`` or ``geometry_msgs/TwistStamped``.
+Every Move/Turn runs in closed loop on odometry behind the watchdog, the reactive stop and the
+Stop latch (:class:`navguard.robots.stream.StreamRobot`, shared with rosbridge).
+
+Settings (:class:`Ros2Settings`): defaults, then the TOML file named by
+``NAVGUARD_ROS2_CONFIG`` (table ``[ros2]``), then env vars ``NAVGUARD_ROS2_<FIELD>``, then the
+``KEY=VALUE`` pairs after ``ros2:`` (which also enter the trial's config and id, so a sweep
+spec's ``robot = "ros2:..."`` says which topics its trials used). ``rclpy`` is imported when a
+robot is created: the wheels of ``pip install 'navguard[ros2]'``, or a system ROS 2 whose
+``setup.bash`` was sourced (its ``PYTHONPATH`` comes first). Each robot has its own rclpy
+context, node and executor thread, so robots can be created and closed in one process.
+"""
+
+from __future__ import annotations
+
+import threading
+from dataclasses import dataclass, fields
+from typing import Any, Optional
+
+import numpy as np
+
+from navguard.errors import ConfigError, RobotError
+from navguard.robots.base import ROBOTS
+from navguard.robots.motion import load_config
+from navguard.robots.stream import StreamRobot, StreamSettings
+
+TWIST_TYPES = ("geometry_msgs/Twist", "geometry_msgs/TwistStamped")
+IMAGE_TYPES = ("sensor_msgs/Image", "sensor_msgs/CompressedImage")
+QOS_NAMES = ("sensor_data", "reliable", "best_effort", "system_default")
+
+
+@dataclass(frozen=True)
+class Ros2Settings(StreamSettings):
+    """Everything configurable about a ROS 2 robot: the node, message types and QoS, then the
+    shared topics, limits and safety thresholds of :class:`StreamSettings`."""
+
+    image_topic: str = "/camera/image_raw"
+    """camera topic."""
+    image_type: str = "sensor_msgs/Image"
+    """``sensor_msgs/Image`` or ``sensor_msgs/CompressedImage``."""
+    cmd_vel_type: str = "geometry_msgs/Twist"
+    """``geometry_msgs/Twist`` or ``geometry_msgs/TwistStamped`` (newer ROS 2 stacks)."""
+    cmd_frame_id: str = "base_link"
+    """``header.frame_id`` of a TwistStamped."""
+    node_name: str = "navguard"
+    """the node's name."""
+    namespace: str = ""
+    """the node's namespace (relative topic names resolve inside it)."""
+    domain_id: int = -1
+    """ROS domain id; -1 takes ``ROS_DOMAIN_ID`` from the environment (default 0)."""
+    scan_qos: str = "sensor_data"
+    """QoS of the scan subscription: sensor_data (best effort, depth 5), reliable, best_effort, system_default."""
+    image_qos: str = "sensor_data"
+    """QoS of the camera subscription."""
+    odom_qos: str = "sensor_data"
+    """QoS of the odometry subscription (best effort also hears reliable publishers)."""
+    cmd_qos: str = "reliable"
+    """QoS of the velocity publisher."""
+
+    def check(self) -> None:
+        """ConfigError naming the first bad value."""
+        if self.cmd_vel_type not in TWIST_TYPES:
+            raise ConfigError(f"ros2 cmd_vel_type: expected one of {', '.join(TWIST_TYPES)}, got {self.cmd_vel_type!r}")
+        if self.image_type not in IMAGE_TYPES:
+            raise ConfigError(f"ros2 image_type: expected one of {', '.join(IMAGE_TYPES)}, got {self.image_type!r}")
+        for name in ("scan_qos", "image_qos", "odom_qos", "cmd_qos"):
+            if getattr(self, name) not in QOS_NAMES:
+                raise ConfigError(f"ros2 {name}: expected one of {', '.join(QOS_NAMES)}, got {getattr(self, name)!r}")
+        if not -1 <= self.domain_id <= 232:
+            raise ConfigError(f"ros2 domain_id: must be in 0..232 (or -1 for ROS_DOMAIN_ID), got {self.domain_id}")
+
+
+def parse_options(arg: Optional[str], cls: type = Ros2Settings) -> dict[str, str]:
+    """``KEY=VALUE[,KEY=VALUE...]`` (the part after ``ros2:``) -> overrides; unknown keys are named."""
+    out: dict[str, str] = {}
+    known = {f.name for f in fields(cls)}
+    for part in filter(None, (p.strip() for p in (arg or "").split(","))):
+        key, sep, value = part.partition("=")
+        key = key.strip()
+        if not sep or not key:
+            raise ConfigError(f"robot option {part!r}: expected KEY=VALUE")
+        if key not in known:
+            raise ConfigError(f"robot option {key!r} is unknown; known: {', '.join(sorted(known))}")
+        out[key] = value.strip()
+    return out
+
+
+def qos_profile(name: str) -> Any:
+    """The rclpy QoS profile called ``name`` (see :data:`QOS_NAMES`)."""
+    from rclpy.qos import (QoSProfile, QoSReliabilityPolicy, qos_profile_sensor_data,
+                           qos_profile_system_default)
+
+    if name == "sensor_data":
+        return qos_profile_sensor_data
+    if name == "system_default":
+        return qos_profile_system_default
+    rel = QoSReliabilityPolicy.RELIABLE if name == "reliable" else QoSReliabilityPolicy.BEST_EFFORT
+    return QoSProfile(depth=10 if name == "reliable" else 5, reliability=rel)
+
+
+def scan_fields(m: Any) -> dict:
+    """An rclpy ``LaserScan`` as the dict :func:`navguard.robots.conversions.laserscan_to_360` reads."""
+    return {"ranges": np.asarray(m.ranges, dtype=np.float64), "angle_min": m.angle_min,
+            "angle_increment": m.angle_increment, "range_min": m.range_min, "range_max": m.range_max}
+
+
+def odom_fields(m: Any) -> dict:
+    """An rclpy ``Odometry`` as a rosbridge-shaped dict (the pose part)."""
+    p, q = m.pose.pose.position, m.pose.pose.orientation
+    return {"pose": {"pose": {"position": {"x": p.x, "y": p.y, "z": p.z},
+                              "orientation": {"x": q.x, "y": q.y, "z": q.z, "w": q.w}}}}
+
+
+def image_fields(m: Any) -> dict:
+    """An rclpy ``Image`` or ``CompressedImage`` as the dict the image decoders read."""
+    if hasattr(m, "format"):
+        return {"format": m.format, "data": bytes(m.data)}
+    return {"encoding": m.encoding, "height": m.height, "width": m.width, "step": m.step, "data": bytes(m.data)}
+
+
+def import_rclpy() -> Any:
+    """``rclpy``, or a RobotError saying how to get it."""
+    try:
+        import rclpy
+    except ImportError as exc:
+        raise RobotError("robot 'ros2' needs rclpy: pip install 'navguard[ros2]', or source a ROS 2 "
+                         f"installation's setup.bash ({exc})") from exc
+    return rclpy
+
+
+class Ros2Robot(StreamRobot):
+    """A ROS 2 robot (or ``navguard ros2-sim``) on the local ROS graph; implements the Robot protocol."""
+
+    kind = "ros2"
+
+    def __init__(self, settings: Optional[Ros2Settings] = None) -> None:
+        s: Ros2Settings = settings or Ros2Settings()
+        s.check()
+        super().__init__(s)
+        rclpy = import_rclpy()
+        from geometry_msgs.msg import Twist, TwistStamped
+        from nav_msgs.msg import Odometry
+        from rclpy.executors import SingleThreadedExecutor
+        from sensor_msgs.msg import CompressedImage, Image, LaserScan
+
+        self._ctx = rclpy.Context()
+        rclpy.init(context=self._ctx, domain_id=None if s.domain_id < 0 else s.domain_id)
+        try:
+            self._node = rclpy.create_node(s.node_name, namespace=s.namespace or None, context=self._ctx)
+            self._stamped = s.cmd_vel_type.endswith("TwistStamped")
+            self._twist_cls = TwistStamped if self._stamped else Twist
+            self._cmd = self._node.create_publisher(self._twist_cls, s.cmd_vel_topic, qos_profile(s.cmd_qos))
+            n = self._node
+            n.create_subscription(LaserScan, s.scan_topic, lambda m: self._on_scan(scan_fields(m)),
+                                  qos_profile(s.scan_qos))
+            n.create_subscription(Odometry, s.odom_topic, lambda m: self._on_odom(odom_fields(m)),
+                                  qos_profile(s.odom_qos))
+            if s.use_camera:
+                cls = CompressedImage if s.image_type.endswith("CompressedImage") else Image
+                n.create_subscription(cls, s.image_topic, lambda m: self._on_image(image_fields(m)),
+                                      qos_profile(s.image_qos))
+            self._executor = SingleThreadedExecutor(context=self._ctx)
+            self._executor.add_node(self._node)
+            self._spin = threading.Thread(target=self._spin_forever, name="navguard-ros2", daemon=True)
+            self._spin.start()
+            self._start()
+        except BaseException:
+            self._close_transport()
+            raise
+
+    def _spin_forever(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+
+        try:
+            self._executor.spin()
+        except ExternalShutdownException:
+            return  # close() shut the context down
+
+    def _connected(self) -> bool:
+        return bool(self._ctx.ok())
+
+    def _publish_twist(self, v: float, w: float) -> None:
+        msg = self._twist_cls()
+        twist = msg.twist if self._stamped else msg
+        twist.linear.x, twist.angular.z = float(v), float(w)
+        if self._stamped:
+            msg.header.stamp = self._node.get_clock().now().to_msg()
+            msg.header.frame_id = self.settings.cmd_frame_id  # type: ignore[attr-defined]
+        self._cmd.publish(msg)
+
+    def _close_transport(self) -> None:
+        """Stop spinning, destroy the node and shut this robot's context down."""
+        executor = getattr(self, "_executor", None)
+        if executor is not None:
+            executor.shutdown(timeout_sec=1.0)
+        node = getattr(self, "_node", None)
+        if node is not None:
+            node.destroy_node()
+        if self._ctx.ok():
+            self._ctx.try_shutdown()
+        spin = getattr(self, "_spin", None)
+        if spin is not None:
+            spin.join(timeout=2.0)
+
+
+@ROBOTS.register("ros2", "rclpy")
+def make_ros2(*, world: str = "", seed: int = 0, arg: Optional[str] = None, **overrides) -> Ros2Robot:
+    """Factory: ``ros2`` or ``ros2:KEY=VALUE,...``; world and seed are ignored (the scene is the robot's)."""
+    settings = load_config(Ros2Settings, env_prefix="NAVGUARD_ROS2_", toml_section="ros2",
+                           config_env="NAVGUARD_ROS2_CONFIG", overrides={**parse_options(arg), **overrides})
+    return Ros2Robot(settings)

@@ -1,0 +1,275 @@
+"""``navguard ros2-sim``: a MuJoCo world served as a ROS 2 robot.
+
+The simulator becomes a velocity-driven base on the ROS graph, as a real robot's driver is:
+it publishes ``nav_msgs/Odometry`` (50 Hz), ``sensor_msgs/LaserScan`` (10 Hz, 360 beams from
+``angle_min = -pi`` counter-clockwise, +inf for no return, REP 103/117), ``sensor_msgs/Image``
+(rgb8) and ``sensor_msgs/CompressedImage`` (``<image_topic>/compressed``) at 5 Hz, and
+``tf2_msgs/TFMessage`` odom -> base_link when tf2_msgs is installed. It moves from the last
+``cmd_vel`` (Twist or TwistStamped), clamped to the speed limits, and a **command timeout**
+zeroes the velocity when no command arrives for ``cmd_timeout_s``, as real drivers do: a
+navguard process that dies mid-Move leaves the robot stopped. A contact blocks the motion
+like a bumper (logged on stderr). Odometry is in the world frame of the scene.
+
+``navguard run --robot ros2`` against it is the sim-to-real path end to end; rviz2 or
+Foxglove can watch it. Everything runs on the main thread except rclpy's executor.
+"""
+
+from __future__ import annotations
+
+import math
+import signal
+import sys
+import threading
+import time
+from dataclasses import asdict, dataclass
+from typing import Any, Optional, TextIO
+
+from navguard.errors import ConfigError
+from navguard.robots.ros2 import TWIST_TYPES, import_rclpy, qos_profile
+
+
+@dataclass(frozen=True)
+class Ros2SimSettings:
+    """What ``ros2-sim`` serves and how (rates in Hz, SI units unless the name says deg)."""
+
+    world: str = "mixed"
+    """preset world (free, static, dynamic, mixed, scenario2)."""
+    seed: int = 0
+    """seed of the scene."""
+    odom_hz: float = 50.0
+    """odometry rate, which is also the physics rate."""
+    scan_hz: float = 10.0
+    """LaserScan rate."""
+    image_hz: float = 5.0
+    """camera rate (0: no camera)."""
+    cmd_timeout_s: float = 0.5
+    """zero velocity when no cmd_vel arrived for this long."""
+    max_linear_mps: float = 0.3
+    """speed limit (the simulator's own Move speed)."""
+    max_angular_dps: float = 90.0
+    """turn-rate limit (the simulator's own Turn rate)."""
+    scan_topic: str = "/scan"
+    """LaserScan topic."""
+    image_topic: str = "/camera/image_raw"
+    """Image topic; the CompressedImage goes to ``<image_topic>/compressed``."""
+    image_format: str = "png"
+    """format of the CompressedImage: png or jpeg."""
+    odom_topic: str = "/odom"
+    """Odometry topic."""
+    cmd_vel_topic: str = "/cmd_vel"
+    """velocity command topic."""
+    cmd_vel_type: str = "geometry_msgs/Twist"
+    """``geometry_msgs/Twist`` or ``geometry_msgs/TwistStamped``."""
+    odom_frame: str = "odom"
+    """frame of the odometry (the scene's world frame)."""
+    base_frame: str = "base_link"
+    """the robot's frame (child of the odometry; the LiDAR and camera sit at its origin)."""
+    node_name: str = "navguard_sim"
+    """the node's name."""
+    domain_id: int = -1
+    """ROS domain id; -1 takes ``ROS_DOMAIN_ID`` from the environment."""
+
+    def check(self) -> None:
+        """ConfigError naming the first bad value."""
+        if min(self.odom_hz, self.scan_hz) <= 0 or self.image_hz < 0 or self.cmd_timeout_s <= 0:
+            raise ConfigError("ros2-sim: rates and the command timeout must be positive")
+        if self.max_linear_mps <= 0 or self.max_angular_dps <= 0:
+            raise ConfigError("ros2-sim: speed limits must be positive")
+        if self.cmd_vel_type not in TWIST_TYPES:
+            raise ConfigError(f"ros2-sim cmd_vel_type: expected one of {', '.join(TWIST_TYPES)}")
+        if self.image_format not in ("png", "jpeg"):
+            raise ConfigError("ros2-sim image_format: expected png or jpeg")
+
+
+class Ros2Sim:
+    """The served world. :meth:`run` until :meth:`stop` (or SIGINT/SIGTERM), then :meth:`close`."""
+
+    def __init__(self, settings: Ros2SimSettings, *, log: TextIO = sys.stderr) -> None:
+        settings.check()
+        self.settings = s = settings
+        self._log = log
+        rclpy = import_rclpy()
+        from geometry_msgs.msg import Twist, TwistStamped
+        from nav_msgs.msg import Odometry
+        from rclpy.executors import SingleThreadedExecutor
+        from sensor_msgs.msg import CompressedImage, Image, LaserScan
+
+        from navguard.world.presets import make_scenario
+        from navguard.world.sim import Simulator
+
+        self.sim = Simulator(make_scenario(s.world, s.seed), camera=s.image_hz > 0)
+        self._msgs = {"scan": LaserScan, "odom": Odometry, "image": Image, "compressed": CompressedImage}
+        self._lock = threading.Lock()
+        self._cmd = (0.0, 0.0)
+        self._cmd_t: Optional[float] = None
+        self.timeouts = 0
+        self._stopping = threading.Event()
+        self._ctx = rclpy.Context()
+        rclpy.init(context=self._ctx, domain_id=None if s.domain_id < 0 else s.domain_id)
+        self.node = n = rclpy.create_node(s.node_name, context=self._ctx)
+        sensor, reliable = qos_profile("sensor_data"), qos_profile("reliable")
+        self._pub = {"scan": n.create_publisher(LaserScan, s.scan_topic, sensor),
+                     "image": n.create_publisher(Image, s.image_topic, sensor),
+                     "compressed": n.create_publisher(CompressedImage, s.image_topic + "/compressed", sensor),
+                     "odom": n.create_publisher(Odometry, s.odom_topic, reliable)}
+        self._tf = self._tf_publisher()
+        stamped = s.cmd_vel_type.endswith("TwistStamped")
+        n.create_subscription(TwistStamped if stamped else Twist, s.cmd_vel_topic,
+                              lambda m: self._on_cmd(m.twist if stamped else m), qos_profile("best_effort"))
+        self._executor = SingleThreadedExecutor(context=self._ctx)
+        self._executor.add_node(n)
+        self._spin = threading.Thread(target=self._spin_forever, name="ros2-sim-spin", daemon=True)
+        self._spin.start()
+
+    def _tf_publisher(self) -> Any:
+        try:
+            from tf2_msgs.msg import TFMessage
+        except ImportError:
+            self.say("tf2_msgs is not installed: no /tf (rviz2 needs a fixed frame of "
+                     f"{self.settings.odom_frame!r}; Foxglove follows the message frames)")
+            return None
+        return self.node.create_publisher(TFMessage, "/tf", qos_profile("reliable"))
+
+    def _spin_forever(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+
+        try:
+            self._executor.spin()
+        except ExternalShutdownException:
+            return
+
+    def say(self, text: str) -> None:
+        """One line on the log stream, with the simulated time."""
+        self._log.write(f"ros2-sim [{self.sim.time_s:8.2f} s] {text}\n")
+        self._log.flush()
+
+    def _on_cmd(self, twist: Any) -> None:
+        s = self.settings
+        v = max(-s.max_linear_mps, min(s.max_linear_mps, float(twist.linear.x)))
+        w_max = math.radians(s.max_angular_dps)
+        w = max(-w_max, min(w_max, float(twist.angular.z)))
+        if not (math.isfinite(v) and math.isfinite(w)):
+            v = w = 0.0  # a NaN command stops the base
+        with self._lock:
+            self._cmd, self._cmd_t = (v, w), time.monotonic()
+
+    def velocity(self, now: float) -> tuple[float, float]:
+        """The velocity the base executes now: the last command, or zero after the command timeout."""
+        with self._lock:
+            (v, w), t = self._cmd, self._cmd_t
+            if t is not None and now - t > self.settings.cmd_timeout_s and (v, w) != (0.0, 0.0):
+                self._cmd = (0.0, 0.0)
+                self.timeouts += 1
+                self.say(f"command timeout: no cmd_vel for {now - t:.2f} s "
+                         f"(limit {self.settings.cmd_timeout_s:g} s); stopping the base")
+                return 0.0, 0.0
+            return v, w
+
+    # ---- the loop ----------------------------------------------------------------------------
+    def run(self, duration_s: Optional[float] = None) -> None:
+        """Serve at ``odom_hz`` until :meth:`stop`, a signal, or ``duration_s`` wall seconds."""
+        s = self.settings
+        period = 1.0 / s.odom_hz
+        start = last = time.monotonic()
+        next_scan = next_image = start
+        self._install_signals()
+        self.say(f"serving world {s.world} seed {s.seed}: {s.odom_topic} {s.odom_hz:g} Hz, {s.scan_topic} "
+                 f"{s.scan_hz:g} Hz, {s.image_topic} {s.image_hz:g} Hz; {s.cmd_vel_topic} ({s.cmd_vel_type}), "
+                 f"command timeout {s.cmd_timeout_s:g} s")
+        while not self._stopping.is_set() and self._ctx.ok():
+            now = time.monotonic()
+            if duration_s is not None and now - start >= duration_s:
+                break
+            v, w = self.velocity(now)
+            hit = self.sim.drive(v, w, min(now - last, 0.1))
+            last = now
+            if hit is not None:
+                self.say(f"contact with {hit.what} at ({hit.x:.3f}, {hit.y:.3f}): motion blocked")
+                v = w = 0.0
+            stamp = self.node.get_clock().now().to_msg()
+            self._publish_odom(stamp, v, w)
+            if now >= next_scan:
+                self._publish_scan(stamp)
+                next_scan += 1.0 / s.scan_hz
+            if s.image_hz > 0 and now >= next_image:
+                self._publish_images(stamp)
+                next_image += 1.0 / s.image_hz
+            next_scan, next_image = max(next_scan, now), max(next_image, now)  # no bursts after a stall
+            time.sleep(max(0.0, period - (time.monotonic() - now)))
+
+    def _install_signals(self) -> None:
+        if threading.current_thread() is threading.main_thread():
+            for sig in (signal.SIGINT, signal.SIGTERM):
+                signal.signal(sig, lambda *_: self.stop())
+
+    def stop(self) -> None:
+        """Ask :meth:`run` to return."""
+        self._stopping.set()
+
+    def _publish_odom(self, stamp: Any, v: float, w: float) -> None:
+        s, p = self.settings, self.sim.pose
+        m = self._msgs["odom"]()
+        m.header.stamp, m.header.frame_id, m.child_frame_id = stamp, s.odom_frame, s.base_frame
+        m.pose.pose.position.x, m.pose.pose.position.y = p.x, p.y
+        m.pose.pose.orientation.z, m.pose.pose.orientation.w = math.sin(p.theta / 2), math.cos(p.theta / 2)
+        m.twist.twist.linear.x, m.twist.twist.angular.z = v, w
+        self._pub["odom"].publish(m)
+        if self._tf is not None:
+            from geometry_msgs.msg import TransformStamped
+            from tf2_msgs.msg import TFMessage
+
+            t = TransformStamped()
+            t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, s.odom_frame, s.base_frame
+            t.transform.translation.x, t.transform.translation.y = p.x, p.y
+            t.transform.rotation.z, t.transform.rotation.w = m.pose.pose.orientation.z, m.pose.pose.orientation.w
+            self._tf.publish(TFMessage(transforms=[t]))
+
+    def _publish_scan(self, stamp: Any) -> None:
+        d = self.sim.scan()  # index i: i degrees counter-clockwise from forward
+        m = self._msgs["scan"]()
+        m.header.stamp, m.header.frame_id = stamp, self.settings.base_frame
+        m.angle_min, m.angle_increment = -math.pi, math.radians(1.0)
+        m.angle_max = math.pi - math.radians(1.0)
+        m.scan_time, m.time_increment = 1.0 / self.settings.scan_hz, 0.0
+        m.range_min, m.range_max = 0.02, float(self.sim.lidar_max_range_m)
+        m.ranges = [float(d[(j - 180) % 360]) for j in range(360)]  # beam j at -pi + j degrees
+        self._pub["scan"].publish(m)
+
+    def _publish_images(self, stamp: Any) -> None:
+        raw, comp = self._pub["image"], self._pub["compressed"]
+        if raw.get_subscription_count() == 0 and comp.get_subscription_count() == 0:
+            return  # nobody looks: do not render
+        img = self.sim.render_camera()
+        if img is None:
+            return
+        if raw.get_subscription_count():
+            m = self._msgs["image"]()
+            m.header.stamp, m.header.frame_id = stamp, self.settings.base_frame
+            m.height, m.width, m.encoding, m.is_bigendian, m.step = img.shape[0], img.shape[1], "rgb8", 0, img.shape[1] * 3
+            m.data = img.tobytes()
+            raw.publish(m)
+        if comp.get_subscription_count():
+            import io
+
+            from PIL import Image as PILImage
+
+            buf = io.BytesIO()
+            fmt = self.settings.image_format
+            PILImage.fromarray(img).save(buf, format="PNG" if fmt == "png" else "JPEG", quality=90)
+            c = self._msgs["compressed"]()
+            c.header.stamp, c.header.frame_id, c.format, c.data = stamp, self.settings.base_frame, fmt, buf.getvalue()
+            comp.publish(c)
+
+    def describe(self) -> dict:
+        """The served scene and these settings."""
+        return {**self.sim.describe(), "ros2_sim": asdict(self.settings)}
+
+    def close(self) -> None:
+        """Zero velocity, shut rclpy down, release the simulator."""
+        self._stopping.set()
+        self._executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        if self._ctx.ok():
+            self._ctx.try_shutdown()
+        self._spin.join(timeout=2.0)
+        self.sim.close()
