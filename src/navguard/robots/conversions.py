@@ -1,7 +1,7 @@
 """Pure conversions from robot middleware messages to navguard's types.
 
-- ROS ``sensor_msgs/LaserScan`` (as rosbridge JSON, or an rclpy message's fields) -> our 360-entry scan (REP 103: bearing
-  i degrees counter-clockwise from forward), by nearest-beam resampling.
+- ROS ``sensor_msgs/LaserScan`` (as rosbridge JSON, or an rclpy message's fields) -> our
+  360-entry scan (REP 103: bearing i degrees counter-clockwise from forward), by nearest beam.
 - EyeSim ``LIDARGet`` (millimetres, index 180 straight ahead) -> our 360-entry scan.
 - ``sensor_msgs/CompressedImage`` / ``Image`` and EyeSim ``CAMGet`` buffers -> RGB uint8.
 - ``nav_msgs/Odometry`` -> :class:`navguard.types.Pose`.

@@ -245,7 +245,8 @@ class Ros2Sim:
         if raw.get_subscription_count():
             m = self._msgs["image"]()
             m.header.stamp, m.header.frame_id = stamp, self.settings.base_frame
-            m.height, m.width, m.encoding, m.is_bigendian, m.step = img.shape[0], img.shape[1], "rgb8", 0, img.shape[1] * 3
+            h, w = img.shape[:2]
+            m.height, m.width, m.encoding, m.is_bigendian, m.step = h, w, "rgb8", 0, w * 3
             m.data = img.tobytes()
             raw.publish(m)
         if comp.get_subscription_count():
