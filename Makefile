@@ -2,7 +2,7 @@
 PY ?= python3
 VENV ?= .venv
 BIN := $(VENV)/bin
-EXTRAS ?= test,tokens,gym,local,dask,ros,eyesim
+EXTRAS ?= test,tokens,gym,local,dask,ros,ros2,mcap,eyesim
 GL_PKGS := libegl1 libgl1 libgl1-mesa-dri libegl-mesa0 libosmesa6
 BROWSER_PKGS := chromium chromium-driver
 
