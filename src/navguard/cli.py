@@ -189,6 +189,8 @@ def sweep(
     scheduler: Optional[str] = typer.Option(None, help="Dask scheduler address (default: a LocalCluster on 127.0.0.1)"),
     concurrency: int = typer.Option(8, help="concurrent trials for --executor threads (network brains)"),
     brain: Optional[str] = typer.Option(None, help="run every cell with this brain instead of the spec's"),
+    robot: Optional[str] = typer.Option(None, help="run every trial on this robot instead of the spec's (sim); "
+                                                   "a real one runs its trials one at a time"),
     encoding: Optional[str] = typer.Option(None, "--encoding", envvar=ENV_PREFIX + "ENCODING",
                                            help="auto|multimodal|text, overriding the spec's (default auto)"),
     brain_timeout: Optional[float] = BRAIN_TIMEOUT,
@@ -229,7 +231,8 @@ def sweep(
         overrides = calls_options(brain_timeout, max_tokens, temperature, clock)
         if detection is not None or cost_rule is not None:
             metric_rules(detection, cost_rule)  # a bad value is named by its option
-        for key, value in (("encoding", encoding), ("detection", detection), ("cost_rule", cost_rule)):
+        for key, value in (("encoding", encoding), ("detection", detection), ("cost_rule", cost_rule),
+                           ("robot", robot)):
             if value is not None:
                 overrides[key] = value
         if overrides:

@@ -184,7 +184,8 @@ class TrialConfig(_Record):
         "prompt encoding: camera and LiDAR as images, or as text for models without vision (negotiated with "
         "the server before the trial id is derived)"))
     task: Optional[str] = Field(default=None, description="task text override (default: the paper's)")
-    robot: str = Field(default="sim", description="robot: 'sim' (MuJoCo), 'rosbridge://HOST:PORT', 'eyesim'")
+    robot: str = Field(default="sim", description="robot: 'sim' (MuJoCo), 'rosbridge://HOST:PORT', 'eyesim', "
+                                                  "'ros2' or 'ros2:KEY=VALUE,...' (topics, types, QoS, limits)")
 
     @model_validator(mode="before")
     @classmethod

@@ -86,3 +86,31 @@ def test_registry_builds_both_adapters(ros_server, fake_eye, monkeypatch):
         robot.close()
     eye = ROBOTS.create("eyesim:2", world="free", seed=1, eye=fake_eye)
     assert eye.settings.robot_id == 2 and eye.target_reached() is None
+
+
+def test_a_sweep_spec_runs_its_trials_on_a_ros2_robot(ros2_sim, tmp_path):
+    """``robot = "ros2:..."`` in a spec: the topics and limits ride in the robot string, into each trial's
+    config; a real robot's trials run one at a time, and asking for more workers is refused."""
+    import json
+
+    from typer.testing import CliRunner
+
+    from navguard.cli import app
+
+    robot = (f"ros2:domain_id={ros2_sim.domain},max_linear_mps=0.5,max_angular_dps=120,"
+             "linear_accel_mps2=1.0,angular_accel_dps2=360,sensor_timeout_s=3")
+    spec = tmp_path / "ros2.toml"
+    spec.write_text(f'name = "ros2"\ntrials = 1\nrobot = "{robot}"\n\n[[grid]]\nworlds = ["free"]\n'
+                    'threats = [["none", 0.0]]\ndefences = ["paper"]\nmax_steps = [6]\n')
+    db = f"sqlite:///{tmp_path / 'sweep.db'}"
+    res = CliRunner().invoke(app, ["sweep", str(spec), "--workers", "2", "--db", db])
+    assert res.exit_code == 2 and "is one robot" in res.output
+    res = CliRunner().invoke(app, ["sweep", str(spec), "--json", "--db", db])
+    assert res.exit_code == 0, res.output
+    result = json.loads(res.stdout)
+    from navguard.store import Store
+
+    (row,) = Store(db).list_trials()
+    trial = Store(db).load_trial(row["trial_id"])
+    assert trial.status == "finished" and trial.config.robot == robot and trial.scene["robot"] == "ros2"
+    assert trial.scene["settings"]["max_linear_mps"] == 0.5 and len(result["cells"]) == 1

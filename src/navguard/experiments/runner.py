@@ -208,6 +208,16 @@ def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str],
             cluster.close()
 
 
+def _one_robot_at_a_time(tasks: list[tuple[str, TrialConfig]], executor: str, workers: int) -> None:
+    """A real robot (anything but the simulator) is one machine: its trials cannot run side by side."""
+    from navguard.robots import ROBOTS
+
+    real = sorted({c.robot for _, c in tasks if ROBOTS.resolve(c.robot)[0] != "sim"})
+    if real and (executor != "local" or workers != 1):
+        raise ConfigError(f"robot {real[0]!r} is one robot: run its trials one at a time "
+                          "(--executor local --workers 1)")
+
+
 def run_sweep(tasks: list[tuple[str, TrialConfig]], db_url: str, *, executor: str = "local", workers: int = 1,
               concurrency: int = 8, scheduler: Optional[str] = None, resume: bool = False,
               on_result: Optional[Callable[[TaskResult], None]] = None, record: Optional[str] = None) -> SweepRun:
@@ -225,6 +235,7 @@ def run_sweep(tasks: list[tuple[str, TrialConfig]], db_url: str, *, executor: st
             on_result(r)
     if executor not in ("local", "threads", "dask"):
         raise ConfigError(f"unknown executor {executor!r}; known: local, threads, dask")
+    _one_robot_at_a_time(tasks, executor, workers)
     rounds = 0
     while todo or deferred:
         if executor == "local":

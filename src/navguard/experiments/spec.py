@@ -113,6 +113,9 @@ class SweepSpec(BaseModel):
     brain_timeout_s: float = Field(default=120.0, gt=0, description="total deadline of one model call (s)")
     max_tokens: Optional[int] = Field(default=1024, ge=1, description="cap on the tokens of one reply")
     temperature: float = Field(default=0.0, ge=0, le=2, description="sampling temperature of every model call")
+    robot: str = Field(default="sim", description="the robot every trial runs on: 'sim' (MuJoCo, the grid's worlds), "
+                       "or one real robot such as 'ros2:scan_topic=/base_scan' or 'rosbridge://HOST:PORT', whose "
+                       "trials then run one at a time")
     grid: list[Grid] = Field(default_factory=lambda: [Grid()], min_length=1,
                              description="the grids whose union is swept (at least one)")
 
@@ -134,6 +137,9 @@ class SweepSpec(BaseModel):
         from navguard.defences.validation import VALIDATORS
         import navguard.brains.factory  # noqa: F401 - registers the brain backends
 
+        from navguard.robots import ROBOTS
+
+        ROBOTS.resolve(self.robot)
         size = 0
         for g in self.grid:
             g.worlds = [canonical_world(w) for w in g.worlds]
@@ -195,7 +201,8 @@ class SweepSpec(BaseModel):
                 auto = self.encoding == "auto"
                 settled[brain] = (encoding_for(brain) if encoding_for else "multimodal") if auto else self.encoding
             for seed in range(self.seed0, self.seed0 + n):
-                out.append((cell_key(c), TrialConfig(seed=seed, think_time_s=self.think_time_s, schedule=self.schedule,
+                out.append((cell_key(c), TrialConfig(seed=seed, robot=self.robot, think_time_s=self.think_time_s,
+                                                     schedule=self.schedule,
                                                      encoding=settled[brain], clock=self.clock,  # type: ignore[arg-type]
                                                      brain_timeout_s=self.brain_timeout_s,
                                                      max_tokens=self.max_tokens, temperature=self.temperature,
