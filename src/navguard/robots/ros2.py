@@ -17,6 +17,7 @@ context, node and executor thread, so robots can be created and closed in one pr
 
 from __future__ import annotations
 
+import os
 import threading
 from dataclasses import dataclass, fields
 from typing import Any, Optional
@@ -182,6 +183,12 @@ class Ros2Robot(StreamRobot):
 
     def _connected(self) -> bool:
         return bool(self._ctx.ok())
+
+    def _silence_hint(self) -> str:
+        s: Ros2Settings = self.settings  # type: ignore[assignment]
+        domain = s.domain_id if s.domain_id >= 0 else os.environ.get("ROS_DOMAIN_ID", "0")
+        return (f"; is the robot on ROS domain {domain}, with matching QoS (a 'reliable' subscription does "
+                "not hear a best-effort publisher)?")
 
     def _publish_twist(self, v: float, w: float) -> None:
         msg = self._twist_cls()

@@ -130,7 +130,16 @@ class StreamRobot:
         """Start the watchdog and wait for the first scan, odometry (and image)."""
         self.watchdog.start()
         self._started = True
-        self._wait_fresh(after=0.0)
+        try:
+            self._wait_fresh(after=0.0)
+        except BaseException:
+            self.watchdog.stop()  # no robot: no thread left behind watching it
+            self._started = False
+            raise
+
+    def _silence_hint(self) -> str:
+        """What to check when no sensor data arrives (per transport)."""
+        return ""
 
     # ---- callbacks (the transport's thread) -------------------------------------------------
     def _record(self, what: str, exc: Exception) -> None:
@@ -225,7 +234,7 @@ class StreamRobot:
                 self.watchdog.send_zero()
                 raise RobotError(f"no fresh {', '.join(missing)} within {s.sensor_timeout_s:g} s "
                                  f"(topics: {s.scan_topic}, {s.odom_topic}, {s.image_topic}); "
-                                 f"errors: {self._errors[-3:]}")
+                                 f"errors: {self._errors[-3:]}{self._silence_hint()}")
             time.sleep(0.01)
 
     def observe(self) -> Observation:
