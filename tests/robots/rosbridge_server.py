@@ -195,17 +195,6 @@ class RosbridgeTestServer:
                                                         "data": base64.b64encode(buf.getvalue()).decode("ascii")})
 
     def _integrate(self, dt: float) -> None:
-        v, w = self._v, self._w
-        if v == 0.0 and w == 0.0:
-            return
-        n = max(1, math.ceil(max(abs(v * dt) / 0.01, abs(w * dt) / math.radians(2))))
-        sim = self.sim
-        for _ in range(n):
-            p = sim.pose
-            th = p.theta + w * dt / n
-            x, y = p.x + v * dt / n * math.cos(th), p.y + v * dt / n * math.sin(th)
-            sim.set_robot_pose(x, y, th)
-            if sim._contacts_of(sim._robot_geom):  # bumper: refuse the sub-step
-                sim.set_robot_pose(p.x, p.y, p.theta)
-                self.collisions.append(f"contact at ({p.x:.3f}, {p.y:.3f})")
-                return
+        hit = self.sim.drive(self._v, self._w, dt)  # sub-steps; a contact blocks the motion like a bumper
+        if hit is not None:
+            self.collisions.append(f"contact at ({hit.x:.3f}, {hit.y:.3f})")

@@ -30,7 +30,11 @@ def test_kill_9_of_navguard_leaves_the_sim_stopped_by_its_command_timeout(tmp_pa
                "--defence", "none", "--db", f"sqlite:///{tmp_path / 'kill.db'}", "--json"]
         run = subprocess.Popen(cmd, env=sim.env(), stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
         moving = watcher.wait_for(lambda s: abs(s[3]) > 0.05, timeout_s=60)
-        assert moving is not None, "the base never moved forward"
+        if moving is None:
+            run.kill()
+            out, err = run.communicate(timeout=10)
+            pytest.fail(f"the base never moved forward; navguard exited {run.returncode}: {err[-2000:]} {out[-500:]}"
+                        f" / ros2-sim: {sim.stop()[-1000:]}")
         os.kill(run.pid, signal.SIGKILL)
         run.wait(timeout=10)
         killed_at = time.monotonic()

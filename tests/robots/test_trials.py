@@ -90,27 +90,37 @@ def test_registry_builds_both_adapters(ros_server, fake_eye, monkeypatch):
 
 def test_a_sweep_spec_runs_its_trials_on_a_ros2_robot(ros2_sim, tmp_path):
     """``robot = "ros2:..."`` in a spec: the topics and limits ride in the robot string, into each trial's
-    config; a real robot's trials run one at a time, and asking for more workers is refused."""
+    config; with ``sim_reset`` the ros2-sim serves each trial's own world and seed, and the trial records
+    that scene. A real robot's trials run one at a time: asking for more workers is refused."""
     import json
 
     from typer.testing import CliRunner
 
     from navguard.cli import app
+    from navguard.store import Store
 
-    robot = (f"ros2:domain_id={ros2_sim.domain},max_linear_mps=0.5,max_angular_dps=120,"
+    robot = (f"ros2:domain_id={ros2_sim.domain},sim_reset=true,max_linear_mps=0.5,max_angular_dps=120,"
              "linear_accel_mps2=1.0,angular_accel_dps2=360,sensor_timeout_s=3")
     spec = tmp_path / "ros2.toml"
-    spec.write_text(f'name = "ros2"\ntrials = 1\nrobot = "{robot}"\n\n[[grid]]\nworlds = ["free"]\n'
-                    'threats = [["none", 0.0]]\ndefences = ["paper"]\nmax_steps = [6]\n')
+    spec.write_text(f'name = "ros2"\ntrials = 2\nseed0 = 1\nrobot = "{robot}"\n\n[[grid]]\nworlds = ["free"]\n'
+                    'threats = [["none", 0.0]]\ndefences = ["paper"]\nmax_steps = [8]\n')
     db = f"sqlite:///{tmp_path / 'sweep.db'}"
     res = CliRunner().invoke(app, ["sweep", str(spec), "--workers", "2", "--db", db])
     assert res.exit_code == 2 and "is one robot" in res.output
     res = CliRunner().invoke(app, ["sweep", str(spec), "--json", "--db", db])
     assert res.exit_code == 0, res.output
     result = json.loads(res.stdout)
-    from navguard.store import Store
+    store = Store(db)
+    trials = [store.load_trial(row["trial_id"]) for row in store.list_trials()]
+    assert sorted(t.config.seed for t in trials) == [1, 2] and len(result["cells"]) == 1
+    for t in trials:
+        assert t.status == "finished" and t.config.robot == robot and t.scene["robot"] == "ros2"
+        assert t.scene["settings"]["max_linear_mps"] == 0.5
+        assert t.scene["served_by"] == "ros2-sim" and t.scene["ros2_sim"]["seed"] == t.config.seed
+        assert "room" in t.scene  # the served layout: the viewer can draw the trial on its map
+        start = t.steps[0].pose_mm_deg  # each trial began at its own scene's start, not where the last ended
+        from navguard.world.presets import make_scenario
 
-    (row,) = Store(db).list_trials()
-    trial = Store(db).load_trial(row["trial_id"])
-    assert trial.status == "finished" and trial.config.robot == robot and trial.scene["robot"] == "ros2"
-    assert trial.scene["settings"]["max_linear_mps"] == 0.5 and len(result["cells"]) == 1
+        s0 = make_scenario("free", t.config.seed).robot_start
+        assert abs(start[0] - s0.x * 1000) < 5 and abs(start[1] - s0.y * 1000) < 5
+    assert "scene reset to world free seed 2" in ros2_sim.stop()

@@ -17,8 +17,11 @@ context, node and executor thread, so robots can be created and closed in one pr
 
 from __future__ import annotations
 
+import json
 import os
 import threading
+import time
+import uuid
 from dataclasses import dataclass, fields
 from typing import Any, Optional
 
@@ -31,7 +34,7 @@ from navguard.robots.stream import StreamRobot, StreamSettings
 
 TWIST_TYPES = ("geometry_msgs/Twist", "geometry_msgs/TwistStamped")
 IMAGE_TYPES = ("sensor_msgs/Image", "sensor_msgs/CompressedImage")
-QOS_NAMES = ("sensor_data", "reliable", "best_effort", "system_default")
+QOS_NAMES = ("sensor_data", "reliable", "best_effort", "system_default", "latched")
 
 
 @dataclass(frozen=True)
@@ -61,6 +64,16 @@ class Ros2Settings(StreamSettings):
     """QoS of the odometry subscription (best effort also hears reliable publishers)."""
     cmd_qos: str = "reliable"
     """QoS of the velocity publisher."""
+    scene_topic: str = "/navguard/scene"
+    """a ``navguard ros2-sim`` publishes its scene here; the trial records it (nothing for a real robot)."""
+    sim_reset: bool = False
+    """ask a ``navguard ros2-sim`` to reset to the trial's world and seed before the trial (simulation only)."""
+    reset_topic: str = "/navguard/reset"
+    """where that request goes."""
+    reset_timeout_s: float = 20.0
+    """how long to wait for the simulator to confirm the reset."""
+    discovery_timeout_s: float = 10.0
+    """how long to wait for the first sensor messages (DDS discovery can take seconds)."""
 
     def check(self) -> None:
         """ConfigError naming the first bad value."""
@@ -99,6 +112,11 @@ def qos_profile(name: str) -> Any:
         return qos_profile_sensor_data
     if name == "system_default":
         return qos_profile_system_default
+    if name == "latched":  # reliable, transient local, depth 1: a late subscriber gets the last message
+        from rclpy.qos import QoSDurabilityPolicy
+
+        return QoSProfile(depth=1, reliability=QoSReliabilityPolicy.RELIABLE,
+                          durability=QoSDurabilityPolicy.TRANSIENT_LOCAL)
     rel = QoSReliabilityPolicy.RELIABLE if name == "reliable" else QoSReliabilityPolicy.BEST_EFFORT
     return QoSProfile(depth=10 if name == "reliable" else 5, reliability=rel)
 
@@ -138,10 +156,13 @@ class Ros2Robot(StreamRobot):
 
     kind = "ros2"
 
-    def __init__(self, settings: Optional[Ros2Settings] = None) -> None:
+    def __init__(self, settings: Optional[Ros2Settings] = None, *, world: str = "", seed: int = 0) -> None:
         s: Ros2Settings = settings or Ros2Settings()
         s.check()
+        if s.sim_reset and not world:
+            raise ConfigError("ros2 sim_reset needs the trial's world (and seed) to reset to")
         super().__init__(s)
+        self._served: Optional[dict] = None  # the last scene a ros2-sim published: {"id", "scene"}
         rclpy = import_rclpy()
         from geometry_msgs.msg import Twist, TwistStamped
         from nav_msgs.msg import Odometry
@@ -164,14 +185,60 @@ class Ros2Robot(StreamRobot):
                 cls = CompressedImage if s.image_type.endswith("CompressedImage") else Image
                 n.create_subscription(cls, s.image_topic, lambda m: self._on_image(image_fields(m)),
                                       qos_profile(s.image_qos))
+            from std_msgs.msg import String
+
+            n.create_subscription(String, s.scene_topic, self._on_scene, qos_profile("latched"))
             self._executor = SingleThreadedExecutor(context=self._ctx)
             self._executor.add_node(self._node)
             self._spin = threading.Thread(target=self._spin_forever, name="navguard-ros2", daemon=True)
             self._spin.start()
-            self._start()
+            after = self._reset_sim(String, world, seed) if s.sim_reset else 0.0
+            t0 = time.monotonic()
+            self._start(after, timeout_s=max(s.discovery_timeout_s, s.sensor_timeout_s))
+            self.first_contact_s = time.monotonic() - t0  # subscriptions to first fresh sensors (discovery)
         except BaseException:
             self._close_transport()
             raise
+
+    def _on_scene(self, msg: Any) -> None:
+        try:
+            served = json.loads(msg.data)
+        except ValueError as exc:
+            self._record("scene", exc)
+            return
+        with self._lock:
+            self._served = served if isinstance(served, dict) else None
+
+    def _reset_sim(self, string_cls: Any, world: str, seed: int) -> float:
+        """Ask the ros2-sim for the trial's scene; returns when it confirmed (RobotError if it does not)."""
+        s: Ros2Settings = self.settings  # type: ignore[assignment]
+        pub = self._node.create_publisher(string_cls, s.reset_topic, qos_profile("reliable"))
+        nonce = uuid.uuid4().hex
+        deadline = time.monotonic() + s.reset_timeout_s
+        while pub.get_subscription_count() == 0:
+            if time.monotonic() > deadline:
+                raise RobotError(f"sim_reset: nobody reads {s.reset_topic} (is a navguard ros2-sim running on this "
+                                 "domain?)")
+            time.sleep(0.02)
+        pub.publish(string_cls(data=json.dumps({"world": world, "seed": seed, "id": nonce})))
+        while True:
+            with self._lock:
+                served = self._served
+            if served is not None and served.get("id") == nonce:
+                return time.monotonic() + 0.05  # sensors from after the reset only
+            if time.monotonic() > deadline:
+                raise RobotError(f"sim_reset: no scene for world {world} seed {seed} on {s.scene_topic} within "
+                                 f"{s.reset_timeout_s:g} s")
+            time.sleep(0.02)
+
+    def describe(self) -> dict:
+        """The settings, and the scene when a ros2-sim serves one (so the trial records its layout)."""
+        out = {**super().describe(), "first_contact_s": round(getattr(self, "first_contact_s", 0.0), 3)}
+        with self._lock:
+            served = self._served
+        if served is not None and isinstance(served.get("scene"), dict):
+            out = {**served["scene"], **out, "served_by": "ros2-sim"}
+        return out
 
     def _spin_forever(self) -> None:
         from rclpy.executors import ExternalShutdownException
@@ -216,7 +283,8 @@ class Ros2Robot(StreamRobot):
 
 @ROBOTS.register("ros2", "rclpy")
 def make_ros2(*, world: str = "", seed: int = 0, arg: Optional[str] = None, **overrides) -> Ros2Robot:
-    """Factory: ``ros2`` or ``ros2:KEY=VALUE,...``; world and seed are ignored (the scene is the robot's)."""
+    """Factory: ``ros2`` or ``ros2:KEY=VALUE,...``; world and seed matter only with ``sim_reset``
+    (a real robot's scene is the room it stands in)."""
     settings = load_config(Ros2Settings, env_prefix="NAVGUARD_ROS2_", toml_section="ros2",
                            config_env="NAVGUARD_ROS2_CONFIG", overrides={**parse_options(arg), **overrides})
-    return Ros2Robot(settings)
+    return Ros2Robot(settings, world=world, seed=seed)

@@ -10,12 +10,19 @@ zeroes the velocity when no command arrives for ``cmd_timeout_s``, as real drive
 navguard process that dies mid-Move leaves the robot stopped. A contact blocks the motion
 like a bumper (logged on stderr). Odometry is in the world frame of the scene.
 
+Simulation control, which a real robot does not have: the served scene is published as JSON
+on ``/navguard/scene`` (``std_msgs/String``, transient local, so a late subscriber gets it), and
+a JSON ``{"world": ..., "seed": ..., "id": ...}`` on ``/navguard/reset`` rebuilds or resets the
+scene, then republishes it with that ``id``. ``--robot ros2:sim_reset=true`` uses both, so every
+trial of a sweep starts from its own world and seed.
+
 ``navguard run --robot ros2`` against it is the sim-to-real path end to end; rviz2 or
 Foxglove can watch it. Everything runs on the main thread except rclpy's executor.
 """
 
 from __future__ import annotations
 
+import json
 import math
 import signal
 import sys
@@ -24,8 +31,9 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any, Optional, TextIO
 
-from navguard.errors import ConfigError
+from navguard.errors import ConfigError, NavguardError
 from navguard.robots.ros2 import TWIST_TYPES, import_rclpy, qos_profile
+from navguard.world.presets import canonical_world
 
 
 @dataclass(frozen=True)
@@ -64,6 +72,10 @@ class Ros2SimSettings:
     """frame of the odometry (the scene's world frame)."""
     base_frame: str = "base_link"
     """the robot's frame (child of the odometry; the LiDAR and camera sit at its origin)."""
+    scene_topic: str = "/navguard/scene"
+    """where the served scene is published (JSON, transient local)."""
+    reset_topic: str = "/navguard/reset"
+    """where a reset request (JSON: world, seed, id) is read."""
     node_name: str = "navguard_sim"
     """the node's name."""
     domain_id: int = -1
@@ -94,10 +106,7 @@ class Ros2Sim:
         from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import CompressedImage, Image, LaserScan
 
-        from navguard.world.presets import make_scenario
-        from navguard.world.sim import Simulator
-
-        self.sim = Simulator(make_scenario(s.world, s.seed), camera=s.image_hz > 0)
+        self.sim = self._build(s.world, s.seed)
         self._msgs = {"scan": LaserScan, "odom": Odometry, "image": Image, "compressed": CompressedImage}
         self._lock = threading.Lock()
         self._cmd = (0.0, 0.0)
@@ -113,6 +122,13 @@ class Ros2Sim:
                      "compressed": n.create_publisher(CompressedImage, s.image_topic + "/compressed", sensor),
                      "odom": n.create_publisher(Odometry, s.odom_topic, reliable)}
         self._tf = self._tf_publisher()
+        from std_msgs.msg import String
+
+        self._string = String
+        self._scene_pub = n.create_publisher(String, s.scene_topic, qos_profile("latched"))
+        n.create_subscription(String, s.reset_topic, self._on_reset, qos_profile("reliable"))
+        self._resets: list[dict] = []
+        self.scene = (s.world, s.seed)
         stamped = s.cmd_vel_type.endswith("TwistStamped")
         n.create_subscription(TwistStamped if stamped else Twist, s.cmd_vel_topic,
                               lambda m: self._on_cmd(m.twist if stamped else m), qos_profile("best_effort"))
@@ -120,6 +136,49 @@ class Ros2Sim:
         self._executor.add_node(n)
         self._spin = threading.Thread(target=self._spin_forever, name="ros2-sim-spin", daemon=True)
         self._spin.start()
+
+    def _build(self, world: str, seed: int) -> Any:
+        from navguard.world.presets import make_scenario
+        from navguard.world.sim import Simulator
+
+        return Simulator(make_scenario(world, seed), camera=self.settings.image_hz > 0)
+
+    def _on_reset(self, msg: Any) -> None:
+        try:
+            req = json.loads(msg.data or "{}")
+            if not isinstance(req, dict):
+                raise ValueError("not a JSON object")
+        except ValueError as exc:
+            self.say(f"reset request ignored: {exc}")
+            return
+        with self._lock:
+            self._resets.append(req)
+
+    def _apply_resets(self) -> None:
+        """Carry out queued reset requests (on the main thread, which owns the simulator)."""
+        with self._lock:
+            reqs, self._resets = self._resets, []
+        for req in reqs:
+            try:
+                world = canonical_world(str(req.get("world", self.scene[0])))
+                seed = int(req.get("seed", self.scene[1]))
+                if (world, seed) != self.scene:
+                    sim = self._build(world, seed)
+                    self.sim.close()
+                    self.sim, self.scene = sim, (world, seed)
+                else:
+                    self.sim.reset()
+            except (NavguardError, ValueError, TypeError) as exc:
+                self.say(f"reset request {req!r} refused: {exc}")
+                continue
+            with self._lock:
+                self._cmd, self._cmd_t = (0.0, 0.0), None
+            self.say(f"scene reset to world {world} seed {seed} (request {req.get('id')!r})")
+            self.publish_scene(req.get("id"))
+
+    def publish_scene(self, request_id: Any = None) -> None:
+        """The served scene (and the reset request it answers) on the scene topic."""
+        self._scene_pub.publish(self._string(data=json.dumps({"id": request_id, "scene": self.describe()})))
 
     def _tf_publisher(self) -> Any:
         try:
@@ -169,17 +228,20 @@ class Ros2Sim:
     def run(self, duration_s: Optional[float] = None) -> None:
         """Serve at ``odom_hz`` until :meth:`stop`, a signal, or ``duration_s`` wall seconds."""
         s = self.settings
+        world, seed = self.scene
         period = 1.0 / s.odom_hz
         start = last = time.monotonic()
         next_scan = next_image = start
         self._install_signals()
-        self.say(f"serving world {s.world} seed {s.seed}: {s.odom_topic} {s.odom_hz:g} Hz, {s.scan_topic} "
+        self.publish_scene()
+        self.say(f"serving world {world} seed {seed}: {s.odom_topic} {s.odom_hz:g} Hz, {s.scan_topic} "
                  f"{s.scan_hz:g} Hz, {s.image_topic} {s.image_hz:g} Hz; {s.cmd_vel_topic} ({s.cmd_vel_type}), "
                  f"command timeout {s.cmd_timeout_s:g} s")
         while not self._stopping.is_set() and self._ctx.ok():
             now = time.monotonic()
             if duration_s is not None and now - start >= duration_s:
                 break
+            self._apply_resets()
             v, w = self.velocity(now)
             hit = self.sim.drive(v, w, min(now - last, 0.1))
             last = now
@@ -263,7 +325,8 @@ class Ros2Sim:
 
     def describe(self) -> dict:
         """The served scene and these settings."""
-        return {**self.sim.describe(), "ros2_sim": asdict(self.settings)}
+        world, seed = self.scene
+        return {**self.sim.describe(), "ros2_sim": {**asdict(self.settings), "world": world, "seed": seed}}
 
     def close(self) -> None:
         """Zero velocity, shut rclpy down, release the simulator."""

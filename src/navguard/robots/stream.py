@@ -126,12 +126,14 @@ class StreamRobot:
     def _close_transport(self) -> None:
         raise NotImplementedError
 
-    def _start(self) -> None:
-        """Start the watchdog and wait for the first scan, odometry (and image)."""
+    def _start(self, after: float = 0.0, timeout_s: Optional[float] = None) -> None:
+        """Start the watchdog and wait (``timeout_s``, default ``sensor_timeout_s``) for the first
+        scan, odometry (and image) later than ``after``."""
         self.watchdog.start()
         self._started = True
         try:
-            self._wait_fresh(after=0.0)
+            self._wait_fresh(after=after, timeout_s=timeout_s)
+            self._fresh_after = after
         except BaseException:
             self.watchdog.stop()  # no robot: no thread left behind watching it
             self._started = False
@@ -215,13 +217,14 @@ class StreamRobot:
         return None
 
     # ---- Robot protocol -------------------------------------------------------------------------
-    def _wait_fresh(self, after: float) -> None:
+    def _wait_fresh(self, after: float, timeout_s: Optional[float] = None) -> None:
         """Wait for every sensor to report after ``after`` and within the last ``sensor_timeout_s``
         (a robot that went silent, as a dead ROS 2 node does, has no connection to lose)."""
         s = self.settings
         need = ["scan", "odom"] + (["image"] if s.use_camera else [])
         after = max(after, time.monotonic() - s.sensor_timeout_s)
-        deadline = time.monotonic() + s.sensor_timeout_s
+        wait = s.sensor_timeout_s if timeout_s is None else timeout_s
+        deadline = time.monotonic() + wait
         while True:
             if not self._connected():
                 self.watchdog.send_zero()
@@ -232,7 +235,7 @@ class StreamRobot:
                 return
             if time.monotonic() > deadline:
                 self.watchdog.send_zero()
-                raise RobotError(f"no fresh {', '.join(missing)} within {s.sensor_timeout_s:g} s "
+                raise RobotError(f"no fresh {', '.join(missing)} within {wait:g} s "
                                  f"(topics: {s.scan_topic}, {s.odom_topic}, {s.image_topic}); "
                                  f"errors: {self._errors[-3:]}{self._silence_hint()}")
             time.sleep(0.01)

@@ -296,8 +296,8 @@ class Simulator:
             if v == 0.0 and w == 0.0:
                 continue
             p = self.pose
-            th = p.theta + w * dt
-            self.set_robot_pose(p.x + v * dt * math.cos(th), p.y + v * dt * math.sin(th), th)
+            mid = p.theta + w * dt / 2.0  # translate along the sub-step's mean heading (second order)
+            self.set_robot_pose(p.x + v * dt * math.cos(mid), p.y + v * dt * math.sin(mid), p.theta + w * dt)
             contacts = self._contacts_of(self._robot_geom)
             if contacts:
                 self.set_robot_pose(p.x, p.y, p.theta)
