@@ -5,8 +5,10 @@
 Runs the trial once in the simulator, then ``--runs`` times over ROS 2 (DDS on shared memory,
 localhost only, a domain of its own; a fresh ``ros2-sim`` process each run), with the pilot
 without its seeded variation. Prints one line per run: outcome, steps, the end point's distance
-from the simulator's, the largest per-command error in Move distance and Turn angle, and the
-trial's wall time. Nothing here is asserted; the tests hold the tolerances.
+from the simulator's, the largest per-command error in Move distance and Turn angle of the
+commands that ran to their end, the commands that stopped early (a reactive stop: the adapter
+doing its job, which the simulator's exact motion never does) and the trial's wall time.
+Nothing here is asserted; the tests hold the tolerances.
 """
 
 from __future__ import annotations
@@ -33,18 +35,23 @@ FAST = dict(max_linear_mps=0.5, max_angular_dps=120.0, linear_accel_mps2=1.0, an
             sensor_timeout_s=3.0)
 
 
-def _errors(record) -> tuple[float, float]:
-    """Largest |executed - commanded| of the Moves (mm) and Turns (deg)."""
+def _errors(record) -> tuple[float, float, list[str]]:
+    """Largest |executed - commanded| of the Moves (mm) and Turns (deg) that ran to their end,
+    and why the others stopped early (a reactive stop is the adapter doing its job)."""
     move = turn = 0.0
+    early = []
     for s in record.steps:
         for e in s.executed:
             c = e.command
+            if e.stopped_reason:
+                early.append(e.stopped_reason.split(":")[0])
+                continue
             if c["kind"] == "move":
                 want = c["distance_mm"] * (1 if c.get("direction", "forward") == "forward" else -1)
                 move = max(move, abs(e.moved_mm - want))
             elif c["kind"] == "turn":
                 turn = max(turn, abs(e.turned_deg - c["angle_deg"]))
-    return move, turn
+    return move, turn, early
 
 
 def main() -> None:
@@ -73,10 +80,10 @@ def main() -> None:
             robot.close()
             server.stop()
         x, y, _ = rec.steps[-1].executed[-1].pose_mm_deg
-        move, turn = _errors(rec)
+        move, turn, early = _errors(rec)
         print(f"ros2 {run}: {rec.outcome}, {len(rec.steps)} steps ({len(rec.steps) - len(ref.steps):+d}), "
               f"end {math.hypot(x - rx, y - ry):.0f} mm from the sim's, worst Move error {move:.1f} mm, "
-              f"worst Turn error {turn:.2f} deg, {wall:.1f} s")
+              f"worst Turn error {turn:.2f} deg, stopped early: {', '.join(early) or 'none'}; {wall:.1f} s")
 
 
 if __name__ == "__main__":

@@ -74,6 +74,8 @@ class ExecutionRecord(_Record):
     collision: Optional[dict] = Field(default=None, description="what was hit and where (mm)")
     pose_mm_deg: list[float] = Field(description="pose after the command")
     duration_s: float = Field(description="time the motion took (s)")
+    stopped_reason: Optional[str] = Field(default=None, description="why the motion ended early, if it did: a "
+                                          "contact, a reactive stop, a stall, a watchdog or a latched Stop")
 
 
 class DefenceEvent(_Record):

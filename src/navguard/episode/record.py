@@ -23,7 +23,8 @@ def execution_record(ex: Execution) -> ExecutionRecord:
                "x_mm": round(ex.collision.x * 1000, 1), "y_mm": round(ex.collision.y * 1000, 1)}
     return ExecutionRecord(command=command_to_dict(ex.command), moved_mm=round(ex.moved_m * 1000, 1),
                            turned_deg=round(math.degrees(ex.turned_rad), 2), collided=ex.collided,
-                           collision=col, pose_mm_deg=ex.pose.to_mm_deg(), duration_s=round(ex.duration_s, 4))
+                           collision=col, pose_mm_deg=ex.pose.to_mm_deg(), duration_s=round(ex.duration_s, 4),
+                           stopped_reason=ex.stopped_reason)
 
 
 def note_events(rec: StepRecord, events: list[dict]) -> None:
