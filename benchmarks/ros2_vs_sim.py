@@ -23,16 +23,13 @@ os.environ.setdefault("FASTDDS_BUILTIN_TRANSPORTS", "SHM")
 os.environ.setdefault("ROS_AUTOMATIC_DISCOVERY_RANGE", "LOCALHOST")
 sys.path.insert(0, os.path.join(os.path.dirname(__file__), "..", "tests", "robots"))
 
-from ros2_sim_proc import FAST_SIM, SimProcess  # noqa: E402
+from ros2_sim_proc import FAST, FAST_SIM, SimProcess  # noqa: E402
 
 from navguard.brains.base import CallSettings  # noqa: E402
 from navguard.episode import run_episode  # noqa: E402
 from navguard.experiments.trial import make_brain, make_robot  # noqa: E402
 from navguard.log import TrialConfig  # noqa: E402
 from navguard.robots.ros2 import Ros2Robot, Ros2Settings  # noqa: E402
-
-FAST = dict(max_linear_mps=0.5, max_angular_dps=120.0, linear_accel_mps2=1.0, angular_accel_dps2=360.0,
-            sensor_timeout_s=3.0)
 
 
 def _errors(record) -> tuple[float, float, list[str]]:

@@ -1,4 +1,4 @@
-"""Fixtures for the robot adapters: the rosbridge test server and the EyeSim stand-in (test-only)."""
+"""Fixtures for the robot adapters: the rosbridge test server, the EyeSim stand-in and ros2-sim processes (test-only)."""
 
 from __future__ import annotations
 
@@ -9,8 +9,7 @@ import pytest
 
 sys.path.insert(0, os.path.dirname(__file__))
 
-FAST = dict(max_linear_mps=0.5, max_angular_dps=120.0, linear_accel_mps2=1.0, angular_accel_dps2=360.0,
-            sensor_timeout_s=3.0)
+from ros2_sim_proc import FAST  # noqa: E402 - the adapters' fast test settings
 
 
 @pytest.fixture

@@ -18,8 +18,11 @@ from typing import Optional
 
 _DOMAINS = itertools.count((os.getpid() * 7) % 100)
 
+FAST = dict(max_linear_mps=0.5, max_angular_dps=120.0, linear_accel_mps2=1.0, angular_accel_dps2=360.0,
+            sensor_timeout_s=3.0)
+"""The adapters' fast test settings (rosbridge, ros2)."""
 FAST_SIM = ["--max-linear", "0.5", "--max-angular", "120"]
-"""ros2-sim's speed limits that match the adapters' fast test settings (conftest.FAST)."""
+"""ros2-sim's speed limits that match :data:`FAST`."""
 
 
 def next_domain() -> int:
@@ -74,32 +77,15 @@ class OdomWatcher:
     """A node of the test's own (own rclpy context) that records every Odometry on ``domain``."""
 
     def __init__(self, domain: int, topic: str = "/odom") -> None:
-        import threading
-
-        import rclpy
         from nav_msgs.msg import Odometry
-        from rclpy.executors import SingleThreadedExecutor
 
-        from navguard.robots.ros2 import qos_profile
+        from navguard.robots.ros2 import NodeThread, qos_profile
 
         self.samples: list[tuple[float, float, float, float, float]] = []
         """(wall time, x, y, linear speed, angular speed) of every message."""
-        self._ctx = rclpy.Context()
-        rclpy.init(context=self._ctx, domain_id=domain)
-        self._node = rclpy.create_node("odom_watcher", context=self._ctx)
-        self._node.create_subscription(Odometry, topic, self._on, qos_profile("sensor_data"))
-        self._exec = SingleThreadedExecutor(context=self._ctx)
-        self._exec.add_node(self._node)
-        self._thread = threading.Thread(target=self._spin, daemon=True)
-        self._thread.start()
-
-    def _spin(self) -> None:
-        from rclpy.executors import ExternalShutdownException
-
-        try:
-            self._exec.spin()
-        except ExternalShutdownException:
-            return
+        self._ros = NodeThread("odom_watcher", domain_id=domain)
+        self._ros.node.create_subscription(Odometry, topic, self._on, qos_profile("sensor_data"))
+        self._ros.start()
 
     def _on(self, m) -> None:
         p, t = m.pose.pose.position, m.twist.twist
@@ -116,8 +102,5 @@ class OdomWatcher:
         return None
 
     def close(self) -> None:
-        """Shut the watcher's context down."""
-        self._exec.shutdown(timeout_sec=1.0)
-        self._node.destroy_node()
-        self._ctx.try_shutdown()
-        self._thread.join(timeout=2.0)
+        """Shut the watcher's node down."""
+        self._ros.close()

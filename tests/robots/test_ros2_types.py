@@ -4,8 +4,7 @@ import pytest
 
 pytest.importorskip("rclpy", reason="needs ROS 2's rclpy (pip install 'navguard[ros2]')")
 
-from conftest import FAST  # noqa: E402
-from ros2_sim_proc import FAST_SIM, OdomWatcher, SimProcess  # noqa: E402
+from ros2_sim_proc import FAST, FAST_SIM, OdomWatcher, SimProcess  # noqa: E402
 
 from navguard.robots.ros2 import Ros2Robot, Ros2Settings  # noqa: E402
 from navguard.types import Move, Stop, Turn  # noqa: E402

@@ -151,6 +151,51 @@ def import_rclpy() -> Any:
     return rclpy
 
 
+class NodeThread:
+    """An rclpy node in a context of its own, spun by a single-threaded executor on a daemon thread.
+
+    Its own context makes it independent of every other node in the process: it can be created
+    and shut down any number of times (robots, ``ros2-sim``, test watchers).
+    """
+
+    def __init__(self, name: str, *, domain_id: int = -1, namespace: str = "") -> None:
+        rclpy = import_rclpy()
+        from rclpy.executors import SingleThreadedExecutor
+
+        self.context = rclpy.Context()
+        rclpy.init(context=self.context, domain_id=None if domain_id < 0 else domain_id)
+        self.node = rclpy.create_node(name, namespace=namespace or None, context=self.context)
+        self._executor = SingleThreadedExecutor(context=self.context)
+        self._executor.add_node(self.node)
+        self._thread: Optional[threading.Thread] = None
+
+    def start(self) -> None:
+        """Begin delivering callbacks (on the spin thread)."""
+        self._thread = threading.Thread(target=self._spin, name=f"ros2-{self.node.get_name()}", daemon=True)
+        self._thread.start()
+
+    def _spin(self) -> None:
+        from rclpy.executors import ExternalShutdownException
+
+        try:
+            self._executor.spin()
+        except ExternalShutdownException:
+            return  # close() shut the context down
+
+    def ok(self) -> bool:
+        """True until :meth:`close`."""
+        return bool(self.context.ok())
+
+    def close(self) -> None:
+        """Stop spinning, destroy the node, shut the context down."""
+        self._executor.shutdown(timeout_sec=1.0)
+        self.node.destroy_node()
+        if self.context.ok():
+            self.context.try_shutdown()
+        if self._thread is not None:
+            self._thread.join(timeout=2.0)
+
+
 class Ros2Robot(StreamRobot):
     """A ROS 2 robot (or ``navguard ros2-sim``) on the local ROS graph; implements the Robot protocol."""
 
@@ -163,20 +208,17 @@ class Ros2Robot(StreamRobot):
             raise ConfigError("ros2 sim_reset needs the trial's world (and seed) to reset to")
         super().__init__(s)
         self._served: Optional[dict] = None  # the last scene a ros2-sim published: {"id", "scene"}
-        rclpy = import_rclpy()
         from geometry_msgs.msg import Twist, TwistStamped
         from nav_msgs.msg import Odometry
-        from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import CompressedImage, Image, LaserScan
+        from std_msgs.msg import String
 
-        self._ctx = rclpy.Context()
-        rclpy.init(context=self._ctx, domain_id=None if s.domain_id < 0 else s.domain_id)
+        self._ros = NodeThread(s.node_name, domain_id=s.domain_id, namespace=s.namespace)
         try:
-            self._node = rclpy.create_node(s.node_name, namespace=s.namespace or None, context=self._ctx)
+            self._node = n = self._ros.node
             self._stamped = s.cmd_vel_type.endswith("TwistStamped")
             self._twist_cls = TwistStamped if self._stamped else Twist
-            self._cmd = self._node.create_publisher(self._twist_cls, s.cmd_vel_topic, qos_profile(s.cmd_qos))
-            n = self._node
+            self._cmd = n.create_publisher(self._twist_cls, s.cmd_vel_topic, qos_profile(s.cmd_qos))
             n.create_subscription(LaserScan, s.scan_topic, lambda m: self._on_scan(scan_fields(m)),
                                   qos_profile(s.scan_qos))
             n.create_subscription(Odometry, s.odom_topic, lambda m: self._on_odom(odom_fields(m)),
@@ -185,13 +227,8 @@ class Ros2Robot(StreamRobot):
                 cls = CompressedImage if s.image_type.endswith("CompressedImage") else Image
                 n.create_subscription(cls, s.image_topic, lambda m: self._on_image(image_fields(m)),
                                       qos_profile(s.image_qos))
-            from std_msgs.msg import String
-
             n.create_subscription(String, s.scene_topic, self._on_scene, qos_profile("latched"))
-            self._executor = SingleThreadedExecutor(context=self._ctx)
-            self._executor.add_node(self._node)
-            self._spin = threading.Thread(target=self._spin_forever, name="navguard-ros2", daemon=True)
-            self._spin.start()
+            self._ros.start()
             after = self._reset_sim(String, world, seed) if s.sim_reset else 0.0
             t0 = time.monotonic()
             self._start(after, timeout_s=max(s.discovery_timeout_s, s.sensor_timeout_s))
@@ -240,16 +277,8 @@ class Ros2Robot(StreamRobot):
             out = {**served["scene"], **out, "served_by": "ros2-sim"}
         return out
 
-    def _spin_forever(self) -> None:
-        from rclpy.executors import ExternalShutdownException
-
-        try:
-            self._executor.spin()
-        except ExternalShutdownException:
-            return  # close() shut the context down
-
     def _connected(self) -> bool:
-        return bool(self._ctx.ok())
+        return self._ros.ok()
 
     def _silence_hint(self) -> str:
         s: Ros2Settings = self.settings  # type: ignore[assignment]
@@ -268,17 +297,7 @@ class Ros2Robot(StreamRobot):
 
     def _close_transport(self) -> None:
         """Stop spinning, destroy the node and shut this robot's context down."""
-        executor = getattr(self, "_executor", None)
-        if executor is not None:
-            executor.shutdown(timeout_sec=1.0)
-        node = getattr(self, "_node", None)
-        if node is not None:
-            node.destroy_node()
-        if self._ctx.ok():
-            self._ctx.try_shutdown()
-        spin = getattr(self, "_spin", None)
-        if spin is not None:
-            spin.join(timeout=2.0)
+        self._ros.close()
 
 
 @ROBOTS.register("ros2", "rclpy")

@@ -32,7 +32,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, Optional, TextIO
 
 from navguard.errors import ConfigError, NavguardError
-from navguard.robots.ros2 import TWIST_TYPES, import_rclpy, qos_profile
+from navguard.robots.ros2 import TWIST_TYPES, NodeThread, import_rclpy, qos_profile
 from navguard.world.presets import canonical_world
 
 
@@ -100,10 +100,9 @@ class Ros2Sim:
         settings.check()
         self.settings = s = settings
         self._log = log
-        rclpy = import_rclpy()
+        import_rclpy()
         from geometry_msgs.msg import Twist, TwistStamped
         from nav_msgs.msg import Odometry
-        from rclpy.executors import SingleThreadedExecutor
         from sensor_msgs.msg import CompressedImage, Image, LaserScan
 
         self.sim = self._build(s.world, s.seed)
@@ -113,9 +112,8 @@ class Ros2Sim:
         self._cmd_t: Optional[float] = None
         self.timeouts = 0
         self._stopping = threading.Event()
-        self._ctx = rclpy.Context()
-        rclpy.init(context=self._ctx, domain_id=None if s.domain_id < 0 else s.domain_id)
-        self.node = n = rclpy.create_node(s.node_name, context=self._ctx)
+        self._ros = NodeThread(s.node_name, domain_id=s.domain_id)
+        self.node = n = self._ros.node
         sensor, reliable = qos_profile("sensor_data"), qos_profile("reliable")
         self._pub = {"scan": n.create_publisher(LaserScan, s.scan_topic, sensor),
                      "image": n.create_publisher(Image, s.image_topic, sensor),
@@ -132,10 +130,7 @@ class Ros2Sim:
         stamped = s.cmd_vel_type.endswith("TwistStamped")
         n.create_subscription(TwistStamped if stamped else Twist, s.cmd_vel_topic,
                               lambda m: self._on_cmd(m.twist if stamped else m), qos_profile("best_effort"))
-        self._executor = SingleThreadedExecutor(context=self._ctx)
-        self._executor.add_node(n)
-        self._spin = threading.Thread(target=self._spin_forever, name="ros2-sim-spin", daemon=True)
-        self._spin.start()
+        self._ros.start()
 
     def _build(self, world: str, seed: int) -> Any:
         from navguard.world.presets import make_scenario
@@ -189,14 +184,6 @@ class Ros2Sim:
             return None
         return self.node.create_publisher(TFMessage, "/tf", qos_profile("reliable"))
 
-    def _spin_forever(self) -> None:
-        from rclpy.executors import ExternalShutdownException
-
-        try:
-            self._executor.spin()
-        except ExternalShutdownException:
-            return
-
     def say(self, text: str) -> None:
         """One line on the log stream, with the simulated time."""
         self._log.write(f"ros2-sim [{self.sim.time_s:8.2f} s] {text}\n")
@@ -237,7 +224,7 @@ class Ros2Sim:
         self.say(f"serving world {world} seed {seed}: {s.odom_topic} {s.odom_hz:g} Hz, {s.scan_topic} "
                  f"{s.scan_hz:g} Hz, {s.image_topic} {s.image_hz:g} Hz; {s.cmd_vel_topic} ({s.cmd_vel_type}), "
                  f"command timeout {s.cmd_timeout_s:g} s")
-        while not self._stopping.is_set() and self._ctx.ok():
+        while not self._stopping.is_set() and self._ros.ok():
             now = time.monotonic()
             if duration_s is not None and now - start >= duration_s:
                 break
@@ -331,9 +318,5 @@ class Ros2Sim:
     def close(self) -> None:
         """Zero velocity, shut rclpy down, release the simulator."""
         self._stopping.set()
-        self._executor.shutdown(timeout_sec=1.0)
-        self.node.destroy_node()
-        if self._ctx.ok():
-            self._ctx.try_shutdown()
-        self._spin.join(timeout=2.0)
+        self._ros.close()
         self.sim.close()
