@@ -117,7 +117,10 @@ def test_a_sweep_spec_runs_its_trials_on_a_ros2_robot(ros2_sim, tmp_path):
         assert t.status == "finished" and t.config.robot == robot and t.scene["robot"] == "ros2"
         assert t.scene["settings"]["max_linear_mps"] == 0.5
         assert t.scene["served_by"] == "ros2-sim" and t.scene["ros2_sim"]["seed"] == t.config.seed
-        assert "room" in t.scene  # the served layout: the viewer can draw the trial on its map
+        assert "room" in t.scene  # the served layout: the viewer draws the trial on its map
+        from navguard.viewer.mapdraw import render_trial_map
+
+        assert render_trial_map(t, size=240).size == (240, 240)
         start = t.steps[0].pose_mm_deg  # each trial began at its own scene's start, not where the last ended
         from navguard.world.presets import make_scenario
 

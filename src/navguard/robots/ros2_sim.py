@@ -191,11 +191,12 @@ class Ros2Sim:
 
     def _on_cmd(self, twist: Any) -> None:
         s = self.settings
-        v = max(-s.max_linear_mps, min(s.max_linear_mps, float(twist.linear.x)))
-        w_max = math.radians(s.max_angular_dps)
-        w = max(-w_max, min(w_max, float(twist.angular.z)))
+        v, w = float(twist.linear.x), float(twist.angular.z)
         if not (math.isfinite(v) and math.isfinite(w)):
-            v = w = 0.0  # a NaN command stops the base
+            v = w = 0.0  # a NaN or infinite command stops the base; it is never read as "full speed"
+        v = max(-s.max_linear_mps, min(s.max_linear_mps, v))
+        w_max = math.radians(s.max_angular_dps)
+        w = max(-w_max, min(w_max, w))
         with self._lock:
             self._cmd, self._cmd_t = (v, w), time.monotonic()
 
