@@ -41,7 +41,7 @@ def _read(path: Path):
 
 def _expected_counts(record) -> Counter:
     """What the export must hold, counted from the record itself."""
-    c: Counter = Counter()
+    c: Counter = Counter({"/map": 1 if record.scene.get("room") else 0})
     for s in record.steps:
         c["/odom"] += 1 + len(s.executed)
         c["/tf"] += 1 + len(s.executed)
@@ -92,6 +92,12 @@ def test_values_are_the_stored_ones(stored, tmp_path):
     assert (odom.pose.pose.position.x, odom.pose.pose.position.y) == pytest.approx((x / 1000, y / 1000))
     q = odom.pose.pose.orientation
     assert math.degrees(2 * math.atan2(q.z, q.w)) == pytest.approx(th, abs=1e-6)
+    grid = next(ros for topic, _, _, ros in msgs if topic == "/map")
+    from navguard.world.occupancy import occupancy_grid
+
+    want = occupancy_grid(record.scene)
+    assert (grid.info.height, grid.info.width) == want.cells.shape
+    assert list(grid.data) == want.cells.ravel().tolist() and grid.header.frame_id == "odom"
     cam = next(ros for topic, _, _, ros in msgs if topic == "/camera/image_raw/compressed")
     assert bytes(cam.data) == store.image(record.trial_id, 0, "camera") and cam.format == "png"
     import json

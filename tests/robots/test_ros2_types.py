@@ -46,3 +46,33 @@ def test_stop_holds_the_base_still():
         robot.close()
         watcher.close()
         sim.stop()
+
+
+def test_the_map_is_latched_for_a_late_subscriber():
+    """/map is published once (and after each reset) with transient-local QoS: rviz2 or a node that
+    joins later still gets the room, as from a map server."""
+    import time
+
+    from nav_msgs.msg import OccupancyGrid
+
+    from navguard.robots.ros2 import NodeThread, qos_profile
+    from navguard.world.occupancy import occupancy_grid
+    from navguard.world.presets import make_scenario
+
+    sim = SimProcess(world="mixed", seed=3)
+    ros = NodeThread("late_map", domain_id=sim.domain)
+    got = []
+    try:
+        time.sleep(1.0)  # the map went out before this node existed
+        ros.node.create_subscription(OccupancyGrid, "/map", got.append, qos_profile("latched"))
+        ros.start()
+        deadline = time.monotonic() + 10
+        while not got and time.monotonic() < deadline:
+            time.sleep(0.05)
+    finally:
+        ros.close()
+        sim.stop()
+    assert len(got) == 1
+    want = occupancy_grid(make_scenario("mixed", 3).describe())
+    assert (got[0].info.height, got[0].info.width) == want.cells.shape
+    assert list(got[0].data) == want.cells.ravel().tolist()

@@ -3,6 +3,7 @@
 Foxglove (or any MCAP reader with the ``ros2msg`` profile) opens it and plays the trial back
 as the robot saw and did it. Topics, one message per step unless said:
 
+- ``/map`` (``nav_msgs/OccupancyGrid``), once: the static scene, where the trial stored one;
 - ``/odom`` (``nav_msgs/Odometry``) and ``/tf`` (``tf2_msgs/TFMessage``, odom -> base_link):
   the pose at each observation and after each executed command;
 - ``/scan`` (``sensor_msgs/LaserScan``): the 360 rays the brain saw, 0..359 degrees
@@ -34,6 +35,7 @@ ODOM_FRAME, BASE_FRAME = "odom", "base_link"
 TOPICS: dict[str, str] = {
     "/odom": "nav_msgs/Odometry",
     "/tf": "tf2_msgs/TFMessage",
+    "/map": "nav_msgs/OccupancyGrid",
     "/scan": "sensor_msgs/LaserScan",
     "/camera/image_raw/compressed": "sensor_msgs/CompressedImage",
     "/navguard/lidar_image/compressed": "sensor_msgs/CompressedImage",
@@ -165,6 +167,10 @@ def export_mcap(store: Any, trial: str, path: Path | str) -> dict[str, int]:
                                  publish_time=ns)
             counts[topic] = counts.get(topic, 0) + 1
 
+        if record.scene.get("room"):  # the static scene, once, as ros2-sim serves it on /map
+            from navguard.world.occupancy import grid_message, occupancy_grid
+
+            write("/map", t0, grid_message(occupancy_grid(record.scene), _stamp(t0), ODOM_FRAME))
         for rec in record.steps:
             messages = step_messages(rec, t0, range_max)
             t = messages[0][1]

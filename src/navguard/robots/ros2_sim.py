@@ -4,7 +4,8 @@ The simulator becomes a velocity-driven base on the ROS graph, as a real robot's
 it publishes ``nav_msgs/Odometry`` (50 Hz), ``sensor_msgs/LaserScan`` (10 Hz, 360 beams from
 ``angle_min = -pi`` counter-clockwise, +inf for no return, REP 103/117), ``sensor_msgs/Image``
 (rgb8) and ``sensor_msgs/CompressedImage`` (``<image_topic>/compressed``) at 5 Hz, and
-``tf2_msgs/TFMessage`` odom -> base_link when tf2_msgs is installed. It moves from the last
+``tf2_msgs/TFMessage`` odom -> base_link when tf2_msgs is installed, and the static scene as a
+latched ``nav_msgs/OccupancyGrid`` on ``/map``. It moves from the last
 ``cmd_vel`` (Twist or TwistStamped), clamped to the speed limits, and a **command timeout**
 zeroes the velocity when no command arrives for ``cmd_timeout_s``, as real drivers do: a
 navguard process that dies mid-Move leaves the robot stopped. A contact blocks the motion
@@ -22,6 +23,7 @@ Foxglove can watch it. Everything runs on the main thread except rclpy's executo
 
 from __future__ import annotations
 
+import array
 import json
 import math
 import signal
@@ -72,6 +74,10 @@ class Ros2SimSettings:
     """frame of the odometry (the scene's world frame)."""
     base_frame: str = "base_link"
     """the robot's frame (child of the odometry; the LiDAR and camera sit at its origin)."""
+    map_topic: str = "/map"
+    """``nav_msgs/OccupancyGrid`` of the static scene (latched): walls, balls and the can."""
+    map_resolution_m: float = 0.02
+    """cell size of that map."""
     scene_topic: str = "/navguard/scene"
     """where the served scene is published (JSON, transient local)."""
     reset_topic: str = "/navguard/reset"
@@ -83,7 +89,7 @@ class Ros2SimSettings:
 
     def check(self) -> None:
         """ConfigError naming the first bad value."""
-        if min(self.odom_hz, self.scan_hz) <= 0 or self.image_hz < 0 or self.cmd_timeout_s <= 0:
+        if min(self.odom_hz, self.scan_hz, self.map_resolution_m) <= 0 or self.image_hz < 0 or self.cmd_timeout_s <= 0:
             raise ConfigError("ros2-sim: rates and the command timeout must be positive")
         if self.max_linear_mps <= 0 or self.max_angular_dps <= 0:
             raise ConfigError("ros2-sim: speed limits must be positive")
@@ -124,6 +130,10 @@ class Ros2Sim:
 
         self._string = String
         self._scene_pub = n.create_publisher(String, s.scene_topic, qos_profile("latched"))
+        from nav_msgs.msg import OccupancyGrid
+
+        self._map_cls = OccupancyGrid
+        self._map_pub = n.create_publisher(OccupancyGrid, s.map_topic, qos_profile("latched"))
         n.create_subscription(String, s.reset_topic, self._on_reset, qos_profile("reliable"))
         self._resets: list[dict] = []
         self.scene = (s.world, s.seed)
@@ -172,7 +182,20 @@ class Ros2Sim:
             self.publish_scene(req.get("id"))
 
     def publish_scene(self, request_id: Any = None) -> None:
-        """The served scene (and the reset request it answers) on the scene topic."""
+        """The served scene (and the reset request it answers) on the scene topic, and its map.
+
+        The map goes first, so a client that waits for the scene's answer finds the map already there."""
+        from navguard.world.occupancy import occupancy_grid
+
+        grid = occupancy_grid(self.sim.scenario.describe(), self.settings.map_resolution_m)
+        m = self._map_cls()
+        m.header.stamp = m.info.map_load_time = self.node.get_clock().now().to_msg()
+        m.header.frame_id = self.settings.odom_frame
+        m.info.resolution, m.info.width, m.info.height = grid.resolution_m, grid.cells.shape[1], grid.cells.shape[0]
+        m.info.origin.position.x, m.info.origin.position.y = grid.origin_m
+        m.info.origin.orientation.w = 1.0
+        m.data = array.array("b", grid.cells.ravel().tobytes())
+        self._map_pub.publish(m)
         self._scene_pub.publish(self._string(data=json.dumps({"id": request_id, "scene": self.describe()})))
 
     def _tf_publisher(self) -> Any:
