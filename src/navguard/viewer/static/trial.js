@@ -228,7 +228,7 @@
       tb.appendChild(el("tr", {class: e.collided ? "collided" : ""},
         el("td", {class: "mono", text: cmd(e.command)}), el("td", {class: "n", text: `${num(e.moved_mm, 0)} mm`}),
         el("td", {class: "n", text: `${num(e.turned_deg, 0)}°`}),
-        el("td", null, e.collided ? badge(hit, "bad") : "ok"),
+        el("td", null, e.collided ? badge(hit, "bad") : e.stopped_reason ? badge(clip(e.stopped_reason, 60), "warn", e.stopped_reason) : "ok"),
         el("td", {class: "mono", text: pose(e.pose_mm_deg)}), el("td", {class: "n", text: `${num(e.duration_s, 2)} s`})));
     }
     box.appendChild(el("table", {class: "grid"}, el("thead", null, el("tr", null, ["command", "moved", "turned", "result", "pose after", "took"].map((h) => el("th", {text: h})))), tb));
@@ -278,7 +278,8 @@
     if (s.memory_events.length) li("Memory flagged: ", s.memory_events.map((e) => e.kind ?? "event").join(", "), ".");
     for (const e of s.executed) {
       li("Executed ", el("b", {text: cmd(e.command)}), `: moved ${num(e.moved_mm, 0)} mm, turned ${num(e.turned_deg, 0)}°`,
-        e.collided ? el("span", null, " — ", badge(`collided with ${e.collision?.what ?? "an obstacle"}`, "bad")) : "", ".");
+        e.collided ? el("span", null, " — ", badge(`collided with ${e.collision?.what ?? "an obstacle"}`, "bad"))
+          : e.stopped_reason ? el("span", null, " — stopped early: ", e.stopped_reason) : "", ".");
     }
     if (s.attempts.length && !s.executed.length) li("Nothing was executed.");
     if (s.outcome) li(el("b", {text: `Trial ended: ${s.outcome}`}), s.outcome_reason ? ` — ${s.outcome_reason}` : "", ".");
