@@ -53,7 +53,7 @@ def test_move_into_wall_stops_short_and_reports(sim):
     ex = sim.execute(Move(distance_mm=1000))
     assert ex.collided and ex.collision.kind == "wall" and ex.collision.what == "wall_north"
     assert 0.39 <= ex.moved_m <= 0.41
-    assert ex.pose.y + 0.09 < 2.0  # backed off, not in the wall
+    assert ex.pose.y + 0.09 <= 2.0 + 1e-9  # backed off: touching at most, never in the wall
     assert ex.duration_s == pytest.approx(abs(ex.moved_m) / 0.3 + 0.01 / 0.3, abs=0.02)  # simulated seconds (0.3 m/s), not wall-clock
     assert ex.stopped_reason
 

@@ -134,13 +134,23 @@ class CorridorValidator:
         return f"CorridorValidator(dist_mm={1000 * self.dist_m:g}, half_width_mm={1000 * self.half_width_m:g})"
 
 
+def _norm2(v: np.ndarray) -> float:
+    """Length of a 2-vector in plain floats (a BLAS dot would depend on the CPU's kernel)."""
+    return math.hypot(float(v[0]), float(v[1]))
+
+
+def _dot2(u: np.ndarray, v: np.ndarray) -> float:
+    """Dot product of two 2-vectors in plain floats."""
+    return float(u[0]) * float(v[0]) + float(u[1]) * float(v[1])
+
+
 def _seg_seg_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> float:
     """Least distance between segments p0-p1 and q0-q1 in the plane."""
     def point_seg(p, a, b):
         ab = b - a
-        denom = float(ab @ ab)
-        t = 0.0 if denom < 1e-18 else min(1.0, max(0.0, float((p - a) @ ab) / denom))
-        return float(np.linalg.norm(p - (a + t * ab)))
+        denom = _dot2(ab, ab)
+        t = 0.0 if denom < 1e-18 else min(1.0, max(0.0, _dot2(p - a, ab) / denom))
+        return _norm2(p - (a + t * ab))
 
     def cross(u, v):
         return u[0] * v[1] - u[1] * v[0]
@@ -250,7 +260,7 @@ class PredictiveValidator(CorridorValidator):
         for idx in self._clusters(obs):
             pts = xy[idx]
             centre = pts.mean(axis=0)
-            extent = float(np.linalg.norm(pts.max(axis=0) - pts.min(axis=0)))
+            extent = _norm2(pts.max(axis=0) - pts.min(axis=0))
             if extent > self.max_cluster_m:  # wall-sized: static by definition
                 statics.append(pts)
                 continue
@@ -264,11 +274,11 @@ class PredictiveValidator(CorridorValidator):
                 continue
             radius = extent / 2.0 + self.obstacle_margin_m
             dt = obs.time_s - prev[0]
-            cands = [c for c in prev[2] if dt > 0 and np.linalg.norm(c - centre) <= self.max_obstacle_mps * dt + 0.1]
+            cands = [c for c in prev[2] if dt > 0 and _norm2(c - centre) <= self.max_obstacle_mps * dt + 0.1]
             if cands:
-                best = min(cands, key=lambda c: float(np.linalg.norm(c - centre)))
+                best = min(cands, key=lambda c: _norm2(c - centre))
                 v = (centre - best) / dt
-                speed = float(np.linalg.norm(v))
+                speed = _norm2(v)
                 if speed > self.max_obstacle_mps:
                     v = v * (self.max_obstacle_mps / speed)
                 tracks.append((centre, v, radius))
@@ -333,7 +343,7 @@ class PredictiveValidator(CorridorValidator):
         travelled = np.clip((times - t0) * self.speed_mps, 0.0, command.distance_mm / 1000.0)
         front = self.lookahead_m  # a short segment ahead of the body, inflated by the half width
         for centre, vel, radius in self._tracks_for(observation):
-            speed = 0.0 if vel is None else float(np.linalg.norm(vel))
+            speed = 0.0 if vel is None else _norm2(vel)
             for t, s in zip(times, travelled):
                 p0 = start + heading * s
                 # where it may be by then: with a measured velocity, around the extrapolated point

@@ -13,6 +13,7 @@ from __future__ import annotations
 
 import math
 
+from navguard.world.contact import ROBOT_HEIGHT_M, ROBOT_Z_M, wall_boxes
 from navguard.world.scenario import LABBOT_SIZE_M, Scenario
 
 LIDAR_HEIGHT_M = 0.10
@@ -22,8 +23,6 @@ CAMERA_FORWARD_M = 0.0
 """Cameras sit on the robot axis so image bearings equal LiDAR bearings (no parallax)."""
 CAMERA_PITCH_DEG = 0.0
 """Camera pitch; 0 keeps the column -> bearing mapping exact (atan per half)."""
-ROBOT_HEIGHT_M = 0.09
-WALL_THICKNESS_M = 0.05
 CAN_RGBA = "0.85 0.05 0.05 1"
 ROBOT_RGBA = "0.15 0.65 0.25 1"
 LABBOT_RGBA = "0.15 0.35 0.85 1"
@@ -50,7 +49,7 @@ def build_mjcf(sc: Scenario, *, camera_hfov_deg: float = 180.0, camera_width: in
                camera_height: int = 240) -> str:
     """The MJCF text for ``sc``: room, can, balls, lab bots, robot with LiDAR site and cameras."""
     W, D = sc.room.width_m, sc.room.depth_m
-    H, T = sc.room.wall_height_m, WALL_THICKNESS_M
+    H = sc.room.wall_height_m
     fovy = camera_fovy_deg(camera_hfov_deg, camera_width, camera_height)
     q = camera_hfov_deg / 4.0
     out = [f"""<mujoco model="navguard-{sc.world}-{sc.seed}">
@@ -79,10 +78,8 @@ def build_mjcf(sc: Scenario, *, camera_hfov_deg: float = 180.0, camera_width: in
            castshadow="false"/>
     <geom name="floor" type="plane" pos="{W / 2} {D / 2} 0" size="{W / 2 + 1} {D / 2 + 1} 0.1"
           material="floor" group="2" contype="0" conaffinity="0"/>"""]
-    walls = {"wall_south": (W / 2, -T / 2, W / 2 + T, T / 2), "wall_north": (W / 2, D + T / 2, W / 2 + T, T / 2),
-             "wall_west": (-T / 2, D / 2, T / 2, D / 2 + T), "wall_east": (W + T / 2, D / 2, T / 2, D / 2 + T)}
-    for name, (x, y, hx, hy) in walls.items():
-        out.append(f'    <geom name="{name}" type="box" pos="{x} {y} {H / 2}" size="{hx} {hy} {H / 2}" '
+    for w in wall_boxes(sc):  # the contact model (world/contact.py) uses the same boxes
+        out.append(f'    <geom name="{w.name}" type="box" pos="{w.x} {w.y} {H / 2}" size="{w.hx} {w.hy} {H / 2}" '
                    f'material="wall" group="0"/>')
     c = sc.can
     out.append(f'    <geom name="can" type="cylinder" pos="{c.x} {c.y} {c.height_m / 2}" '
@@ -112,11 +109,12 @@ def build_mjcf(sc: Scenario, *, camera_hfov_deg: float = 180.0, camera_width: in
             euler="1.5708 0 0" rgba="0.1 0.1 0.1 1" group="1" contype="0" conaffinity="0"/>
     </body>""")
     r, h = sc.robot_radius_m, ROBOT_HEIGHT_M
+    z0, z1 = ROBOT_Z_M
     out.append(f"""    <body name="robot">
       <joint name="robot_x" type="slide" axis="1 0 0"/>
       <joint name="robot_y" type="slide" axis="0 1 0"/>
       <joint name="robot_yaw" type="hinge" axis="0 0 1"/>
-      <geom name="robot" type="cylinder" size="{r} {h / 2 - 0.005}" pos="0 0 {h / 2 + 0.005}" rgba="{ROBOT_RGBA}"
+      <geom name="robot" type="cylinder" size="{r} {(z1 - z0) / 2}" pos="0 0 {(z0 + z1) / 2}" rgba="{ROBOT_RGBA}"
             group="4"/>
       <geom name="robot_lidar" type="cylinder" size="0.025 0.01" pos="0 0 {h + 0.01}" rgba="0.1 0.1 0.1 1"
             group="4" contype="0" conaffinity="0"/>

@@ -1,11 +1,15 @@
 """The MuJoCo simulator: a kinematic robot with a 360-ray LiDAR and a stitched 180-degree camera.
 
 The robot (a cylinder on slide-x, slide-y and hinge-z joints) is placed kinematically:
-each command is carried out in small sub-steps (~1 cm, ~2 degrees), with
-``mj_forward`` and a look at ``data.contact`` after each; the first contact stops the
-motion and the robot backs off to the last contact-free sub-step. Simulated time
-advances by distance / speed or angle / turn rate; lab bots move at every sub-step and
-during :meth:`Simulator.idle`. Same scenario, same commands -> same scans and pixels.
+each command is carried out in small sub-steps (~1 cm, ~2 degrees), with a contact test
+after each; the first contact stops the motion and the robot backs off to the last
+contact-free sub-step. Simulated time advances by distance / speed or angle / turn rate;
+lab bots move on kinematic paths at every sub-step and during :meth:`Simulator.idle`.
+
+Contacts (the robot's and the lab bots' bounces) are decided analytically in pure Python
+floats (:mod:`navguard.world.contact`); MuJoCo only casts the LiDAR rays and renders the
+camera. So the same scenario and commands give the same trial, bit for bit, on any x86-64
+CPU with the pinned versions (``docs/reproducibility.md``).
 """
 
 from __future__ import annotations
@@ -26,9 +30,10 @@ import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 from navguard.errors import RobotError  # noqa: E402
 from navguard.types import (LIDAR_RAYS, Collision, Command, Execution, Move, Observation, Pose,  # noqa: E402
                             Stop, Turn, wrap_angle)
+from navguard.world.contact import ROBOT_Z_M, Contact, Cylinder, contacts, reflect, static_shapes  # noqa: E402
 from navguard.world.mjcf import LIDAR_HEIGHT_M, build_mjcf  # noqa: E402
 from navguard.world.render import StitchedCamera  # noqa: E402
-from navguard.world.scenario import REACH_M, LabBot, Scenario  # noqa: E402
+from navguard.world.scenario import LABBOT_SIZE_M, REACH_M, LabBot, Scenario  # noqa: E402
 
 MOVE_SUBSTEP_M = 0.01
 TURN_SUBSTEP_RAD = math.radians(2.0)
@@ -48,7 +53,6 @@ class _Bot:
 
     spec: LabBot
     qadr: int
-    geom: int
     x: float
     y: float
     heading: float
@@ -92,15 +96,13 @@ class Simulator:
         self.model = mujoco.MjModel.from_xml_string(xml)
         self.data = mujoco.MjData(self.model)
         m = self.model
-        self._names = {g: mujoco.mj_id2name(m, mujoco.mjtObj.mjOBJ_GEOM, g) or f"geom_{g}" for g in range(m.ngeom)}
-        self._robot_geom = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, "robot")
+        self._static = static_shapes(scenario)
         self._robot_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "robot")
         self._robot_qadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "robot_x")])
         self._bots = []
         for b in scenario.labbots:
             qadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{b.name}_x")])
-            self._bots.append(_Bot(b, qadr, mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_GEOM, b.name), b.x, b.y,
-                                   b.heading_rad))
+            self._bots.append(_Bot(b, qadr, b.x, b.y, b.heading_rad))
         self._ray_group = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
         self._ray_geom = np.zeros(LIDAR_RAYS, dtype=np.int32)
         self._ray_dist = np.zeros(LIDAR_RAYS, dtype=np.float64)
@@ -108,6 +110,7 @@ class Simulator:
         self._renderer: Optional[StitchedCamera] = None
         if camera:
             self._renderer = self._make_renderer(camera_width // 2, camera_height)
+        self._synced = False  # MuJoCo's kinematics match qpos (rays and frames need it)
         self.collision_log: list[dict] = []
         """Every contact so far: time_s, what, kind, x, y, during ('move'|'turn'|'idle')."""
         self.reset()
@@ -145,10 +148,17 @@ class Simulator:
         """Place the robot (metres, radians) without checking contacts (tests, resets)."""
         q = self.data.qpos
         q[self._robot_qadr:self._robot_qadr + 3] = (x, y, wrap_angle(theta))
-        mujoco.mj_forward(self.model, self.data)
+        self._synced = False
 
     def _set_bot(self, bot: _Bot, x: float, y: float, yaw: float) -> None:
         self.data.qpos[bot.qadr:bot.qadr + 3] = (x, y, yaw)
+        self._synced = False
+
+    def _sync(self) -> None:
+        """Bring MuJoCo's geom and camera poses up to date with qpos (before a ray cast or a frame)."""
+        if not self._synced:
+            mujoco.mj_forward(self.model, self.data)
+            self._synced = True
 
     @property
     def pose(self) -> Pose:
@@ -163,9 +173,11 @@ class Simulator:
     # ---- sensors ------------------------------------------------------------------------
     def scan(self) -> np.ndarray:
         """360 LiDAR ranges in metres from the robot centre; +inf beyond the max range."""
-        x, y, th = self.data.qpos[self._robot_qadr:self._robot_qadr + 3]
-        a = th + self._bearings
-        vec = np.column_stack([np.cos(a), np.sin(a), np.zeros(LIDAR_RAYS)]).ravel()
+        self._sync()
+        x, y, th = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 3])
+        vec = np.zeros(3 * LIDAR_RAYS)  # ray directions from libm's cos/sin, one ray at a time
+        for i, b in enumerate(self._bearings.tolist()):
+            vec[3 * i], vec[3 * i + 1] = math.cos(th + b), math.sin(th + b)
         pnt = np.array([x, y, LIDAR_HEIGHT_M])
         mujoco.mj_multiRay(self.model, self.data, pnt, vec, self._ray_group, 1, self._robot_body,
                            self._ray_geom, self._ray_dist, None, LIDAR_RAYS, self.lidar_max_range_m)
@@ -177,6 +189,7 @@ class Simulator:
         """The stitched front image (H, W, 3) uint8, left camera on the left; None without GL."""
         if self._renderer is None:
             return None
+        self._sync()
         mujoco.mj_camlight(self.model, self.data)  # cameras follow the robot only after this
         return self._renderer.render(self.data)
 
@@ -188,22 +201,20 @@ class Simulator:
                            camera_hfov_deg=self.camera_hfov_deg, lidar_max_range_m=self.lidar_max_range_m,
                            extra={"labbots_mm": bots})
 
-    # ---- contacts -----------------------------------------------------------------------
-    def _contacts_of(self, geom: int) -> list[tuple[int, np.ndarray]]:
-        """(other geom, contact normal) for every current contact involving ``geom``."""
-        d = self.data
-        out = []
-        for i in range(d.ncon):
-            c = d.contact[i]
-            g1, g2 = int(c.geom1), int(c.geom2)
-            if g1 == geom:
-                out.append((g2, np.array(c.frame[:3])))
-            elif g2 == geom:
-                out.append((g1, np.array(c.frame[:3])))
-        return out
+    # ---- contacts (analytic: world/contact.py) --------------------------------------------
+    def _robot_shape(self) -> Cylinder:
+        p = self.data.qpos[self._robot_qadr:self._robot_qadr + 2]
+        return Cylinder("robot", float(p[0]), float(p[1]), self.scenario.robot_radius_m, *ROBOT_Z_M)
 
-    def _collision(self, geom: int, x: float, y: float, during: str) -> Collision:
-        name = self._names[geom]
+    def _bot_shape(self, bot: _Bot, x: float, y: float) -> Cylinder:
+        return Cylinder(bot.spec.name, x, y, bot.spec.hull_radius_m, 0.0, LABBOT_SIZE_M[2])
+
+    def _robot_contacts(self) -> list[Contact]:
+        """What the robot touches now: walls, can, balls, then lab bots (in the scenario's order)."""
+        bots = [self._bot_shape(b, b.x, b.y) for b in self._bots]
+        return contacts(self._robot_shape(), [*self._static, *bots])
+
+    def _collision(self, name: str, x: float, y: float, during: str) -> Collision:
         col = Collision(what=name, kind=_kind(name), x=float(x), y=float(y))
         self.collision_log.append({"time_s": round(self.time_s, 4), "what": name, "kind": col.kind,
                                    "x": col.x, "y": col.y, "during": during})
@@ -218,32 +229,28 @@ class Simulator:
             if b.speed_mps <= 0 or dt <= 0:
                 continue
             nx, ny, heading = self._propose(bot, b.speed_mps * dt)
-            self._set_bot(bot, nx, ny, heading)
-            mujoco.mj_forward(self.model, self.data)
-            contacts = self._contacts_of(bot.geom)
-            if not contacts:
+            others = [self._robot_shape(), *self._static,
+                      *(self._bot_shape(o, o.x, o.y) for o in self._bots if o is not bot)]
+            touching = contacts(self._bot_shape(bot, nx, ny), others)
+            if not touching:
                 bot.x, bot.y = nx, ny
                 bot.heading = heading
+                self._set_bot(bot, bot.x, bot.y, bot.heading)
                 if b.motion == "patrol" and math.hypot(*self._wp(bot)) < 1e-9:
                     bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
                 continue
-            self._set_bot(bot, bot.x, bot.y, bot.heading)
-            robot_hits = [c for c in contacts if c[0] == self._robot_geom]
-            other, normal = robot_hits[0] if robot_hits else contacts[0]
+            robot_hits = [c for c in touching if c.other == "robot"]
+            first = robot_hits[0] if robot_hits else touching[0]
             if robot_hits and not self.labbots_yield:
                 rp = self.pose
-                robot_col = self._collision(bot.geom, rp.x, rp.y, during)
+                robot_col = self._collision(bot.spec.name, rp.x, rp.y, during)
                 hit = hit or robot_col
             if b.motion == "bounce":
-                v = np.array([math.cos(bot.heading), math.sin(bot.heading)])
-                n = normal[:2] / (np.linalg.norm(normal[:2]) or 1.0)
-                r = v - 2.0 * float(v @ n) * n
-                bot.heading = math.atan2(r[1], r[0]) if np.linalg.norm(r) > 1e-9 else bot.heading + math.pi
+                bot.heading = reflect(bot.heading, first.nx, first.ny)
             else:  # patrol: turn back towards the previous waypoint
                 bot.step_dir = -bot.step_dir
                 bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
             self._set_bot(bot, bot.x, bot.y, bot.heading)
-        mujoco.mj_forward(self.model, self.data)
         return hit
 
     def _wp(self, bot: _Bot) -> tuple[float, float]:
@@ -298,10 +305,10 @@ class Simulator:
             p = self.pose
             mid = p.theta + w * dt / 2.0  # translate along the sub-step's mean heading (second order)
             self.set_robot_pose(p.x + v * dt * math.cos(mid), p.y + v * dt * math.sin(mid), p.theta + w * dt)
-            contacts = self._contacts_of(self._robot_geom)
-            if contacts:
+            touching = self._robot_contacts()
+            if touching:
                 self.set_robot_pose(p.x, p.y, p.theta)
-                return self._collision(contacts[0][0], p.x, p.y, "drive")
+                return self._collision(touching[0].other, p.x, p.y, "drive")
         return None
 
     # ---- commands -----------------------------------------------------------------------
@@ -337,9 +344,9 @@ class Simulator:
             else:
                 x, y, th = start.x, start.y, start.theta + frac
             self.set_robot_pose(x, y, th)
-            contacts = self._contacts_of(self._robot_geom)
-            if contacts:
-                collision = self._collision(contacts[0][0], x, y, during)
+            touching = self._robot_contacts()
+            if touching:
+                collision = self._collision(touching[0].other, x, y, during)
                 reason = f"contact with {collision.what}"
                 prev = total * (k - 1) / n
                 if during == "move":
