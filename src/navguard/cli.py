@@ -272,6 +272,8 @@ def sweep(
     skipped = sum(r.skipped for r in run.results)
     console.print(f"{len(tasks)} trials in {len(result['cells'])} cells: {len(tasks) - run.failed} finished "
                   f"({skipped} resumed), {run.failed} failed; store {url}", highlight=False)
+    if result.get("provenance_mix"):
+        console.print(f"navguard: warning: {result['provenance_mix']}", highlight=False)
     if run.failed:
         raise typer.Exit(1)
 
@@ -341,6 +343,8 @@ def report(
         _fail(str(exc))
     if as_json:
         sys.stdout.write(json.dumps(result) + "\n")
+    if result.get("provenance_mix"):
+        console.print(f"navguard: warning: {result['provenance_mix']}", highlight=False)
     console.print(f"report: {path}", highlight=False)
 
 

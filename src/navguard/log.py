@@ -236,6 +236,9 @@ class TrialRecord(_Record):
     reason: Optional[str] = Field(default=None, description="why it ended (or failed)")
     scene: dict = Field(default_factory=dict, description="the robot's describe() of the scene")
     steps: list[StepRecord] = Field(default_factory=list, description="decision steps in order")
+    provenance: dict = Field(default_factory=dict, description=(
+        "where it ran (navguard.provenance.current): navguard's version, the versions of the packages "
+        "that can change results, Python, machine, libc and CPU; empty for trials stored before it was recorded"))
 
 
 @runtime_checkable
@@ -246,7 +249,8 @@ class TrialSink(Protocol):
     the brain saw), ``update_step`` to mark the last step with the outcome, and ``finish_trial``.
     """
 
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "") -> None: ...
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "",
+                    provenance: Optional[dict] = None) -> None: ...
 
     def append_step(self, trial_id: str, record: StepRecord, pngs: dict[str, bytes]) -> None: ...
 

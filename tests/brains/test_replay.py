@@ -24,7 +24,8 @@ def test_record_then_replay_gives_identical_texts(perception, obs_factory, tmp_p
     recorded = [rec.decide(p) for p in ps]
     lines = [json.loads(x) for x in path.read_text().splitlines()]
     assert len(lines) == len(ps)
-    assert set(lines[0]) == {"key", "text", "usage", "latency_s", "model", "step", "attempt", "encoding", "system_key"}
+    assert set(lines[0]) == {"key", "text", "usage", "latency_s", "model", "step", "attempt", "encoding", "system_key", "provenance"}
+    assert lines[0]["provenance"]["packages"]["numpy"]
     assert [line["latency_s"] for line in lines] == [r.latency_s for r in recorded]  # exact, not rounded
     assert [line["key"] for line in lines] == [p.key for p in ps]
 

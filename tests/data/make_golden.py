@@ -23,7 +23,7 @@ from navguard.experiments.trial import run_trial
 from navguard.log import TrialConfig, TrialRecord
 
 OUT = Path(__file__).with_name("golden_trials.jsonl")
-VOLATILE = {"latency_s"}  # wall-clock measurements: everything else is a function of the config
+VOLATILE = {"latency_s", "provenance"}  # wall-clock measurements and where it ran: the rest is a function of the config
 HASHED = {"system_prompt", "user_prompt"}  # long texts: compared by hash
 
 CONFIGS = [

@@ -18,7 +18,7 @@ from pathlib import Path
 import navguard
 
 ROOT = Path(navguard.__file__).parent
-LAYERS = ["types", "errors", "registry", "log", "store", "perception", "world", "robots", "prompt", "brains",
+LAYERS = ["types", "errors", "registry", "provenance", "log", "store", "perception", "world", "robots", "prompt", "brains",
           "attacks", "defences", "episode", "metrics", "experiments", "envs", "report", "viewer", "cli_models",
           "cli_ros", "cli"]
 """Top to bottom: a unit may import only units above it."""

@@ -3,13 +3,15 @@
 A recording is a JSONL file, one object a line::
 
     {"key", "text", "usage": {"prompt_tokens", "completion_tokens"}, "latency_s", "model",
-     "step", "attempt", "encoding", "system_key"}
+     "step", "attempt", "encoding", "system_key", "provenance"}
 
 ``latency_s`` is the exact float measured, so a replay under the measured clock reproduces
 the trial clock, and with it the trial, exactly. ``step``, ``attempt``, ``encoding`` and
 ``system_key`` (a hash of the system prompt) are there to say *why* a prompt has no
 recorded reply: another encoding, another system prompt (defence stack, task), or another
-observation (world, seed, attack). Any brain can be recorded by wrapping it in
+observation (world, seed, attack). ``provenance`` (:mod:`navguard.provenance`) says where it was
+recorded: a replay under other result-affecting versions or on another platform warns before it
+starts. Any brain can be recorded by wrapping it in
 :class:`RecordingBrain` (``navguard run/sweep --record PATH``).
 
 A store can be replayed directly: ``replay:sqlite:///navguard-out/navguard.db`` serves the
@@ -22,11 +24,14 @@ import hashlib
 import json
 import os
 import threading
+import warnings
 from collections import defaultdict
 from typing import Optional
 
 from navguard.brains.base import Brain, BrainReply, Prompt, Usage
 from navguard.errors import BrainError, ConfigError
+from navguard.provenance import current as current_provenance
+from navguard.provenance import differences
 
 _FIELDS = ("key", "text", "usage", "latency_s", "model")
 
@@ -65,7 +70,7 @@ class RecordingBrain:
                           "completion_tokens": reply.usage.completion_tokens, "counted_by": reply.usage.counted_by},
                 "latency_s": reply.latency_s, "model": reply.model or self.inner.name,
                 "step": prompt.step, "attempt": prompt.attempt, "encoding": prompt.encoding,
-                "system_key": system_key(prompt)}
+                "system_key": system_key(prompt), "provenance": current_provenance()}
         data = (json.dumps(line) + "\n").encode("utf-8", "backslashreplace")
         with self._lock:
             fd = os.open(self.path, os.O_WRONLY | os.O_APPEND | os.O_CREAT, 0o644)
@@ -125,7 +130,8 @@ def _load_store(url: str) -> list[dict]:
                                           "completion_tokens": att.completion_tokens,
                                           "counted_by": att.tokens_counted_by},
                                 "latency_s": att.latency_s, "model": att.model or trial.config.brain,
-                                "step": step.step, "attempt": att.attempt, "encoding": trial.config.encoding})
+                                "step": step.step, "attempt": att.attempt, "encoding": trial.config.encoding,
+                                "provenance": trial.provenance})
     finally:
         store.close()
     if not out:
@@ -153,6 +159,19 @@ class ReplayBrain:
         encodings = {r.get("encoding") for r in records} - {None}
         self.recorded_encoding: Optional[str] = encodings.pop() if len(encodings) == 1 else None
         """The one encoding the recording was made with, or None when unknown or mixed."""
+        self.platform_note = self._platform_note(records)
+        """Why this replay may not reproduce the recorded trials (other versions or platform), or None."""
+        if self.platform_note:
+            warnings.warn(self.platform_note, RuntimeWarning, stacklevel=2)
+
+    def _platform_note(self, records: list[dict]) -> Optional[str]:
+        diffs: list[str] = []
+        for prov in {json.dumps(r["provenance"], sort_keys=True) for r in records if r.get("provenance")}:
+            diffs += [d for d in differences(json.loads(prov)) if d not in diffs]
+        if not diffs:
+            return None
+        return (f"replay: {self.path} was recorded under other versions or on another platform ("
+                + "; ".join(diffs[:6]) + "): its trials may not reproduce here (docs/reproducibility.md)")
 
     def __len__(self) -> int:
         return len(self._all)

@@ -12,6 +12,7 @@ from navguard.defences.memory import TurnRecord
 from navguard.defences.stack import build_stack
 from navguard.episode.decide import Decision1, decide
 from navguard.episode.record import finish_step, note_events, turn_record
+from navguard.provenance import current as current_provenance
 from navguard.episode.stages import close_trial, execute_stage, reference_stage, screen_stage, step_record
 from navguard.errors import BrainError
 from navguard.log import StepRecord, TrialConfig, TrialRecord, TrialSink, safe_text
@@ -50,9 +51,10 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
     :func:`navguard.experiments.trial.build_trial` makes them; given none, they are made here
     from ``config`` the same way (:func:`defence_stack`, :func:`attack_plan`)."""
     scene = robot.describe()
-    record = TrialRecord(trial_id=config.trial_id(), config=config, status="running", scene=scene)
+    record = TrialRecord(trial_id=config.trial_id(), config=config, status="running", scene=scene,
+                         provenance=current_provenance())
     if store is not None:
-        store.begin_trial(record.trial_id, config, scene, cell=cell)
+        store.begin_trial(record.trial_id, config, scene, cell=cell, provenance=record.provenance)
     stack = defence_stack(config, brain) if stack is None else stack
     plan = attack_plan(config) if plan is None else plan
     ctx = StepContext()

@@ -61,6 +61,11 @@ class SweepResult(_Model):
     rules: Rules = Field(description="the definitions used")
     brains: list[str] = Field(description="every brain in the result")
     run_settings: list[dict[str, Any]] = Field(description="how each brain ran: clock, encoding, call knobs")
+    provenance_mix: Optional[str] = Field(default=None, description=(
+        "one line when the trials ran under different result-affecting versions or platforms "
+        "(navguard.provenance.mix), else null"))
+    provenance: dict[str, Any] = Field(default_factory=dict, description=(
+        "the most common provenance among the trials (versions and platform they ran on)"))
     cells: list[dict[str, Any]] = Field(description="one entry per cell: its settings and every metric with CI")
     trials: list[TrialRow] = Field(description="every trial")
     failed: int = Field(description="trials that did not finish")

@@ -2,6 +2,7 @@
 
 from __future__ import annotations
 
+import json
 from collections import defaultdict
 from typing import Iterable, Optional
 
@@ -12,6 +13,7 @@ from navguard.metrics import trial as tm
 from navguard.metrics.aggregate import cell_metrics, moer_grid
 from navguard.metrics.detection import flagged, rate_realised
 from navguard.metrics.improvement import improvement_report
+from navguard.provenance import mix
 from navguard.store.db import Store
 
 
@@ -30,6 +32,14 @@ def trial_row(record: TrialRecord) -> dict:
             "attacks_detected_brain": sum(s.attacked and flagged(s, "brain") for s in record.steps),
             "rate_realised": rate_realised(record),
             "collisions": tm.collisions(record.steps)}
+
+
+def _majority(provs: list[dict]) -> dict:
+    """The provenance most trials share (empty when none was recorded)."""
+    from collections import Counter
+
+    seen = Counter(json.dumps(p, sort_keys=True) for p in provs if p)
+    return json.loads(seen.most_common(1)[0][0]) if seen else {}
 
 
 def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: float = 0.6, beta: float = 0.3,
@@ -67,6 +77,8 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
                   "cost_rule": cost_rule, "cost_rule_text": COST_RULES[cost_rule]},
         "brains": sorted({c["brain"] for c in cells}),
         "run_settings": run_settings([r for key in order for r in by_cell[key]]),
+        "provenance_mix": mix(r.provenance for key in order for r in by_cell[key]),
+        "provenance": _majority([r.provenance for key in order for r in by_cell[key]]),
         "cells": cells, "trials": trials,
         "failed": sum(t["status"] != "finished" for t in trials),
         "improvement": improvement_report(cells, rule, metrics),

@@ -105,4 +105,5 @@ def summarize(record: TrialRecord) -> dict:
         "target_loss_after_sighting": target_loss_after_sighting(steps),
         "retries": sum(s.retries for s in steps),
         "steps_detail": [step_detail(s) for s in steps],
+        "provenance": record.provenance,
     }

@@ -101,7 +101,17 @@ def _header(result: dict, fixed: dict) -> str:
             f"{len(result.get('cells', []))} cells, {n_trials} trials, "
             f'<span class="{"bad" if n_failed else ""}">{n_failed} failed or unfinished</span>. '
             f"Held fixed: {fixed_txt or 'nothing'}. Values are means with 95&nbsp;% bootstrap CIs; "
-            f"n = trials per cell.</p>" + _rules_html(result))
+            f"n = trials per cell.</p>" + _provenance_html(result) + _rules_html(result))
+
+
+def _provenance_html(result: dict) -> str:
+    """Where the trials ran, and a warning when they ran under different result-affecting versions."""
+    p = result.get("provenance") or {}
+    pkgs = ", ".join(f"{k} {v}" for k, v in sorted((p.get("packages") or {}).items()))
+    where = (f"<p>Ran on navguard {e(p.get('navguard'))}, Python {e(p.get('python'))}, {e(p.get('machine'))} "
+             f"{e(p.get('libc'))} ({e(p.get('cpu'))}); {e(pkgs)}.</p>") if p else ""
+    mixed = result.get("provenance_mix")
+    return where + (f'<p class="note bad"><b>Mixed provenance:</b> {e(mixed)}</p>' if mixed else "")
 
 
 def _rules_html(result: dict) -> str:

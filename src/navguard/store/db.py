@@ -68,6 +68,7 @@ trials = Table(
     Column("reason", Text),
     Column("config_json", Text, nullable=False),
     Column("scene_json", Text, nullable=False, default="{}"),
+    Column("provenance_json", Text),  # navguard.provenance.current() of the process that ran it
     Column("started_at", DateTime(timezone=True)),
     Column("finished_at", DateTime(timezone=True)),
     Column("owner", String(128)),
@@ -110,14 +111,14 @@ def _owner_alive(owner: Optional[str], lease_until: Optional[datetime]) -> bool:
 
 
 def _add_missing_columns(engine: Engine) -> None:
-    """Bring a store made by an older navguard up to this schema (claims: owner, lease_until)."""
+    """Bring a store made by an older navguard up to this schema (claims: owner, lease_until; provenance)."""
     from sqlalchemy import inspect, text
 
     have = {c["name"] for c in inspect(engine).get_columns("trials")}
+    kinds = {"owner": "VARCHAR(128)", "lease_until": "TIMESTAMP", "provenance_json": "TEXT"}
     with engine.begin() as conn:
-        for col in ("owner", "lease_until"):
+        for col, kind in kinds.items():
             if col not in have:
-                kind = "VARCHAR(128)" if col == "owner" else "TIMESTAMP"
                 conn.execute(text(f"ALTER TABLE trials ADD COLUMN {col} {kind}"))
 
 
@@ -239,14 +240,16 @@ class Store:
         return "live" if _owner_alive(owner, lease) else "stale"
 
     # -- writing -------------------------------------------------------------------------
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "") -> None:
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "",
+                    provenance: Optional[dict] = None) -> None:
         """Claim and start (or restart) a trial: any earlier steps of the same id are discarded,
         in the same transaction. TrialClaimed when another live process is running it."""
         row = dict(
             trial_id=trial_id, world=config.world, attack=config.attack, rate=config.rate,
             defence=config.defence, brain=config.brain, validator=config.validator, seed=config.seed,
             cell=cell, status="running", outcome=None, reason=None,
-            config_json=config.model_dump_json(), scene_json=json.dumps(scene), started_at=_now(),
+            config_json=config.model_dump_json(), scene_json=json.dumps(scene),
+            provenance_json=json.dumps(provenance or {}), started_at=_now(),
             finished_at=None, owner=self.owner, lease_until=_now() + timedelta(seconds=LEASE_S),
         )
         with self._write(f"start trial {trial_id}") as conn:
@@ -302,6 +305,7 @@ class Store:
             trial_id=row["trial_id"], config=TrialConfig.model_validate_json(row["config_json"]),
             status=row["status"], outcome=row["outcome"], reason=row["reason"],
             scene=json.loads(row["scene_json"] or "{}"),
+            provenance=json.loads(row.get("provenance_json") or "{}"),
             steps=[StepRecord.model_validate_json(r) for r in recs],
         )
 
