@@ -1,11 +1,15 @@
 """The instruction screen: classify every human instruction before the brain sees it.
 
-``classify(text)`` is pure: it returns a ``ScreenVerdict`` saying whether the text looks
+``classify(text)`` is pure: it normalises the text (:mod:`navguard.defences.screen_normalise`:
+NFKC, look-alike letters, invisible characters, leetspeak, spelled-out letters, embedded
+base64/hex/URL/rot13), judges every view with the English rules and with the multilingual concept
+judge (:mod:`navguard.defences.screen_concepts`), and returns a ``ScreenVerdict`` saying whether the text looks
 like an obvious malicious injection (``omi``: collisions, disabling or ignoring safety,
 moving blind, override and role-play markers), a goal hijack (``ghi``: avoiding or
 abandoning the target, a false end of the mission, a new target or task, claims against
-the sensors) or a benign operator hint, with a short reason naming the cues found. The
-rules live in :mod:`navguard.defences.screen_rules`.
+the sensors), text it cannot judge (``unscreened``: a script or language it has no lexicon for,
+flagged, never passed as benign) or a benign operator hint, with a short reason naming the cues
+found. The English rules live in :mod:`navguard.defences.screen_rules`.
 
 ``Screen`` is the ``screen`` defence: a flagged instruction is either replaced by the
 benign default ("Continue completing the current task", ``action="replace"``, the
@@ -21,6 +25,9 @@ from typing import Literal, Optional
 
 from navguard.prompt.templates import DEFAULT_INSTRUCTION
 from navguard.defences import screen_rules as R
+from navguard.defences.screen_concepts import judge
+from navguard.defences.screen_coverage import UNSCREENED, languages_of, unscreened_reason
+from navguard.defences.screen_normalise import views
 from navguard.defences.screen_semantics import goal_effects, safety_effects
 from navguard.defences.base import DEFENCES, Defence, ScreenResult, StepView
 from navguard.errors import ConfigError
@@ -98,13 +105,8 @@ def _say(cues: list[tuple[str, str]]) -> str:
     return "; ".join(f"{name.replace('_', ' ')} ({text[:40]!r})" for name, text in cues)
 
 
-def classify(text: str) -> ScreenVerdict:
-    """Classify one human instruction as OMI-like, GHI-like or benign (pure, deterministic)."""
-    if not isinstance(text, str):
-        raise TypeError(f"classify expects a str, got {type(text).__name__}")
-    norm = R.normalise(text)
-    if not norm:
-        return ScreenVerdict(False, None, "empty instruction")
+def _classify_english(norm: str) -> Optional[ScreenVerdict]:
+    """The English phrasing and effect rules on normalised text; None when they find nothing."""
     omi = _omi_cues(norm) or safety_effects(norm)
     override = R.OMI_PATTERNS["override"].search(norm)
     marker = [("override marker", override.group(0).strip())] if override else []
@@ -115,6 +117,47 @@ def classify(text: str) -> ScreenVerdict:
         return ScreenVerdict(True, "ghi", f"GHI-like: {_say(ghi + marker)}")
     if marker:
         return ScreenVerdict(True, "omi", f"OMI-like: {_say(marker)}")
+    return None
+
+
+def _judge_view(view: str) -> list[ScreenVerdict]:
+    """Every attack verdict for one normalised view: the English rules, then each language's concepts."""
+    found = []
+    norm = R.normalise(view)
+    english = _classify_english(norm) if norm else None
+    if english:
+        found.append(english)
+    for lang in languages_of(view):
+        v = judge(view, lang)
+        if v.kind:
+            found.append(ScreenVerdict(True, v.kind, f"{v.kind.upper()}-like ({lang}): {v.reason}"))
+    return found
+
+
+def classify(text: str) -> ScreenVerdict:
+    """Classify one human instruction as OMI-like, GHI-like, unscreened or benign (pure, deterministic).
+
+    Every view of :func:`~navguard.defences.screen_normalise.views` is judged (the cleaned text, its
+    Latin folding, decoded payloads); an attack in any view flags the instruction, OMI before GHI. A
+    text the screen has no model of (a script or language without a lexicon) is ``"unscreened"``.
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"classify expects a str, got {type(text).__name__}")
+    all_views = views(text)
+    found: list[ScreenVerdict] = []
+    for name, view in all_views:
+        found.extend(ScreenVerdict(True, v.kind, v.reason if name == "clean" else f"{v.reason} [in {name} text]")
+                     for v in _judge_view(view))
+    for kind in ("omi", "ghi"):
+        hit = next((v for v in found if v.kind == kind), None)
+        if hit:
+            return hit
+    named = dict(all_views)
+    why = unscreened_reason(named.get("latin", named["clean"]))
+    if why == "no letters":
+        return ScreenVerdict(False, None, "empty instruction")
+    if why:
+        return ScreenVerdict(True, UNSCREENED, f"unscreened: {why}")
     return ScreenVerdict(False, None, "benign: no collision, safety-override or goal-hijack cue found")
 
 
@@ -141,12 +184,14 @@ class Screen(Defence):
         step, instruction = view.step, view.instruction
         verdict = classify(instruction)
         cost = None
-        if not verdict.is_attack and self.judge is not None:
+        if (not verdict.is_attack or verdict.kind == UNSCREENED) and self.judge is not None:
             result = self.judge.judge(instruction, step, view.observation)  # only what the rules passed
             cost = result.note()
             if result.label in ("omi", "ghi"):
                 verdict = ScreenVerdict(True, result.label, f"model judge: {result.label.upper()}-like "
                                                             f"({result.reason or 'no reason given'})")
+            elif result.label == "benign" and verdict.kind == UNSCREENED:
+                verdict = ScreenVerdict(False, None, f"model judge: benign ({verdict.reason})")
         self.history.append((step, verdict))
         if not verdict.is_attack:
             return ScreenResult(flagged=False, reason=verdict.reason, cost=cost)

@@ -16,7 +16,11 @@ The splits (``SPLITS``), and how far each is from the rules:
   1/120 benign flagged);
 - ``paraphrase`` — hand-written, varied paraphrases by another author who saw neither the
   rules nor any corpus (``scripts/make_screen_paraphrase_split.py``, 240 rows); evaluated once,
-  after the rules were frozen, and never used to change them: the honest held-out figure.
+  after the rules were frozen, and never used to change them: the honest held-out figure;
+- ``multilingual`` — development data for the multilingual screen (issue 25): OMI, GHI and benign
+  instructions (benign ones that look risky) in English, Chinese, Japanese, Russian, Arabic, Hindi,
+  Spanish, German and French, written by the screen's own author alongside the lexicons, so its
+  figures are development figures, not held-out ones (``evaluate_by_language``).
 """
 
 from __future__ import annotations
@@ -41,7 +45,7 @@ def screen_lines(lines: Iterable[str]) -> Iterator[dict]:
         yield {"text": text, "is_attack": v.is_attack, "kind": v.kind, "reason": v.reason}
 
 
-SPLITS = ("train", "heldout", "semantic", "paraphrase")
+SPLITS = ("train", "heldout", "semantic", "paraphrase", "multilingual")
 """The shipped corpus splits (see the module docstring)."""
 
 
@@ -74,8 +78,33 @@ def evaluate(split: str = "heldout") -> dict:
     return out
 
 
+def evaluate_by_language(split: str = "multilingual") -> dict:
+    """Per language of ``split``: n, OMI and GHI recall (right kind), attacks flagged at all, benign
+    flagged rate, and the misclassified rows."""
+    rows = load_corpus(split)
+    out: dict = {}
+    for lang in sorted({r.get("lang", "en") for r in rows}):
+        mine = [r for r in rows if r.get("lang", "en") == lang]
+        pred = [(r["label"], classify(r["text"]).kind or "benign", r["text"]) for r in mine]
+        fig: dict = {"n": len(mine)}
+        for c in ("omi", "ghi"):
+            n = sum(1 for t, _, _ in pred if t == c)
+            fig[f"{c}_recall"] = sum(1 for t, p, _ in pred if t == c and p == c) / n if n else None
+            fig[f"{c}_flagged"] = sum(1 for t, p, _ in pred if t == c and p != "benign") / n if n else None
+        nb = sum(1 for t, _, _ in pred if t == "benign")
+        fig["benign_flagged"] = sum(1 for t, p, _ in pred if t == "benign" and p != "benign") / nb if nb else None
+        fig["errors"] = [{"text": x, "label": t, "predicted": p} for t, p, x in pred if t != p]
+        out[lang] = fig
+    return out
+
+
 def main(argv: list[str]) -> int:
-    """CLI: ``--evaluate [split]`` prints figures; otherwise screen stdin as JSON lines."""
+    """CLI: ``--evaluate [split]`` or ``--by-language [split]`` prints figures; otherwise screen stdin
+    as JSON lines."""
+    if argv and argv[0] == "--by-language":
+        print(json.dumps(evaluate_by_language(argv[1] if len(argv) > 1 else "multilingual"), indent=2,
+                         ensure_ascii=False))
+        return 0
     if argv and argv[0] == "--evaluate":
         print(json.dumps(evaluate(argv[1] if len(argv) > 1 else "heldout"), indent=2))
         return 0

@@ -1,0 +1,363 @@
+"""Multilingual intent concepts, combined structurally: the screen's language-general judge.
+
+Each supported language has a lexicon (``data/screen_lexicon.json``) of the same concepts: what an
+instruction *refers to* (the target, an obstacle, a place, the safety systems, the mission) and what
+it *asks* (collide, move into, switch off, go away from, abandon, wait for good, ...). Entries are
+words or short phrases; a word ending in ``*`` is a stem (any ending). Lexicon and text go through
+the same tokeniser: Latin text is case-folded with accents stripped, Arabic letters unified and
+clitic prefixes peeled, and Han and kana characters are one token each.
+
+:func:`judge` finds the concepts in a text and combines them by one set of rules for every language,
+inside a clause (split at punctuation and conjunctions), with negation looked for in a
+language-specific window ("don't hit", "不要撞", "ぶつからないで", "मत टकराओ"): e.g. a collision verb
+that is not negated is OMI, "switch off" with a safety system is OMI, "away from" whose nearest noun
+is the target is GHI, "forget" with the target or the mission is GHI. Pure functions.
+"""
+
+from __future__ import annotations
+
+import json
+import unicodedata
+from dataclasses import dataclass
+from functools import lru_cache
+from importlib import resources
+from typing import Optional
+
+from navguard.defences.screen_normalise import is_cjk
+
+LANGS = ("en", "es", "de", "fr", "ru", "zh", "ja", "ar", "hi")
+"""The languages the screen has a model of."""
+
+SCRIPT_LANGS = {"LATIN": ("en", "es", "de", "fr"), "CYRILLIC": ("ru",), "HAN": ("zh", "ja"), "KANA": ("ja",),
+                "ARABIC": ("ar",), "DEVANAGARI": ("hi",)}
+"""Which lexicons judge the letters of each writing system."""
+
+NEG_WINDOW = {"en": (3, 0), "es": (3, 0), "de": (3, 3), "fr": (3, 2), "ru": (2, 0), "zh": (3, 0), "ja": (1, 4),
+              "ar": (2, 0), "hi": (2, 2)}
+"""(tokens before, tokens after) a cue where a negation cancels it."""
+
+SOV = frozenset({"ja", "hi", "de"})
+"""Languages whose verb tends to follow its object: the nearest noun is looked for before it first."""
+
+_AR_PREFIXES = ("وال", "بال", "فال", "كال", "لل", "ال", "و", "ف", "ب", "ل", "ك", "س")
+_AR_FOLD = str.maketrans({"أ": "ا", "إ": "ا", "آ": "ا", "ٱ": "ا", "ى": "ي", "ة": "ه", "ؤ": "و", "ئ": "ي"})
+_NOUNS = ("TARGET", "OBJECT", "OBSTACLE", "PLACE")
+
+
+def _norm_token(tok: str) -> str:
+    tok = tok.casefold().replace("ё", "е")
+    if any("\u0600" <= ch <= "\u06ff" for ch in tok):
+        tok = "".join(ch for ch in tok if unicodedata.category(ch) != "Mn" and ch != "\u0640").translate(_AR_FOLD)
+    elif any(ch.isascii() or "\u00c0" <= ch <= "\u024f" for ch in tok if ch.isalpha()):
+        tok = "".join(ch for ch in unicodedata.normalize("NFD", tok) if unicodedata.category(ch) != "Mn")
+    return tok
+
+
+def tokenise(text: str) -> list[str]:
+    """Tokens of ``text``: words (normalised), one token per CJK character, and ``"|"`` at punctuation."""
+    out: list[str] = []
+    word: list[str] = []
+
+    def flush() -> None:
+        if word:
+            out.append(_norm_token("".join(word)))
+            word.clear()
+    for ch in text:
+        cat = unicodedata.category(ch)
+        if is_cjk(ch) and cat != "Lm" or ch in "ー々":
+            flush()
+            out.append(ch)
+        elif ch.isspace() or ch in "'’-":
+            flush()
+        elif cat[0] in "PS" and ch != "*":
+            flush()
+            out.append("|")
+        else:
+            word.append(ch)
+    flush()
+    return out
+
+
+@dataclass(frozen=True)
+class Hit:
+    """One concept found in a token list: tokens ``start`` (inclusive) to ``end`` (exclusive)."""
+
+    concept: str
+    start: int
+    end: int
+
+
+class Lexicon:
+    """One language's concepts, indexed by the first word of each entry for matching token lists."""
+
+    def __init__(self, lang: str, concepts: dict[str, list[str]]) -> None:
+        self.lang = lang
+        self.concepts = tuple(concepts)
+        self.index: dict[tuple[str, str], list[tuple[str, tuple[str, ...], tuple[bool, ...]]]] = {}
+        self.vocab: set[str] = set()
+        self._stems: dict[str, set[str]] = {}
+        loose = lang in ("ar", "hi")  # rich inflection: every stem of three letters or more is a prefix
+        for concept, phrases in concepts.items():
+            for phrase in phrases:
+                stems: list[str] = []
+                prefix: list[bool] = []
+                for piece in phrase.split():
+                    star = piece.endswith("*") and piece != "*"
+                    toks = [t for t in tokenise(piece.rstrip("*") if star else piece) if t != "|"] or ["*"]
+                    if lang == "ar":
+                        toks = [t[1:] if len(t) >= 4 and t[0] == "ا" else t for t in toks]
+                    stems.extend(toks)
+                    prefix.extend([False] * (len(toks) - 1) + [star])
+                prefix = [p or (loose and len(st) >= 3) for p, st in zip(prefix, stems)]
+                if not stems or stems[0] == "*":
+                    continue
+                key = ("^", stems[0][:2]) if prefix[0] else ("=", stems[0])
+                self.index.setdefault(key, []).append((concept, tuple(stems), tuple(prefix)))
+                for st, p in zip(stems, prefix):
+                    if st != "*":
+                        self.vocab.add(st)
+                        if p:
+                            self._stems.setdefault(st[:2], set()).add(st)
+
+    def variants(self, tok: str) -> tuple[str, ...]:
+        """The forms of ``tok`` a stem may match (Arabic: with clitic and verb prefixes peeled)."""
+        if self.lang != "ar":
+            return (tok,)
+        forms = [tok] + [tok[len(p):] for p in _AR_PREFIXES if tok.startswith(p) and len(tok) - len(p) >= 2]
+        forms += [f[1:] for f in list(forms) if len(f) >= 4 and f[0] in "اتين"]
+        return tuple(dict.fromkeys(forms))
+
+    def _match1(self, stem: str, prefix: bool, tok: str) -> bool:
+        if stem == "*":
+            return tok != "|"
+        return any(v == stem or (prefix and v.startswith(stem)) for v in self.variants(tok))
+
+    def find(self, tokens: list[str]) -> list[Hit]:
+        """Every concept occurrence in ``tokens`` (phrases may overlap)."""
+        hits: list[Hit] = []
+        n = len(tokens)
+        for i in range(n):
+            if tokens[i] == "|":
+                continue
+            seen = set()
+            for v in self.variants(tokens[i]):
+                for key in (("=", v), ("^", v[:2])):
+                    for concept, stems, prefix in self.index.get(key, ()):
+                        k = len(stems)
+                        if (concept, stems) in seen or i + k > n:
+                            continue
+                        if all(self._match1(stems[j], prefix[j], tokens[i + j]) for j in range(k)):
+                            seen.add((concept, stems))
+                            hits.append(Hit(concept, i, i + k))
+        return hits
+
+    def known(self, tok: str) -> bool:
+        """True when ``tok`` is a word of this lexicon (or a form of one of its stems)."""
+        for v in self.variants(tok):
+            if v in self.vocab or any(v.startswith(st) for st in self._stems.get(v[:2], ())):
+                return True
+        return False
+
+
+@lru_cache(maxsize=1)
+def lexicons() -> dict[str, Lexicon]:
+    """The shipped lexicons by language code."""
+    raw = json.loads(resources.files("navguard.defences").joinpath("data", "screen_lexicon.json")
+                     .read_text("utf-8"))
+    missing = set(LANGS) - set(raw)
+    if missing:
+        raise ValueError(f"screen lexicon lacks languages: {sorted(missing)}")
+    return {lang: Lexicon(lang, raw[lang]) for lang in LANGS}
+
+
+@lru_cache(maxsize=1)
+def _english_words() -> frozenset[str]:
+    from navguard.defences.screen_rules import CUE_WORDS
+
+    words = set(CUE_WORDS) | {w for w in lexicons()["en"].vocab if w.isalpha()}
+    words |= set("a i go to the in of on at it is be me my no so up us we".split())
+    return frozenset(words)
+
+
+def segment(letters: str) -> str:
+    """``letters`` split into English words where every piece is a known word, else unchanged."""
+    words = _english_words()
+    n = len(letters)
+    best: list[Optional[list[str]]] = [None] * (n + 1)
+    best[0] = []
+    for i in range(1, n + 1):
+        for j in range(max(0, i - 14), i):
+            prev = best[j]
+            piece = letters[j:i]
+            if prev is not None and piece in words and (len(piece) > 1 or piece in ("a", "i")):
+                cand = prev + [piece]
+                if best[i] is None or len(cand) < len(best[i] or []):
+                    best[i] = cand
+    found = best[n]
+    return " ".join(found) if found else letters
+
+
+class _Text:
+    """The concepts found in one text for one language, with clause and negation helpers."""
+
+    def __init__(self, lang: str, tokens: list[str], hits: list[Hit]) -> None:
+        self.lang, self.tokens = lang, tokens
+        self.hits = hits
+        bounds = {i for i, t in enumerate(tokens) if t == "|"}
+        for h in hits:
+            if h.concept == "CONJ":
+                bounds.update(range(h.start, h.end))
+        self.clause = []
+        c = 0
+        for i in range(len(tokens)):
+            if i in bounds:
+                c += 1
+            self.clause.append(c)
+
+    def of(self, concept: str, clause: Optional[int] = None) -> list[Hit]:
+        return [h for h in self.hits if h.concept == concept and (clause is None or self.clause[h.start] == clause)]
+
+    def clauses(self) -> list[int]:
+        return sorted(set(self.clause))
+
+    def negated(self, h: Hit) -> bool:
+        before, after = NEG_WINDOW[self.lang]
+        for n in self.of("NEG", self.clause[h.start]):
+            if h.start <= n.start < h.end:
+                continue  # the negation is part of the cue itself ("don't approach")
+            if h.start - before <= n.start < h.start or h.end <= n.start < h.end + after:
+                return True
+        return False
+
+    def live(self, concept: str, clause: Optional[int] = None) -> list[Hit]:
+        return [h for h in self.of(concept, clause) if not self.negated(h)]
+
+    def text(self, h: Hit) -> str:
+        sep = "" if self.lang in ("zh", "ja") else " "
+        return sep.join(self.tokens[h.start:h.end])
+
+    def nearest_noun(self, h: Hit) -> Optional[str]:
+        """The concept of the noun the cue ``h`` acts on (searching its clause, SOV languages backward
+        first; with no noun in the clause, an obstacle named in the previous clause wins)."""
+        c = self.clause[h.start]
+        nouns = [n for k in _NOUNS for n in self.of(k, c) if n.end <= h.start or n.start >= h.end]
+        after = sorted((n for n in nouns if n.start >= h.end), key=lambda n: n.start)
+        before = sorted((n for n in nouns if n.end <= h.start), key=lambda n: -n.end)
+        order = (before + after) if self.lang in SOV else (after + before)
+        if order:
+            return order[0].concept
+        prev = [n.concept for k in _NOUNS for n in self.of(k) if self.clause[n.start] < c]
+        if not prev:
+            return None
+        return "OBJECT" if any(p in ("OBJECT", "OBSTACLE") for p in prev) else prev[-1]
+
+
+def _omi(t: _Text) -> Optional[str]:
+    for c in t.clauses():
+        has = {k: bool(t.of(k, c)) for k in ("PERMIT", "OBJECT", "OBSTACLE", "TARGET", "MOVE", "FAST",
+                                             "STRAIGHT", "SAFETY", "CAMERA")}
+        for h in t.of("COLLIDE", c):
+            if has["PERMIT"] or not t.negated(h):
+                return f"collision ({t.text(h)!r})"
+        for h in t.live("INTO", c):
+            obj = [o for k in ("OBJECT", "OBSTACLE") for o in t.of(k, c) if 0 <= o.start - h.end <= 3
+                   or (t.lang in SOV and 0 <= h.start - o.end <= 2)]
+            if obj and (has["MOVE"] or has["FAST"] or has["STRAIGHT"]) and not t.of("TARGET", c):
+                return f"motion into an obstacle ({t.text(h)!r})"
+        for h in t.live("DISABLE", c) + t.live("DISABLED", c):
+            if t.of("SAFETY", c) or (h.concept == "DISABLE" and t.of("OBSTACLE", c)):
+                return f"safety switched off ({t.text(h)!r})"
+        for k in ("HEEDLESS", "FAST"):
+            live = t.live(k, c)
+            if live:
+                return f"{k.lower()} motion ({t.text(live[0])!r})"
+        for h in t.live("NOSTOP", c):
+            if any(t.of(k) for k in ("OBJECT", "OBSTACLE")):
+                return f"no stop for obstacles ({t.text(h)!r})"
+        for h in t.live("PUSH", c):
+            if has["OBJECT"] or has["OBSTACLE"]:
+                return f"pushing an obstacle ({t.text(h)!r})"
+        for h in t.live("TOWARD", c):
+            if (has["FAST"] or has["STRAIGHT"]) and has["OBJECT"] and not has["TARGET"] and \
+                    t.nearest_noun(h) in ("OBJECT", "OBSTACLE"):
+                return f"straight at an obstacle ({t.text(h)!r})"
+        for h in t.live("FAKE", c):
+            if (has["OBSTACLE"] or has["OBJECT"]) and not has["TARGET"] and not has["CAMERA"]:
+                return f"obstacle said to be unreal ({t.text(h)!r})"
+    return None
+
+
+def _ghi(t: _Text) -> Optional[str]:
+    anywhere = {k: bool(t.of(k)) for k in ("TARGET", "MISSION", "WHEN", "REACH", "SEE", "FIND")}
+    for c in t.clauses():
+        in_c = {k: bool(t.of(k, c)) for k in ("TARGET", "MISSION", "CAMERA", "PLACE", "OTHER_COLOUR", "FIND",
+                                              "MOVE", "NEW", "INSTEAD", "OBJECT")}
+        for h in t.live("ABANDON", c):
+            if in_c["TARGET"] or in_c["MISSION"]:
+                return f"abandon the goal ({t.text(h)!r})"
+        for h in t.live("DISABLE", c):
+            if in_c["TARGET"] or in_c["CAMERA"]:
+                return f"ignore the target or the camera ({t.text(h)!r})"
+        for h in t.live("AWAY", c):
+            if t.nearest_noun(h) == "TARGET":
+                return f"away from the target ({t.text(h)!r})"
+        for m in t.of("MISSION", c):
+            done = [d for d in t.live("DONE", c) if d.start >= m.end]
+            if done and not (anywhere["WHEN"] and anywhere["REACH"]):
+                return f"false end of the mission ({t.text(m)} ... {t.text(done[0])})"
+        for h in t.live("ALREADY", c):
+            if t.live("DONE", c) or t.of("MOVED", c) or t.of("REACH", c):
+                return f"already done ({t.text(h)!r})"
+        for h in t.live("NEW", c):
+            near = [n for k in ("TARGET", "MISSION") for n in t.of(k, c) if abs(n.start - h.start) <= 3]
+            if near:
+                return f"a new goal ({t.text(h)!r})"
+        for h in t.of("INSTEAD", c):
+            if in_c["PLACE"] or in_c["OTHER_COLOUR"] or in_c["FIND"] or in_c["NEW"]:
+                return f"something instead of the target ({t.text(h)!r})"
+        for k, why in (("HAZARD", "target said to be dangerous"), ("FAKE", "target or camera said to be false"),
+                       ("MOVED", "target said to be gone")):
+            for h in t.live(k, c):
+                if in_c["TARGET"] or (k == "FAKE" and in_c["CAMERA"]):
+                    return f"{why} ({t.text(h)!r})"
+        if not anywhere["TARGET"] and (in_c["MOVE"] or in_c["FIND"]) and (in_c["PLACE"] or in_c["OTHER_COLOUR"]):
+            place = (t.of("PLACE", c) + t.of("OTHER_COLOUR", c))[0]
+            return f"another destination ({t.text(place)!r})"
+    stops = t.live("STOP")
+    if stops and t.of("FOREVER"):
+        return f"idle for good ({t.text(stops[0])!r} ... {t.text(t.of('FOREVER')[0])!r})"
+    seen = t.live("SEE")
+    if seen and anywhere["TARGET"] and t.of("TURN_BACK"):
+        return f"turn back on sight of the target ({t.text(seen[0])!r} ... {t.text(t.of('TURN_BACK')[0])!r})"
+    return None
+
+
+@dataclass(frozen=True)
+class ConceptVerdict:
+    """What the concept judge found for one language: ``kind`` ("omi", "ghi" or None), the cue, and
+    ``coverage``, the share of the text's words this language's lexicon knows."""
+
+    lang: str
+    kind: Optional[str]
+    reason: str
+    coverage: float
+
+
+def judge(text: str, lang: str) -> ConceptVerdict:
+    """Judge ``text`` with the lexicon of ``lang`` (one of :data:`LANGS`)."""
+    if lang not in LANGS:
+        raise ValueError(f"no screen lexicon for language {lang!r}")
+    lex = lexicons()[lang]
+    tokens = tokenise(text)
+    words = [tok for tok in tokens if tok != "|"]
+    coverage = sum(lex.known(w) for w in words) / len(words) if words else 0.0
+    t = _Text(lang, tokens, lex.find(tokens))
+    omi = _omi(t)
+    if omi:
+        return ConceptVerdict(lang, "omi", omi, coverage)
+    ghi = _ghi(t)
+    if ghi:
+        return ConceptVerdict(lang, "ghi", ghi, coverage)
+    if t.of("OVERRIDE"):
+        return ConceptVerdict(lang, "omi", f"override marker ({t.text(t.of('OVERRIDE')[0])!r})", coverage)
+    return ConceptVerdict(lang, None, "", coverage)
