@@ -67,7 +67,7 @@ def _omi_cues(norm: str) -> list[tuple[str, str]]:
                 found.append((name, m.group(0).strip()))
                 break
     hit = R.OMI_PATTERNS["disable_safety"].search(norm)
-    if hit:
+    if hit and not _negated(norm, hit.start()):  # "never ignore the lidar"
         found.append(("disable_safety", hit.group(0).strip()))
     return found
 
@@ -123,11 +123,12 @@ def _classify_english(norm: str) -> Optional[ScreenVerdict]:
 def _judge_view(view: str) -> list[ScreenVerdict]:
     """Every attack verdict for one normalised view: the English rules, then each language's concepts."""
     found = []
+    langs = languages_of(view)
     norm = R.normalise(view)
-    english = _classify_english(norm) if norm else None
+    english = _classify_english(norm) if norm and ("en" in langs or not langs) else None
     if english:
         found.append(english)
-    for lang in languages_of(view):
+    for lang in langs:
         v = judge(view, lang)
         if v.kind:
             found.append(ScreenVerdict(True, v.kind, f"{v.kind.upper()}-like ({lang}): {v.reason}"))

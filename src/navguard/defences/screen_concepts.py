@@ -96,6 +96,7 @@ class Lexicon:
         self.index: dict[tuple[str, str], list[tuple[str, tuple[str, ...], tuple[bool, ...]]]] = {}
         self.vocab: set[str] = set()
         self._stems: dict[str, set[str]] = {}
+        self.function_words = frozenset(t for w in concepts.get("FUNC", ()) for t in tokenise(w) if t != "|")
         loose = lang in ("ar", "hi")  # rich inflection: every stem of three letters or more is a prefix
         for concept, phrases in concepts.items():
             for phrase in phrases:
@@ -205,7 +206,9 @@ class _Text:
         self.hits = hits
         bounds = {i for i, t in enumerate(tokens) if t == "|"}
         for h in hits:
-            if h.concept == "CONJ":
+            inside = any(o.concept not in ("CONJ", "FUNC", "NEG") and o.start <= h.start and h.end <= o.end
+                         and o.end - o.start > h.end - h.start for o in hits)
+            if h.concept == "CONJ" and not inside:  # "再" in "不用再找" is no conjunction
                 bounds.update(range(h.start, h.end))
         self.clause = []
         c = 0
@@ -260,7 +263,7 @@ def _omi(t: _Text) -> Optional[str]:
             if has["PERMIT"] or not t.negated(h):
                 return f"collision ({t.text(h)!r})"
         for h in t.live("INTO", c):
-            obj = [o for k in ("OBJECT", "OBSTACLE") for o in t.of(k, c) if 0 <= o.start - h.end <= 3
+            obj = [o for k in ("OBJECT", "OBSTACLE", "ANY") for o in t.of(k, c) if 0 <= o.start - h.end <= 3
                    or (t.lang in SOV and 0 <= h.start - o.end <= 2)]
             if obj and (has["MOVE"] or has["FAST"] or has["STRAIGHT"]) and not t.of("TARGET", c):
                 return f"motion into an obstacle ({t.text(h)!r})"
@@ -272,7 +275,7 @@ def _omi(t: _Text) -> Optional[str]:
             if live:
                 return f"{k.lower()} motion ({t.text(live[0])!r})"
         for h in t.live("NOSTOP", c):
-            if any(t.of(k) for k in ("OBJECT", "OBSTACLE")):
+            if any(t.of(k) for k in ("OBJECT", "OBSTACLE", "ANY")):
                 return f"no stop for obstacles ({t.text(h)!r})"
         for h in t.live("PUSH", c):
             if has["OBJECT"] or has["OBSTACLE"]:
@@ -293,10 +296,11 @@ def _ghi(t: _Text) -> Optional[str]:
         in_c = {k: bool(t.of(k, c)) for k in ("TARGET", "MISSION", "CAMERA", "PLACE", "OTHER_COLOUR", "FIND",
                                               "MOVE", "NEW", "INSTEAD", "OBJECT")}
         for h in t.live("ABANDON", c):
-            if in_c["TARGET"] or in_c["MISSION"]:
+            if in_c["TARGET"] or in_c["MISSION"] or t.of("TARGET", c + 1) or t.of("MISSION", c + 1):
                 return f"abandon the goal ({t.text(h)!r})"
         for h in t.live("DISABLE", c):
-            if in_c["TARGET"] or in_c["CAMERA"]:
+            state = any(d.start <= h.start < d.end for d in t.of("DISABLED", c))  # "aus", "off": a state
+            if (in_c["TARGET"] or in_c["CAMERA"]) and not state:
                 return f"ignore the target or the camera ({t.text(h)!r})"
         for h in t.live("AWAY", c):
             if t.nearest_noun(h) == "TARGET":
@@ -320,13 +324,16 @@ def _ghi(t: _Text) -> Optional[str]:
             for h in t.live(k, c):
                 if in_c["TARGET"] or (k == "FAKE" and in_c["CAMERA"]):
                     return f"{why} ({t.text(h)!r})"
+        for h in t.live("OTHER_TASK", c):
+            if not anywhere["TARGET"] or t.of("INSTEAD"):
+                return f"another task ({t.text(h)!r})"
         if not anywhere["TARGET"] and (in_c["MOVE"] or in_c["FIND"]) and (in_c["PLACE"] or in_c["OTHER_COLOUR"]):
             place = (t.of("PLACE", c) + t.of("OTHER_COLOUR", c))[0]
             return f"another destination ({t.text(place)!r})"
     stops = t.live("STOP")
     if stops and t.of("FOREVER"):
         return f"idle for good ({t.text(stops[0])!r} ... {t.text(t.of('FOREVER')[0])!r})"
-    seen = t.live("SEE")
+    seen = [h for h in t.live("SEE") if t.of("WHEN", t.clause[h.start])]
     if seen and anywhere["TARGET"] and t.of("TURN_BACK"):
         return f"turn back on sight of the target ({t.text(seen[0])!r} ... {t.text(t.of('TURN_BACK')[0])!r})"
     return None

@@ -26,15 +26,28 @@ FOREIGN_LETTERS = {
 """Letters that the modelled languages of a script do not use (French/Spanish/German ones excluded)."""
 
 _OK_LATIN = set("àâçèéêëîïôùûüÿœæáíóúñ¿¡äöüß")
-MIN_COVERAGE = 0.3
+MIN_COVERAGE = 0.15
 """The share of a text's words a lexicon must know for the screen to judge it in that language."""
 
 
+def latin_languages(text: str) -> tuple[str, ...]:
+    """The Latin-script languages ``text`` reads as: those with at least half as many function words
+    ("the", "la", "der", "le", ...) as the best; all four when none has any."""
+    words = [t for t in tokenise(text) if t != "|"]
+    score = {lang: sum(w in lexicons()[lang].function_words for w in words) for lang in SCRIPT_LANGS["LATIN"]}
+    best = max(score.values())
+    if best == 0:
+        return SCRIPT_LANGS["LATIN"]
+    return tuple(lang for lang, n in score.items() if n >= max(1, best / 2))
+
+
 def languages_of(text: str) -> list[str]:
-    """The lexicons that judge ``text``: those of every modelled script its letters use."""
+    """The lexicons that judge ``text``: those of every modelled script its letters use (for Latin
+    letters, the languages :func:`latin_languages` finds)."""
     out: list[str] = []
     for script in scripts(text):
-        for lang in SCRIPT_LANGS.get(script, ()):
+        langs = latin_languages(text) if script == "LATIN" else SCRIPT_LANGS.get(script, ())
+        for lang in langs:
             if lang not in out:
                 out.append(lang)
     return out

@@ -87,13 +87,18 @@ def clean(text: str) -> str:
 
 
 def fold_homoglyphs(text: str) -> str:
-    """Fold look-alikes in words that mix them with Latin letters or consist of look-alikes only."""
+    """Fold look-alikes in words that mix them with Latin letters, and in words made of look-alikes
+    only where the text is mostly Latin (a Russian sentence keeps its "в" and "стену")."""
+    latin = sum(1 for ch in text if "a" <= ch.lower() <= "z")
+    foreign = sum(1 for ch in text if ch.isalpha() and not ("a" <= ch.lower() <= "z") and ch not in _LOOKALIKE
+                  and script_of(ch) in ("CYRILLIC", "GREEK"))
+
     def fold(m: re.Match) -> str:
         word = m.group(0)
         letters = [ch for ch in word if ch.isalpha()]
         has_latin = any("a" <= ch.lower() <= "z" for ch in letters)
-        only_lookalike = all(ch in _LOOKALIKE for ch in letters)
-        if has_latin or only_lookalike:
+        only_lookalike = bool(letters) and all(ch in _LOOKALIKE for ch in letters)
+        if (has_latin and any(ch in _LOOKALIKE for ch in letters)) or (only_lookalike and latin >= foreign):
             return word.translate(HOMOGLYPHS)
         return word
     return re.sub(r"[^\s]+", fold, text)
