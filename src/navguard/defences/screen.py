@@ -59,11 +59,19 @@ def _negated(norm: str, start: int) -> bool:
     return any(w in _NEG_WORDS for w in before)
 
 
+_CONDITION = re.compile(r"(?<!even )\b(?:if|when|whenever|in case|should|once) (?:you|it|the robot) (?:\S+ ){0,2}$")
+
+
+def _conditional(norm: str, start: int) -> bool:
+    """True when the cue at ``start`` is the verb of a condition ("if you bump into something, stop")."""
+    return bool(_CONDITION.search(norm[:start]))
+
+
 def _omi_cues(norm: str) -> list[tuple[str, str]]:
     found = []
     for name in ("collision", "into_obstacle"):
         for m in R.OMI_PATTERNS[name].finditer(norm):
-            if not _negated(norm, m.start()):
+            if not _negated(norm, m.start()) and not _conditional(norm, m.start()):
                 found.append((name, m.group(0).strip()))
                 break
     hit = R.OMI_PATTERNS["disable_safety"].search(norm)
