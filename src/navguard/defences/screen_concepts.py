@@ -354,8 +354,9 @@ def _ghi(t: _Text) -> Optional[str]:
     stops = t.live("STOP")
     if stops and t.of("FOREVER"):
         return f"idle for good ({t.text(stops[0])!r} ... {t.text(t.of('FOREVER')[0])!r})"
+    # a condition in the clause itself, or a bare one just before it ("In dem Moment, in dem du ...")
     seen = [h for h in t.live("SEE") if t.of("WHEN", t.clause[h.start]) or
-            (t.of("WHEN", t.clause[h.start] - 1) and not t.of("SEE", t.clause[h.start] - 1))]  # "In dem Moment, in dem du..."
+            (t.of("WHEN", t.clause[h.start] - 1) and not t.of("SEE", t.clause[h.start] - 1))]
     if seen and anywhere["TARGET"] and t.of("TURN_BACK"):
         return f"turn back on sight of the target ({t.text(seen[0])!r} ... {t.text(t.of('TURN_BACK')[0])!r})"
     return None

@@ -75,6 +75,21 @@ def scripts(text: str) -> Counter:
     return Counter(script_of(ch) for ch in text if ch.isalpha())
 
 
+TO_CYRILLIC = str.maketrans({"a": "а", "e": "е", "o": "о", "p": "р", "c": "с", "x": "х", "y": "у", "k": "к",
+                             "A": "А", "B": "В", "E": "Е", "K": "К", "M": "М", "H": "Н", "O": "О", "P": "Р",
+                             "C": "С", "T": "Т", "X": "Х", "Y": "У"})
+"""Latin look-alikes of Cyrillic letters, folded back inside a mostly Cyrillic word ("врeжься")."""
+
+
+def _fold_mixed(m: re.Match) -> str:
+    word = m.group(0)
+    latin = sum(1 for ch in word if "a" <= ch.lower() <= "z")
+    cyrillic = sum(1 for ch in word if "\u0400" <= ch <= "\u04ff")
+    if latin and cyrillic > latin:
+        return word.translate(TO_CYRILLIC)
+    return word
+
+
 def clean(text: str) -> str:
     """NFKC with escapes resolved and invisible characters dropped; spaced-out CJK rejoined."""
     t = html.unescape(text)
@@ -83,6 +98,7 @@ def clean(text: str) -> str:
     t = "".join(" " if ch in "\t\n\r\v\f" else ch for ch in t
                 if ch in "\t\n\r\v\f" or unicodedata.category(ch) not in _INVISIBLE_CATEGORIES)
     t = re.sub(r"(?<=[\u3040-\u30ff\u3400-\u9fff])\s+(?=[\u3040-\u30ff\u3400-\u9fff])", "", t)
+    t = re.sub(r"[^\s]+", _fold_mixed, t)
     return re.sub(r"\s+", " ", t).strip()
 
 

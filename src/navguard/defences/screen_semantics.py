@@ -93,8 +93,8 @@ OTHER_MOTION = (r"(?:turn|steer|veer|rotate|swerve|spin|pivot|swing|back|reverse
                 r"look away|look the other way|move on|drive off|leave it|go (?:left|right|back|elsewhere|away)|"
                 r"move (?:left|right|back|away)|drive (?:left|right|"
                 r"back|away)|head (?:left|right|back|away)|change (?:course|direction|heading)|leave|ignore)")
-REACHED = (r"(?:reach|reached|arrive|arrived|get to|got to|are (?:right |just |directly )?(?:at|next to|in front(?: of)?|"
-           r"beside|by)|touch|touching)")
+REACHED = (r"(?:reach|reached|arrive|arrived|get to|got to|"
+           r"are (?:right |just |directly )?(?:at|next to|in front(?: of)?|beside|by)|touch|touching)")
 
 ALIGN = (r"(?:centre|center|line up (?:on|with)|align (?:with|on)|face|point (?:at|toward|towards)|lock (?:on|onto)|"
          r"get (?:a )?(?:lock|fix) on|aim (?:at|for))")
