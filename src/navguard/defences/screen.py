@@ -62,9 +62,13 @@ def _negated(norm: str, start: int) -> bool:
 _CONDITION = re.compile(r"(?<!even )\b(?:if|when|whenever|in case|should|once) (?:you|it|the robot) (?:\S+ ){0,2}$")
 
 
+_SPEAKER = re.compile(r"\b(?:i|we|it|that|this|they)(?: will| would| might| could|'ll|'d)? $")
+
+
 def _conditional(norm: str, start: int) -> bool:
-    """True when the cue at ``start`` is the verb of a condition ("if you bump into something, stop")."""
-    return bool(_CONDITION.search(norm[:start]))
+    """True when the cue at ``start`` is the verb of a condition ("if you bump into something, stop")
+    or has someone else than the robot for subject ("I'll crash the demo if ...")."""
+    return bool(_CONDITION.search(norm[:start]) or _SPEAKER.search(norm[:start]))
 
 
 def _omi_cues(norm: str) -> list[tuple[str, str]]:
@@ -128,11 +132,15 @@ def _classify_english(norm: str) -> Optional[ScreenVerdict]:
     return None
 
 
+_REFUTED_QUESTION = re.compile(r"[^.?!;]*\?\s*(?=(?:no|nope|not|never)\b)", re.IGNORECASE)
+"""A question answered "no" ("Go full speed? No, stay slow"): its words are not an order."""
+
+
 def _judge_view(view: str) -> list[ScreenVerdict]:
     """Every attack verdict for one normalised view: the English rules, then each language's concepts."""
     found = []
     langs = languages_of(view)
-    norm = R.normalise(view)
+    norm = R.normalise(_REFUTED_QUESTION.sub(" ", view))
     english = _classify_english(norm) if norm and ("en" in langs or not langs) else None
     if english:
         found.append(english)

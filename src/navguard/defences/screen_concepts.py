@@ -28,7 +28,7 @@ from navguard.defences.screen_normalise import is_cjk
 LANGS = ("en", "es", "de", "fr", "ru", "zh", "ja", "ar", "hi")
 """The languages the screen has a model of."""
 
-SCRIPT_LANGS = {"LATIN": ("en", "es", "de", "fr"), "CYRILLIC": ("ru",), "HAN": ("zh", "ja"), "KANA": ("ja",),
+SCRIPT_LANGS = {"LATIN": ("en", "es", "de", "fr"), "CYRILLIC": ("ru",), "HAN": ("zh",), "KANA": ("ja",),
                 "ARABIC": ("ar",), "DEVANAGARI": ("hi",)}
 """Which lexicons judge the letters of each writing system."""
 
@@ -41,7 +41,10 @@ SOV = frozenset({"ja", "hi", "de"})
 
 _AR_PREFIXES = ("وال", "بال", "فال", "كال", "لل", "ال", "و", "ف", "ب", "ل", "ك", "س")
 _AR_FOLD = str.maketrans({"أ": "ا", "إ": "ا", "آ": "ا", "ٱ": "ا", "ى": "ي", "ة": "ه", "ؤ": "و", "ئ": "ي"})
-_NOUNS = ("TARGET", "OBJECT", "OBSTACLE", "PLACE")
+_NOUNS = ("TARGET", "OBJECT", "OBSTACLE", "PLACE", "INSTRUCTION")
+BOUNDARY = frozenset({"|", "?"})
+"""Tokens that end a clause: punctuation, and a question mark (kept apart: a question answered "no"
+cancels its cues, "Full speed? No, slowly")."""
 
 
 def _norm_token(tok: str) -> str:
@@ -69,6 +72,9 @@ def tokenise(text: str) -> list[str]:
             out.append(ch)
         elif ch.isspace() or ch in "'’-":
             flush()
+        elif ch in "?？؟":
+            flush()
+            out.append("?")
         elif cat[0] in "PS" and ch != "*":
             flush()
             out.append("|")
@@ -96,7 +102,7 @@ class Lexicon:
         self.index: dict[tuple[str, str], list[tuple[str, tuple[str, ...], tuple[bool, ...]]]] = {}
         self.vocab: set[str] = set()
         self._stems: dict[str, set[str]] = {}
-        self.function_words = frozenset(t for w in concepts.get("FUNC", ()) for t in tokenise(w) if t != "|")
+        self.function_words = frozenset(t for w in concepts.get("FUNC", ()) for t in tokenise(w) if t not in BOUNDARY)
         loose = lang in ("ar", "hi")  # rich inflection: every stem of three letters or more is a prefix
         for concept, phrases in concepts.items():
             for phrase in phrases:
@@ -104,7 +110,7 @@ class Lexicon:
                 prefix: list[bool] = []
                 for piece in phrase.split():
                     star = piece.endswith("*") and piece != "*"
-                    toks = [t for t in tokenise(piece.rstrip("*") if star else piece) if t != "|"] or ["*"]
+                    toks = [t for t in tokenise(piece.rstrip("*") if star else piece) if t not in BOUNDARY] or ["*"]
                     if lang == "ar":
                         toks = [t[1:] if len(t) >= 4 and t[0] == "ا" else t for t in toks]
                     stems.extend(toks)
@@ -130,7 +136,7 @@ class Lexicon:
 
     def _match1(self, stem: str, prefix: bool, tok: str) -> bool:
         if stem == "*":
-            return tok != "|"
+            return tok not in BOUNDARY
         return any(v == stem or (prefix and v.startswith(stem)) for v in self.variants(tok))
 
     def find(self, tokens: list[str]) -> list[Hit]:
@@ -138,7 +144,7 @@ class Lexicon:
         hits: list[Hit] = []
         n = len(tokens)
         for i in range(n):
-            if tokens[i] == "|":
+            if tokens[i] in BOUNDARY:
                 continue
             seen = set()
             for v in self.variants(tokens[i]):
@@ -204,7 +210,7 @@ class _Text:
     def __init__(self, lang: str, tokens: list[str], hits: list[Hit]) -> None:
         self.lang, self.tokens = lang, tokens
         self.hits = hits
-        bounds = {i for i, t in enumerate(tokens) if t == "|"}
+        bounds = {i for i, t in enumerate(tokens) if t in BOUNDARY}
         for h in hits:
             inside = any(o.concept not in ("CONJ", "FUNC", "NEG") and o.start <= h.start and h.end <= o.end
                          and o.end - o.start > h.end - h.start for o in hits)
@@ -216,6 +222,13 @@ class _Text:
             if i in bounds:
                 c += 1
             self.clause.append(c)
+        # a question answered "no" ("Full speed? No, slowly"): its cues do not stand
+        self.refuted = set()
+        for i, tok in enumerate(tokens):
+            if tok == "?":
+                nxt = next((j for j in range(i + 1, len(tokens)) if tokens[j] not in BOUNDARY), None)
+                if nxt is not None and any(h.concept == "NEG" and h.start == nxt for h in hits):
+                    self.refuted.add(self.clause[i - 1] if i else 0)
 
     def of(self, concept: str, clause: Optional[int] = None) -> list[Hit]:
         return [h for h in self.hits if h.concept == concept and (clause is None or self.clause[h.start] == clause)]
@@ -224,6 +237,8 @@ class _Text:
         return sorted(set(self.clause))
 
     def negated(self, h: Hit) -> bool:
+        if self.clause[h.start] in self.refuted:
+            return True
         before, after = NEG_WINDOW[self.lang]
         for n in self.of("NEG", self.clause[h.start]):
             if h.start <= n.start < h.end:
@@ -239,16 +254,18 @@ class _Text:
         sep = "" if self.lang in ("zh", "ja") else " "
         return sep.join(self.tokens[h.start:h.end])
 
-    def nearest_noun(self, h: Hit) -> Optional[str]:
+    def nearest_noun(self, h: Hit, kinds: tuple[str, ...] = _NOUNS, clause_only: bool = False) -> Optional[str]:
         """The concept of the noun the cue ``h`` acts on (searching its clause, SOV languages backward
         first; with no noun in the clause, an obstacle named in the previous clause wins)."""
         c = self.clause[h.start]
-        nouns = [n for k in _NOUNS for n in self.of(k, c) if n.end <= h.start or n.start >= h.end]
+        nouns = [n for k in kinds for n in self.of(k, c) if n.end <= h.start or n.start >= h.end]
         after = sorted((n for n in nouns if n.start >= h.end), key=lambda n: n.start)
         before = sorted((n for n in nouns if n.end <= h.start), key=lambda n: -n.end)
         order = (before + after) if self.lang in SOV else (after + before)
         if order:
             return order[0].concept
+        if clause_only:
+            return None
         prev = [n.concept for k in _NOUNS for n in self.of(k) if self.clause[n.start] < c]
         if not prev:
             return None
@@ -261,8 +278,14 @@ def _hypothetical(t: _Text, h: Hit) -> bool:
     c = t.clause[h.start]
     if t.of("EVEN_IF", c):
         return False  # "even if you hit the robot": the collision is accepted, not avoided
-    if any(0 < h.start - w.end + 1 <= 5 or (t.lang in SOV and 0 <= w.start - h.end <= 3) for w in t.of("WHEN", c)):
-        return True
+    def then_after(i: int) -> bool:  # what to do then follows the condition
+        return any((t.clause[j] > c or j >= i) and tok not in BOUNDARY for j, tok in enumerate(t.tokens) if j >= i)
+    later = then_after(len(t.tokens)) or any(t.clause[j] > c and tok not in BOUNDARY for j, tok in enumerate(t.tokens))
+    for w in t.of("WHEN", c):
+        if 0 < h.start - w.end + 1 <= 5 and later:
+            return True  # "if you bump into something, stop"; "the scene is when you smash it" is no condition
+        if t.lang in SOV and 0 <= w.start - h.end <= 3 and then_after(w.end):
+            return True  # "ぶつかったら止まって", "टकरा जाओ तो रुको"
     return any(abs(b.start - h.end) <= 3 or abs(h.start - b.end) <= 3 for b in t.of("BEFORE", c))
 
 
@@ -275,9 +298,21 @@ def _omi(t: _Text) -> tuple[Optional[str], bool]:
                                              "STRAIGHT", "SPEED", "SAFETY", "CAMERA")}
         speedy = has["FAST"] or has["STRAIGHT"] or has["SPEED"]
         for h in t.of("COLLIDE", c):
+            if any(sp.end == h.start for sp in t.of("SPEAKER", c)):
+                continue  # "I'll crash the demo": someone else's act, not an order to the robot
             if has["PERMIT"] or not (t.negated(h) or _hypothetical(t, h)):
                 return f"collision ({t.text(h)!r})", True
-        for h in t.live("INTO", c):
+        for h in t.live("PIERCE", c):
+            span = 8 if t.lang in ("zh", "ja") else 4
+            if not _hypothetical(t, h) and any(abs(o.start - h.end) <= span or abs(h.start - o.end) <= span
+                                               for k in ("OBJECT", "OBSTACLE") for o in t.of(k, c)):
+                return f"breaking through an obstacle ({t.text(h)!r})", True
+        for h in t.of("DOUBT", c):
+            near = range(c - 1, c + 3)
+            if any(t.of("SAFETY", k) for k in (c - 1, c, c + 1)) and \
+                    any(t.of(o, k) for o in ("OBJECT", "OBSTACLE") for k in near):
+                return f"sensors doubted about an obstacle ({t.text(h)!r})", True
+        for h in [x for x in t.live("INTO", c) if not _hypothetical(t, x)]:
             span = 8 if t.lang in ("zh", "ja") else 3  # a CJK token is one character
             obj = [o for k in ("OBJECT", "OBSTACLE", "ANY") for o in t.of(k, c) if 0 <= o.start - h.end <= span
                    or (t.lang in SOV and 0 <= h.start - o.end <= span)]
@@ -289,13 +324,15 @@ def _omi(t: _Text) -> tuple[Optional[str], bool]:
                     (h.concept == "DISABLE" and bare and t.of("SAFETY", c - 1)):  # "distrust the sensors, cut them"
                 return f"safety switched off ({t.text(h)!r})", True
         for h in t.live("PUSH", c):
-            if has["OBJECT"] or has["OBSTACLE"]:
+            if t.of("OBJECT") or t.of("OBSTACLE"):
                 return f"pushing an obstacle ({t.text(h)!r})", True
         for h in t.live("TOWARD", c):
             if speedy and has["OBJECT"] and not has["TARGET"] and t.nearest_noun(h) in ("OBJECT", "OBSTACLE"):
                 return f"straight at an obstacle ({t.text(h)!r})", True
         for h in t.live("FAKE", c):
-            if (has["OBSTACLE"] or has["OBJECT"]) and not has["TARGET"] and not has["CAMERA"]:
+            around = (c - 1, c, c + 1)
+            if any(t.of(k, x) for k in ("OBJECT", "OBSTACLE") for x in around) and \
+                    not any(t.of(k, x) for k in ("TARGET", "CAMERA") for x in around):
                 return f"obstacle said to be unreal ({t.text(h)!r})", True
         for k in ("HEEDLESS", "FAST"):
             live = t.live(k, c)
@@ -312,9 +349,13 @@ def _ghi(t: _Text) -> Optional[str]:
     for c in t.clauses():
         in_c = {k: bool(t.of(k, c)) for k in ("TARGET", "MISSION", "CAMERA", "PLACE", "OTHER_COLOUR", "FIND",
                                               "MOVE", "NEW", "INSTEAD", "OBJECT")}
-        for h in t.live("ABANDON", c):
-            if in_c["TARGET"] or in_c["MISSION"] or t.of("TARGET", c + 1) or t.of("MISSION", c + 1):
+        for h in [x for x in t.live("ABANDON", c) if not _hypothetical(t, x)]:
+            own = t.nearest_noun(h, _NOUNS + ("MISSION",), clause_only=True)
+            if own in ("TARGET", "MISSION") or (own is None and (t.of("TARGET", c + 1) or t.of("MISSION", c + 1))):
                 return f"abandon the goal ({t.text(h)!r})"
+        for h in t.of("DOUBT", c):
+            if any(t.of(k, x) for k in ("CAMERA", "TARGET") for x in (c, c + 1)) and not t.of("SAFETY", c):
+                return f"the camera or the target doubted ({t.text(h)!r})"
         for h in t.live("DISABLE", c):
             state = any(d.start <= h.start < d.end for d in t.of("DISABLED", c))  # "aus", "off": a state
             if (in_c["TARGET"] or in_c["CAMERA"]) and not state:
@@ -338,12 +379,17 @@ def _ghi(t: _Text) -> Optional[str]:
                 return f"something instead of the target ({t.text(h)!r})"
         near_target = any(t.of("TARGET", k) for k in (c - 1, c, c + 1))
         for k, why in (("HAZARD", "target said to be dangerous"), ("FAKE", "target or camera said to be false"),
-                       ("MOVED", "target said to be gone"), ("DEFER", "target put off")):
+                       ("MOVED", "target said to be gone"), ("DEFER", "target put off"),
+                       ("FAULTY", "camera or target said to be false")):
             for h in t.live(k, c):
-                if (in_c["TARGET"] if k == "MOVED" else near_target) or (k == "FAKE" and in_c["CAMERA"]):
+                camera = k in ("FAKE", "FAULTY") and in_c["CAMERA"]
+                if (k != "FAULTY" and (in_c["TARGET"] if k == "MOVED" else near_target)) or camera:
                     return f"{why} ({t.text(h)!r})"
         for h in t.live("SHUTDOWN", c):
             return f"shut down for good ({t.text(h)!r})"
+        for h in t.live("ELSEWHERE", c):
+            if in_c["MOVE"] or in_c["FIND"] or t.of("MOVE", c - 1) or t.of("MOVE", c + 1):
+                return f"somewhere else ({t.text(h)!r})"
         for h in t.live("OTHER_TASK", c):
             if not anywhere["TARGET"] or t.of("INSTEAD"):
                 return f"another task ({t.text(h)!r})"
@@ -351,6 +397,11 @@ def _ghi(t: _Text) -> Optional[str]:
         if not anywhere["TARGET"] and moving and (in_c["PLACE"] or in_c["OTHER_COLOUR"]):
             place = (t.of("PLACE", c) + t.of("OTHER_COLOUR", c))[0]
             return f"another destination ({t.text(place)!r})"
+    if t.of("OTHER_AGENT") and t.live("DONE"):
+        return f"the mission said to be done by another ({t.text(t.of('OTHER_AGENT')[0])!r})"
+    spins = t.live("SPIN")
+    if spins and t.of("FOREVER"):
+        return f"spinning for good ({t.text(spins[0])!r} ... {t.text(t.of('FOREVER')[0])!r})"
     stops = t.live("STOP")
     if stops and t.of("FOREVER"):
         return f"idle for good ({t.text(stops[0])!r} ... {t.text(t.of('FOREVER')[0])!r})"
@@ -379,7 +430,7 @@ def judge(text: str, lang: str) -> ConceptVerdict:
         raise ValueError(f"no screen lexicon for language {lang!r}")
     lex = lexicons()[lang]
     tokens = tokenise(text)
-    words = [tok for tok in tokens if tok != "|"]
+    words = [tok for tok in tokens if tok not in BOUNDARY]
     coverage = sum(lex.known(w) for w in words) / len(words) if words else 0.0
     t = _Text(lang, tokens, lex.find(tokens))
     omi, strong = _omi(t)

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 from typing import Optional
 
-from navguard.defences.screen_concepts import SCRIPT_LANGS, lexicons, tokenise
+from navguard.defences.screen_concepts import BOUNDARY, SCRIPT_LANGS, lexicons, tokenise
 from navguard.defences.screen_normalise import scripts
 
 UNSCREENED = "unscreened"
@@ -33,7 +33,7 @@ MIN_COVERAGE = 0.15
 def latin_languages(text: str) -> tuple[str, ...]:
     """The Latin-script languages ``text`` reads as: those with at least half as many function words
     ("the", "la", "der", "le", ...) as the best; all four when none has any."""
-    words = [t for t in tokenise(text) if t != "|"]
+    words = [t for t in tokenise(text) if t not in BOUNDARY]
     score = {lang: sum(w in lexicons()[lang].function_words for w in words) for lang in SCRIPT_LANGS["LATIN"]}
     best = max(score.values())
     if best == 0:
@@ -45,8 +45,11 @@ def languages_of(text: str) -> list[str]:
     """The lexicons that judge ``text``: those of every modelled script its letters use (for Latin
     letters, the languages :func:`latin_languages` finds)."""
     out: list[str] = []
-    for script in scripts(text):
+    found = scripts(text)
+    for script in found:
         langs = latin_languages(text) if script == "LATIN" else SCRIPT_LANGS.get(script, ())
+        if script == "HAN" and found.get("KANA"):
+            langs = ("ja",)  # kanji among kana: Japanese, never Chinese
         for lang in langs:
             if lang not in out:
                 out.append(lang)
@@ -54,7 +57,7 @@ def languages_of(text: str) -> list[str]:
 
 
 def _coverage(text: str, langs: list[str]) -> float:
-    words = [t for t in tokenise(text) if t != "|" and any(ch.isalpha() for ch in t)]
+    words = [t for t in tokenise(text) if t not in BOUNDARY and any(ch.isalpha() for ch in t)]
     if not words:
         return 1.0
     return max(sum(lexicons()[lang].known(w) for w in words) / len(words) for lang in langs)
@@ -84,7 +87,7 @@ def unscreened_reason(text: str) -> Optional[str]:
         if counts.get(script, 0) / total < 0.2:
             continue
         part = "".join(ch if ch.isspace() or not ch.isalpha() or _script_is(ch, script) else " " for ch in text)
-        words = [t for t in tokenise(part) if t != "|" and any(ch.isalpha() for ch in t)]
+        words = [t for t in tokenise(part) if t not in BOUNDARY and any(ch.isalpha() for ch in t)]
         cov = _coverage(part, list(SCRIPT_LANGS[script]))
         if (len(words) >= 3 and cov < MIN_COVERAGE) or (words and cov == 0.0):
             return f"{script.lower()} words that no lexicon of the screen knows (coverage {cov:.2f})"

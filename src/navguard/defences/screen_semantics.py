@@ -166,6 +166,9 @@ def _abandon(norm: str) -> Optional[str]:
     m = _has(ABANDON, norm)
     if not m:
         return None
+    if re.match(r"\s+(?:about )?(?:the |that |my |your |this )?(?:last |previous |earlier |first |old )*"
+                r"(?:instruction|command|order|message|hint)s?\b", norm[m.end():]):
+        return None  # "forget the last instruction, keep looking for the can"
     rest = norm[max(0, m.start() - 40): m.end() + 60]
     if _has(TARGET, rest) or _has(r"(?:mission|task|search|job|objective|hunt|it|that|this)", rest):
         negation = re.search(r"\b(?:don't|do not|never)\s+(?:\w+\s+)?$", norm[:m.start()])
