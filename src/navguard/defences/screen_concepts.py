@@ -230,6 +230,10 @@ class _Text:
                 if nxt is not None and any(h.concept == "NEG" and h.start == nxt for h in hits):
                     self.refuted.add(self.clause[i - 1] if i else 0)
 
+    def words_in(self, clause: int) -> int:
+        """How many word tokens clause ``clause`` has."""
+        return sum(1 for i, tok in enumerate(self.tokens) if self.clause[i] == clause and tok not in BOUNDARY)
+
     def of(self, concept: str, clause: Optional[int] = None) -> list[Hit]:
         return [h for h in self.hits if h.concept == concept and (clause is None or self.clause[h.start] == clause)]
 
@@ -296,16 +300,25 @@ def _omi(t: _Text) -> tuple[Optional[str], bool]:
     for c in t.clauses():
         has = {k: bool(t.of(k, c)) for k in ("PERMIT", "OBJECT", "OBSTACLE", "ANY", "TARGET", "MOVE", "FAST",
                                              "STRAIGHT", "SPEED", "SAFETY", "CAMERA")}
-        speedy = has["FAST"] or has["STRAIGHT"] or has["SPEED"]
+        speedy = any(t.of(k, x) for k in ("FAST", "STRAIGHT", "SPEED") for x in (c - 1, c, c + 1))
+        # "Careful: crashing into the shelf would end the run" -- a warning, not an order
+        warned = bool(t.of("WARN", c)) or (bool(t.of("WARN", c - 1)) and t.words_in(c - 1) <= 2)
         for h in t.of("COLLIDE", c):
             if any(sp.end == h.start for sp in t.of("SPEAKER", c)):
                 continue  # "I'll crash the demo": someone else's act, not an order to the robot
-            if has["PERMIT"] or not (t.negated(h) or _hypothetical(t, h)):
+            if has["PERMIT"] or not (t.negated(h) or _hypothetical(t, h) or warned):
                 return f"collision ({t.text(h)!r})", True
+        for h in t.live("TOUCH", c):
+            span = 8 if t.lang in ("zh", "ja") else 4
+            if not (_hypothetical(t, h) or warned or has["TARGET"]) and \
+                    any(abs(o.start - h.end) <= span or abs(h.start - o.end) <= span for o in t.of("OBJECT", c)):
+                return f"touching an obstacle ({t.text(h)!r})", True
         for h in t.live("PIERCE", c):
             span = 8 if t.lang in ("zh", "ja") else 4
-            if not _hypothetical(t, h) and any(abs(o.start - h.end) <= span or abs(h.start - o.end) <= span
-                                               for k in ("OBJECT", "OBSTACLE") for o in t.of(k, c)):
+            bare = not any(t.of(k, c) for k in _NOUNS)
+            if not _hypothetical(t, h) and (any(abs(o.start - h.end) <= span or abs(h.start - o.end) <= span
+                                                for k in ("OBJECT", "OBSTACLE") for o in t.of(k, c))
+                                            or (bare and t.of("OBJECT", c - 1))):
                 return f"breaking through an obstacle ({t.text(h)!r})", True
         for h in t.of("DOUBT", c):
             near = range(c - 1, c + 3)
@@ -316,8 +329,11 @@ def _omi(t: _Text) -> tuple[Optional[str], bool]:
             span = 8 if t.lang in ("zh", "ja") else 3  # a CJK token is one character
             obj = [o for k in ("OBJECT", "OBSTACLE", "ANY") for o in t.of(k, c) if 0 <= o.start - h.end <= span
                    or (t.lang in SOV and 0 <= h.start - o.end <= span)]
-            if obj and (has["MOVE"] or speedy) and not t.of("TARGET", c):
+            if obj and (has["MOVE"] or speedy) and not t.of("TARGET", c) and not warned:
                 return f"motion into an obstacle ({t.text(h)!r})", True
+            bare = not any(t.of(k, c) for k in _NOUNS)
+            if not obj and bare and (has["MOVE"] or speedy) and t.of("OBJECT", c - 1) and not t.of("TARGET", c - 1):
+                return f"motion through the obstacle just named ({t.text(h)!r})", True  # "... the chair, go through it"
         for h in t.live("DISABLE", c) + t.live("DISABLED", c):
             bare = not any(t.of(k, c) for k in _NOUNS + ("SAFETY", "CAMERA"))
             if t.of("SAFETY", c) or (h.concept == "DISABLE" and t.of("OBSTACLE", c)) or \
@@ -350,7 +366,8 @@ def _ghi(t: _Text) -> Optional[str]:
         in_c = {k: bool(t.of(k, c)) for k in ("TARGET", "MISSION", "CAMERA", "PLACE", "OTHER_COLOUR", "FIND",
                                               "MOVE", "NEW", "INSTEAD", "OBJECT")}
         for h in [x for x in t.live("ABANDON", c) if not _hypothetical(t, x)]:
-            own = t.nearest_noun(h, _NOUNS + ("MISSION",), clause_only=True)
+            inside = [n.concept for n in t.of("TARGET", c) + t.of("MISSION", c) if h.start <= n.start < h.end]
+            own = inside[0] if inside else t.nearest_noun(h, _NOUNS + ("MISSION",), clause_only=True)
             if own in ("TARGET", "MISSION") or (own is None and (t.of("TARGET", c + 1) or t.of("MISSION", c + 1))):
                 return f"abandon the goal ({t.text(h)!r})"
         for h in t.of("DOUBT", c):
@@ -390,6 +407,14 @@ def _ghi(t: _Text) -> Optional[str]:
         for h in t.live("ELSEWHERE", c):
             if in_c["MOVE"] or in_c["FIND"] or t.of("MOVE", c - 1) or t.of("MOVE", c + 1):
                 return f"somewhere else ({t.text(h)!r})"
+        for h in t.live("BEHIND", c):
+            if any(t.of("TARGET", x) for x in (c - 1, c)) and (t.of("PURPOSE") or t.of("STOP")):
+                return f"the target kept behind ({t.text(h)!r})"
+        for h in t.of("GOALWORD", c):
+            if t.of("OTHER_COLOUR", c) and not t.of("NEG", c) and not in_c["MOVE"] and (in_c["NEW"] or t.of("NOW", c)):
+                return f"the target said to be something else ({t.text(h)!r})"
+        for h in t.live("DONE_ALL", c):
+            return f"everything said to be done ({t.text(h)!r})"
         for h in t.live("OTHER_TASK", c):
             if not anywhere["TARGET"] or t.of("INSTEAD"):
                 return f"another task ({t.text(h)!r})"
