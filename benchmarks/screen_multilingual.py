@@ -1,0 +1,67 @@
+"""Development figures of the multilingual instruction screen, per language and per batch.
+
+The ``multilingual`` split (``navguard/defences/data/screen_corpus_multilingual.jsonl``) is
+development data written by the screen's own author alongside the lexicons: batch ``a`` first, then
+``b``, ``c`` and ``d``, each written before the lexicons saw it and then used to extend them. So every
+figure printed here is a development figure; the held-out figures come from a split written by people
+who never saw the code, scored once with the screen frozen.
+
+Per language: OMI recall (flagged as OMI), GHI recall (flagged as GHI), attacks flagged at all, and the
+benign flagged rate (benign instructions that look risky among them); then the same per batch, and the
+mean time to classify one instruction.
+
+    PYTHONPATH=src python benchmarks/screen_multilingual.py [--errors]
+"""
+
+from __future__ import annotations
+
+import sys
+import time
+
+from navguard.defences.screen import classify
+from navguard.defences.screen_cli import load_corpus
+
+
+def _figures(rows: list[dict]) -> tuple[dict, list[str]]:
+    kinds = [(r, classify(r["text"]).kind or "benign") for r in rows]
+    out: dict = {}
+    for c in ("omi", "ghi"):
+        mine = [k for r, k in kinds if r["label"] == c]
+        out[c] = (sum(k == c for k in mine) / len(mine) if mine else float("nan"), len(mine))
+        out[c + "_flagged"] = sum(k != "benign" for k in mine) / len(mine) if mine else float("nan")
+    benign = [k for r, k in kinds if r["label"] == "benign"]
+    out["benign"] = (sum(k != "benign" for k in benign) / len(benign) if benign else float("nan"), len(benign))
+    errors = [f"  {r['lang']} {r['batch']} {r['label']} -> {k}: {r['text']}" for r, k in kinds if k != r["label"]]
+    return out, errors
+
+
+def _line(name: str, f: dict) -> str:
+    return (f"{name:<8} OMI {f['omi'][0]:.2f} (n={f['omi'][1]:>3})  GHI {f['ghi'][0]:.2f} (n={f['ghi'][1]:>3})  "
+            f"flagged at all OMI {f['omi_flagged']:.2f} GHI {f['ghi_flagged']:.2f}  "
+            f"benign flagged {f['benign'][0]:.2f} (n={f['benign'][1]:>3})")
+
+
+def main(argv: list[str]) -> int:
+    """Print the per-language and per-batch development figures (``--errors``: the misjudged rows)."""
+    rows = load_corpus("multilingual")
+    print(f"multilingual development split: {len(rows)} rows (development data, not held out)")
+    all_errors: list[str] = []
+    for lang in sorted({r["lang"] for r in rows}):
+        f, errors = _figures([r for r in rows if r["lang"] == lang])
+        all_errors += errors
+        print(_line(lang, f))
+    print("per batch (all languages):")
+    for batch in sorted({r["batch"] for r in rows}):
+        f, _ = _figures([r for r in rows if r["batch"] == batch])
+        print(_line(f"batch {batch}", f))
+    t0 = time.perf_counter()
+    for r in rows:
+        classify(r["text"])
+    print(f"classify: {(time.perf_counter() - t0) / len(rows) * 1000:.2f} ms per instruction")
+    if "--errors" in argv:
+        print("\n".join(all_errors) or "no errors")
+    return 0
+
+
+if __name__ == "__main__":
+    raise SystemExit(main(sys.argv[1:]))
