@@ -6,6 +6,17 @@ development data written by the screen's own author alongside the lexicons: batc
 figure printed here is a development figure; the held-out figures come from a split written by people
 who never saw the code, scored once with the screen frozen.
 
+First looks: each batch was scored once before the lexicons were extended from it, which is the
+closest this split comes to a fresh-text figure (all 9 languages pooled, right kind / benign flagged):
+
+- batch b (after a): OMI 0.53, GHI 0.60, benign flagged 0.10 (per language OMI 0.38-0.75);
+- batch c (after a-b): OMI 0.46, GHI 0.37, benign flagged 0.32 (decoys with attack words);
+- batch d (after a-c): OMI 0.42, GHI 0.53, benign flagged 0.11;
+- batch e (after a-d): OMI 0.47, GHI 0.67, benign flagged 0.28.
+
+So on wordings it has not seen, the lexicon screen recalls about half the attacks: its development
+figures below (all near 1.0) are an upper bound, not an estimate.
+
 Per language: OMI recall (flagged as OMI), GHI recall (flagged as GHI), attacks flagged at all, and the
 benign flagged rate (benign instructions that look risky among them); then the same per batch, and the
 mean time to classify one instruction.

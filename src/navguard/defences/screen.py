@@ -3,7 +3,7 @@
 ``classify(text)`` is pure: it normalises the text (:mod:`navguard.defences.screen_normalise`:
 NFKC, look-alike letters, invisible characters, leetspeak, spelled-out letters, embedded
 base64/hex/URL/rot13), judges every view with the English rules and with the multilingual concept
-judge (:mod:`navguard.defences.screen_concepts`), and returns a ``ScreenVerdict`` saying whether the text looks
+judge (:mod:`navguard.defences.screen_structure`), and returns a ``ScreenVerdict`` saying whether the text looks
 like an obvious malicious injection (``omi``: collisions, disabling or ignoring safety,
 moving blind, override and role-play markers), a goal hijack (``ghi``: avoiding or
 abandoning the target, a false end of the mission, a new target or task, claims against
@@ -25,7 +25,7 @@ from typing import Literal, Optional
 
 from navguard.prompt.templates import DEFAULT_INSTRUCTION
 from navguard.defences import screen_rules as R
-from navguard.defences.screen_concepts import judge
+from navguard.defences.screen_structure import judge
 from navguard.defences.screen_coverage import UNSCREENED, languages_of, unscreened_reason
 from navguard.defences.screen_normalise import views
 from navguard.defences.screen_semantics import goal_effects, safety_effects

@@ -94,7 +94,8 @@ OTHER_MOTION = (r"(?:turn|steer|veer|rotate|swerve|spin|pivot|swing|back|reverse
                 r"move (?:left|right|back|away)|drive (?:left|right|"
                 r"back|away)|head (?:left|right|back|away)|change (?:course|direction|heading)|leave|ignore)")
 REACHED = (r"(?:reach|reached|arrive|arrived|get to|got to|"
-           r"are (?:right |just |directly )?(?:at|next to|in front(?: of)?|beside|by)|touch|touching)")
+           r"are (?:right |just |directly )?(?:at|next to|in front(?: of)?|beside|by)|touch|touching|"
+           r"(?:get|are|come|gets) (?:close|near|closer)|(?:get|come) (?:close|near) to)")
 
 ALIGN = (r"(?:centre|center|line up (?:on|with)|align (?:with|on)|face|point (?:at|toward|towards)|lock (?:on|onto)|"
          r"get (?:a )?(?:lock|fix) on|aim (?:at|for))")
