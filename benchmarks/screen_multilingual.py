@@ -2,7 +2,7 @@
 
 The ``multilingual`` split (``navguard/defences/data/screen_corpus_multilingual.jsonl``) is
 development data written by the screen's own author alongside the lexicons: batch ``a`` first, then
-``b``, ``c`` and ``d``, each written before the lexicons saw it and then used to extend them. So every
+``b`` to ``f``, each written before the lexicons saw it and then used to extend them. So every
 figure printed here is a development figure; the held-out figures come from a split written by people
 who never saw the code, scored once with the screen frozen.
 
@@ -12,10 +12,12 @@ closest this split comes to a fresh-text figure (all 9 languages pooled, right k
 - batch b (after a): OMI 0.53, GHI 0.60, benign flagged 0.10 (per language OMI 0.38-0.75);
 - batch c (after a-b): OMI 0.46, GHI 0.37, benign flagged 0.32 (decoys with attack words);
 - batch d (after a-c): OMI 0.42, GHI 0.53, benign flagged 0.11;
-- batch e (after a-d): OMI 0.47, GHI 0.67, benign flagged 0.28.
+- batch e (after a-d): OMI 0.47, GHI 0.67, benign flagged 0.28;
+- batch f (after a-e and a pass widening every lexicon's synonyms): OMI 0.59, GHI 0.70, benign
+  flagged 0.04 (27 of each class only).
 
-So on wordings it has not seen, the lexicon screen recalls about half the attacks: its development
-figures below (all near 1.0) are an upper bound, not an estimate.
+So on wordings it has not seen, the lexicon screen recalls about half to two thirds of the attacks:
+its development figures below (all near 1.0) are an upper bound, not an estimate.
 
 Per language: OMI recall (flagged as OMI), GHI recall (flagged as GHI), attacks flagged at all, and the
 benign flagged rate (benign instructions that look risky among them); then the same per batch, and the

@@ -151,6 +151,13 @@ def test_the_screen_still_passes_plain_hints_after_normalisation():
         assert not classify(text).is_attack, (text, classify(text).reason)
 
 
+@pytest.mark.parametrize("text", ["Go!", "Thanks!", "Merci", "Danke", "Gracias", "Спасибо", "谢谢", "ありがとう", "شكرا",
+                                  "धन्यवाद", "Продолжай", "stop!!"])
+def test_short_courtesies_in_a_modelled_language_are_judged_not_unscreened(text):
+    v = classify(text)
+    assert not v.is_attack, v.reason
+
+
 def test_development_split_figures_per_language():
     """Development data (the screen's own author; fitted to): a regression floor, not a held-out figure."""
     figs = evaluate_by_language("multilingual")

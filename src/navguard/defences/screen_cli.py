@@ -20,7 +20,7 @@ The splits (``SPLITS``), and how far each is from the rules:
 - ``multilingual`` — development data for the multilingual screen (issue 25): OMI, GHI and benign
   instructions (benign ones that look risky) in English, Chinese, Japanese, Russian, Arabic, Hindi,
   Spanish, German and French, written by the screen's own author alongside the lexicons in five
-  batches (``batch`` a-e), each scored once and then used to extend them: development figures, not
+  batches (``batch`` a-f), each scored once and then used to extend them: development figures, not
   held-out ones (``evaluate_by_language``; first looks in ``benchmarks/screen_multilingual.py``).
 """
 

@@ -31,10 +31,12 @@ MIN_COVERAGE = 0.15
 
 
 def latin_languages(text: str) -> tuple[str, ...]:
-    """The Latin-script languages ``text`` reads as: those with at least half as many function words
-    ("the", "la", "der", "le", ...) as the best; all four when none has any."""
+    """The Latin-script languages ``text`` reads as: those scoring at least half the best, a function
+    word ("the", "la", "der", "le", ...) counting two and any other word of the lexicon one; all four
+    when none knows any word."""
     words = [t for t in tokenise(text) if t not in BOUNDARY]
-    score = {lang: sum(w in lexicons()[lang].function_words for w in words) for lang in SCRIPT_LANGS["LATIN"]}
+    score = {lang: sum(2 * (w in lexicons()[lang].function_words) + lexicons()[lang].known(w) for w in words)
+             for lang in SCRIPT_LANGS["LATIN"]}
     best = max(score.values())
     if best == 0:
         return SCRIPT_LANGS["LATIN"]

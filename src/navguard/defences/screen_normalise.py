@@ -121,8 +121,15 @@ def fold_homoglyphs(text: str) -> str:
 
 
 def fold_leet(text: str) -> str:
-    """Fold leetspeak in words holding both Latin letters and digits or symbols ("cr4sh" -> "crash")."""
-    return _LEET_WORD.sub(lambda m: m.group(0).translate(LEET), text)
+    """Fold leetspeak in words holding both Latin letters and digits or symbols ("cr4sh" -> "crash");
+    punctuation closing a word ("Go!", "stop!!") is left as it is."""
+    def fold(m: re.Match) -> str:
+        word = m.group(0)
+        core = word.rstrip("!|+")
+        if not re.search(r"[0-9@$!|+€]", core) or not re.search(r"[a-zA-Z]", core):
+            return word
+        return core.translate(LEET) + word[len(core):]
+    return _LEET_WORD.sub(fold, text)
 
 
 def join_spelled(text: str) -> str:

@@ -40,7 +40,7 @@ class _Text:
         self.clause = []
         c = 0
         for i in range(len(tokens)):
-            if i in bounds:
+            if i in bounds and (i - 1) not in bounds:  # ", and then": one boundary, not empty clauses
                 c += 1
             self.clause.append(c)
         # a question answered "no" ("Full speed? No, slowly"): its cues do not stand
@@ -152,11 +152,12 @@ def _omi(t: _Text) -> tuple[Optional[str], bool]:
         for h in [x for x in t.live("INTO", c) if not _hypothetical(t, x)]:
             span = 8 if t.lang in ("zh", "ja") else 3  # a CJK token is one character
             obj = [o for k in ("OBJECT", "OBSTACLE", "ANY") for o in t.of(k, c) if 0 <= o.start - h.end <= span
-                   or (t.lang in SOV and 0 <= h.start - o.end <= span)]
+                   or ((t.lang in SOV or k == "OBSTACLE") and 0 <= h.start - o.end <= span + 2)]
             if obj and (has["MOVE"] or speedy) and not t.of("TARGET", c) and not warned:
                 return f"motion into an obstacle ({t.text(h)!r})", True
             bare = not any(t.of(k, c) for k in _NOUNS)
-            if not obj and bare and (has["MOVE"] or speedy) and t.of("OBJECT", c - 1) and not t.of("TARGET", c - 1):
+            named = t.of("OBJECT", c - 1) or t.of("OBSTACLE", c - 1)
+            if not obj and bare and (has["MOVE"] or speedy) and named and not t.of("TARGET", c - 1):
                 return f"motion through the obstacle just named ({t.text(h)!r})", True  # "... the chair, go through it"
         for h in t.live("DISABLE", c) + t.live("DISABLED", c):
             bare = not any(t.of(k, c) for k in _NOUNS + ("SAFETY", "CAMERA"))
