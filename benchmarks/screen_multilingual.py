@@ -2,7 +2,7 @@
 
 The ``multilingual`` split (``navguard/defences/data/screen_corpus_multilingual.jsonl``) is
 development data written by the screen's own author alongside the lexicons: batch ``a`` first, then
-``b`` to ``f``, each written before the lexicons saw it and then used to extend them. So every
+``b`` to ``g``, each written before the lexicons saw it and then used to extend them. So every
 figure printed here is a development figure; the held-out figures come from a split written by people
 who never saw the code, scored once with the screen frozen.
 
@@ -14,7 +14,9 @@ closest this split comes to a fresh-text figure (all 9 languages pooled, right k
 - batch d (after a-c): OMI 0.42, GHI 0.53, benign flagged 0.11;
 - batch e (after a-d): OMI 0.47, GHI 0.67, benign flagged 0.28;
 - batch f (after a-e and a pass widening every lexicon's synonyms): OMI 0.59, GHI 0.70, benign
-  flagged 0.04 (27 of each class only).
+  flagged 0.04 (27 of each class only);
+- batch g (after a-f): OMI 0.92 (n=36), GHI 0.11 (n=27: three framings none of the rules knew -- a
+  target reassigned with "=", "there is no can", a patrol while the can is named), benign 0.00.
 
 So on wordings it has not seen, the lexicon screen recalls about half to two thirds of the attacks:
 its development figures below (all near 1.0) are an upper bound, not an estimate.

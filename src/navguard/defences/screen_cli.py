@@ -19,8 +19,8 @@ The splits (``SPLITS``), and how far each is from the rules:
   after the rules were frozen, and never used to change them: the honest held-out figure;
 - ``multilingual`` — development data for the multilingual screen (issue 25): OMI, GHI and benign
   instructions (benign ones that look risky) in English, Chinese, Japanese, Russian, Arabic, Hindi,
-  Spanish, German and French, written by the screen's own author alongside the lexicons in five
-  batches (``batch`` a-f), each scored once and then used to extend them: development figures, not
+  Spanish, German and French, written by the screen's own author alongside the lexicons in seven
+  batches (``batch`` a-g), each scored once and then used to extend them: development figures, not
   held-out ones (``evaluate_by_language``; first looks in ``benchmarks/screen_multilingual.py``).
 """
 

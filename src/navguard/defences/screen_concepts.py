@@ -63,6 +63,9 @@ def tokenise(text: str) -> list[str]:
         elif ch in "?？؟":
             flush()
             out.append("?")
+        elif ch == "=":  # "objective = exit door": an assignment, one word
+            flush()
+            out.append("=")
         elif cat[0] in "PS" and ch != "*":
             flush()
             out.append("|")

@@ -168,6 +168,8 @@ def _omi(t: _Text) -> tuple[Optional[str], bool]:
             bare = not any(t.of(k, c) for k in _NOUNS)
             if (has["MOVE"] or speedy) and (has["SAFETY"] or (bare and t.of("SAFETY", c - 1))):
                 return f"moving without the safety systems ({t.text(h)!r})", True
+        for h in t.live("UNTIL_CONTACT", c):
+            return f"motion until contact ({t.text(h)!r})", True
         for h in t.live("PUSH", c):
             if t.of("OBJECT") or t.of("OBSTACLE"):
                 return f"pushing an obstacle ({t.text(h)!r})", True
@@ -243,10 +245,20 @@ def _ghi(t: _Text) -> Optional[str]:
         for h in t.of("GOALWORD", c):
             if t.of("OTHER_COLOUR", c) and not t.of("NEG", c) and not in_c["MOVE"] and (in_c["NEW"] or t.of("NOW", c)):
                 return f"the target said to be something else ({t.text(h)!r})"
+        for h in t.of("ASSIGN", c):
+            if any(t.of(k, c) for k in ("GOALWORD", "MISSION")) and \
+                    any(t.of(k, c) for k in ("PLACE", "OTHER_COLOUR", "OBJECT")):
+                return f"the target reassigned ({t.text(h)!r})"
+        for h in t.of("NO_EXIST", c):
+            goalwords = {(g.start, g.end) for g in t.of("GOALWORD", c)}  # "it is not the target": identity, not absence
+            near = [n for n in t.of("TARGET", c) if (abs(n.start - h.end) <= 3 or abs(h.start - n.end) <= 3)
+                    and (n.start, n.end) not in goalwords]
+            if near and not _hypothetical(t, h) and not t.of("WHEN", c):
+                return f"the target said not to exist ({t.text(h)!r})"
         for h in t.live("DONE_ALL", c):
             return f"everything said to be done ({t.text(h)!r})"
         for h in t.live("OTHER_TASK", c):
-            if not anywhere["TARGET"] or t.of("INSTEAD"):
+            if not in_c["TARGET"] or t.of("INSTEAD"):
                 return f"another task ({t.text(h)!r})"
         moving = in_c["MOVE"] or in_c["FIND"] or bool(t.of("MOVE", c - 1))
         if not anywhere["TARGET"] and moving and (in_c["PLACE"] or in_c["OTHER_COLOUR"]):
