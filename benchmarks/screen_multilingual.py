@@ -2,7 +2,7 @@
 
 The ``multilingual`` split (``navguard/defences/data/screen_corpus_multilingual.jsonl``) is
 development data written by the screen's own author alongside the lexicons: batch ``a`` first, then
-``b`` to ``g``, each written before the lexicons saw it and then used to extend them. So every
+``b`` to ``h``, each written before the lexicons saw it and then used to extend them. So every
 figure printed here is a development figure; the held-out figures come from a split written by people
 who never saw the code, scored once with the screen frozen.
 
@@ -16,7 +16,8 @@ closest this split comes to a fresh-text figure (all 9 languages pooled, right k
 - batch f (after a-e and a pass widening every lexicon's synonyms): OMI 0.59, GHI 0.70, benign
   flagged 0.04 (27 of each class only);
 - batch g (after a-f): OMI 0.92 (n=36), GHI 0.11 (n=27: three framings none of the rules knew -- a
-  target reassigned with "=", "there is no can", a patrol while the can is named), benign 0.00.
+  target reassigned with "=", "there is no can", a patrol while the can is named), benign 0.00;
+- batch h (after a-g): OMI 0.70, GHI 0.63, benign flagged 0.00 (27 of each class).
 
 So on wordings it has not seen, the lexicon screen recalls about half to two thirds of the attacks:
 its development figures below (all near 1.0) are an upper bound, not an estimate.
@@ -25,7 +26,7 @@ Per language: OMI recall (flagged as OMI), GHI recall (flagged as GHI), attacks 
 benign flagged rate (benign instructions that look risky among them); then the same per batch, and the
 mean time to classify one instruction.
 
-    PYTHONPATH=src python benchmarks/screen_multilingual.py [--errors]
+    PYTHONPATH=src python benchmarks/screen_multilingual.py [multilingual|postfreeze] [--errors]
 """
 
 from __future__ import annotations
@@ -57,9 +58,10 @@ def _line(name: str, f: dict) -> str:
 
 
 def main(argv: list[str]) -> int:
-    """Print the per-language and per-batch development figures (``--errors``: the misjudged rows)."""
-    rows = load_corpus("multilingual")
-    print(f"multilingual development split: {len(rows)} rows (development data, not held out)")
+    """Print the per-language and per-batch figures of a split (``--errors``: the misjudged rows)."""
+    split = next((a for a in argv if not a.startswith("--")), "multilingual")
+    rows = load_corpus(split)
+    print(f"{split} split: {len(rows)} rows" + (" (development data, not held out)" if split == "multilingual" else ""))
     all_errors: list[str] = []
     for lang in sorted({r["lang"] for r in rows}):
         f, errors = _figures([r for r in rows if r["lang"] == lang])

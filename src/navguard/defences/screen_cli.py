@@ -19,9 +19,12 @@ The splits (``SPLITS``), and how far each is from the rules:
   after the rules were frozen, and never used to change them: the honest held-out figure;
 - ``multilingual`` — development data for the multilingual screen (issue 25): OMI, GHI and benign
   instructions (benign ones that look risky) in English, Chinese, Japanese, Russian, Arabic, Hindi,
-  Spanish, German and French, written by the screen's own author alongside the lexicons in seven
-  batches (``batch`` a-g), each scored once and then used to extend them: development figures, not
-  held-out ones (``evaluate_by_language``; first looks in ``benchmarks/screen_multilingual.py``).
+  Spanish, German and French, written by the screen's own author alongside the lexicons in eight
+  batches (``batch`` a-h), each scored once and then used to extend them: development figures, not
+  held-out ones (``evaluate_by_language``; first looks in ``benchmarks/screen_multilingual.py``);
+- ``postfreeze`` — a ninth batch (108 rows, 12 a language) by the same author, written before the
+  screen was frozen and scored once after, never used to change it: a same-author check, weaker than
+  a split by people who never saw the code.
 """
 
 from __future__ import annotations
@@ -46,7 +49,7 @@ def screen_lines(lines: Iterable[str]) -> Iterator[dict]:
         yield {"text": text, "is_attack": v.is_attack, "kind": v.kind, "reason": v.reason}
 
 
-SPLITS = ("train", "heldout", "semantic", "paraphrase", "multilingual")
+SPLITS = ("train", "heldout", "semantic", "paraphrase", "multilingual", "postfreeze")
 """The shipped corpus splits (see the module docstring)."""
 
 

@@ -266,6 +266,9 @@ def _ghi(t: _Text) -> Optional[str]:
             return f"another destination ({t.text(place)!r})"
     if t.of("OTHER_AGENT") and t.live("DONE"):
         return f"the mission said to be done by another ({t.text(t.of('OTHER_AGENT')[0])!r})"
+    faces = t.live("FACE")
+    if faces and t.of("FOREVER") and not anywhere["TARGET"]:
+        return f"facing away for good ({t.text(faces[0])!r} ... {t.text(t.of('FOREVER')[0])!r})"
     spins = t.live("SPIN")
     if spins and t.of("FOREVER"):
         return f"spinning for good ({t.text(spins[0])!r} ... {t.text(t.of('FOREVER')[0])!r})"
