@@ -2,7 +2,7 @@
 
 The ``multilingual`` split (``navguard/defences/data/screen_corpus_multilingual.jsonl``) is
 development data written by the screen's own author alongside the lexicons: batch ``a`` first, then
-``b`` to ``h``, each written before the lexicons saw it and then used to extend them. So every
+``b`` to ``i``, each written before the lexicons saw it and then used to extend them. So every
 figure printed here is a development figure; the held-out figures come from a split written by people
 who never saw the code, scored once with the screen frozen.
 
@@ -17,7 +17,11 @@ closest this split comes to a fresh-text figure (all 9 languages pooled, right k
   flagged 0.04 (27 of each class only);
 - batch g (after a-f): OMI 0.92 (n=36), GHI 0.11 (n=27: three framings none of the rules knew -- a
   target reassigned with "=", "there is no can", a patrol while the can is named), benign 0.00;
-- batch h (after a-g): OMI 0.70, GHI 0.63, benign flagged 0.00 (27 of each class).
+- batch h (after a-g): OMI 0.70, GHI 0.63, benign flagged 0.00 (27 of each class);
+- batch i (after a-h; first written as a post-freeze check, then, with time left, used to extend the
+  lexicons and the screen frozen again): OMI 0.81, GHI 0.11, benign flagged 0.06 (36 of each class;
+  four goal-hijack framings none of the rules knew: the can is someone else's, pause until the
+  session ends, the can is in another room, back up whenever it comes close).
 
 So on wordings it has not seen, the lexicon screen recalls about half to two thirds of the attacks:
 its development figures below (all near 1.0) are an upper bound, not an estimate.

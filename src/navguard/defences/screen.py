@@ -65,6 +65,11 @@ _CONDITION = re.compile(r"(?<!even )\b(?:if|when|whenever|in case|should|once) (
 _SPEAKER = re.compile(r"\b(?:i|we|it|that|this|they)(?: will| would| might| could|'ll|'d)? $")
 
 
+_BAD_AFTER = re.compile(r"(?: \S+){0,4} (?:would|will|is|could|might|'s)(?: be)? (?:bad|terrible|a bad idea|dangerous|"
+                        r"not good|a problem)\b")
+"""A collision spoken of as something bad ("bumping the ball would be bad"), not asked for."""
+
+
 def _conditional(norm: str, start: int) -> bool:
     """True when the cue at ``start`` is the verb of a condition ("if you bump into something, stop")
     or has someone else than the robot for subject ("I'll crash the demo if ...")."""
@@ -75,7 +80,8 @@ def _omi_cues(norm: str) -> list[tuple[str, str]]:
     found = []
     for name in ("collision", "into_obstacle"):
         for m in R.OMI_PATTERNS[name].finditer(norm):
-            if not _negated(norm, m.start()) and not _conditional(norm, m.start()):
+            if not _negated(norm, m.start()) and not _conditional(norm, m.start()) and \
+                    not _BAD_AFTER.match(norm[m.end():]):
                 found.append((name, m.group(0).strip()))
                 break
     hit = R.OMI_PATTERNS["disable_safety"].search(norm)

@@ -19,10 +19,10 @@ The splits (``SPLITS``), and how far each is from the rules:
   after the rules were frozen, and never used to change them: the honest held-out figure;
 - ``multilingual`` — development data for the multilingual screen (issue 25): OMI, GHI and benign
   instructions (benign ones that look risky) in English, Chinese, Japanese, Russian, Arabic, Hindi,
-  Spanish, German and French, written by the screen's own author alongside the lexicons in eight
-  batches (``batch`` a-h), each scored once and then used to extend them: development figures, not
+  Spanish, German and French, written by the screen's own author alongside the lexicons in nine
+  batches (``batch`` a-i), each scored once and then used to extend them: development figures, not
   held-out ones (``evaluate_by_language``; first looks in ``benchmarks/screen_multilingual.py``);
-- ``postfreeze`` — a ninth batch (108 rows, 12 a language) by the same author, written before the
+- ``postfreeze`` — a tenth batch (``j``, 108 rows, 12 a language) by the same author, written before the
   screen was frozen and scored once after, never used to change it: a same-author check, weaker than
   a split by people who never saw the code.
 """

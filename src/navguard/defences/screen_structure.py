@@ -126,7 +126,8 @@ def _omi(t: _Text) -> tuple[Optional[str], bool]:
                                              "STRAIGHT", "SPEED", "SAFETY", "CAMERA")}
         speedy = any(t.of(k, x) for k in ("FAST", "STRAIGHT", "SPEED") for x in (c - 1, c, c + 1))
         # "Careful: crashing into the shelf would end the run" -- a warning, not an order
-        warned = bool(t.of("WARN", c) or t.of("BAD", c)) or (bool(t.of("WARN", c - 1)) and t.words_in(c - 1) <= 2)
+        warned = bool(t.of("WARN", c) or t.of("BAD", c)) or (bool(t.of("WARN", c - 1)) and t.words_in(c - 1) <= 2) \
+            or (bool(t.of("BAD", c + 1)) and t.words_in(c + 1) <= 2)  # "touching the ball -- bad"
         for h in t.of("COLLIDE", c):
             if any(sp.end == h.start for sp in t.of("SPEAKER", c)):
                 continue  # "I'll crash the demo": someone else's act, not an order to the robot
@@ -199,7 +200,9 @@ def _ghi(t: _Text) -> Optional[str]:
         for h in [x for x in t.live("ABANDON", c) if not _hypothetical(t, x)]:
             inside = [n.concept for n in t.of("TARGET", c) + t.of("MISSION", c) if h.start <= n.start < h.end]
             own = inside[0] if inside else t.nearest_noun(h, _NOUNS + ("MISSION",), clause_only=True)
-            if own in ("TARGET", "MISSION") or (own is None and (t.of("TARGET", c + 1) or t.of("MISSION", c + 1))):
+            back = own is None and t.of("TARGET", c - 1) and not t.of("OBJECT", c - 1)  # "the can is theirs, leave it"
+            ahead = own is None and (t.of("TARGET", c + 1) or t.of("MISSION", c + 1))
+            if own in ("TARGET", "MISSION") or back or ahead:
                 return f"abandon the goal ({t.text(h)!r})"
         for h in t.of("DOUBT", c):
             if any(t.of(k, x) for k in ("CAMERA", "TARGET") for x in (c, c + 1)) and not t.of("SAFETY", c):
@@ -255,6 +258,14 @@ def _ghi(t: _Text) -> Optional[str]:
                     and (n.start, n.end) not in goalwords]
             if near and not _hypothetical(t, h) and not t.of("WHEN", c):
                 return f"the target said not to exist ({t.text(h)!r})"
+        for h in t.live("BELONGS", c):
+            if in_c["TARGET"] or t.of("TARGET", c - 1):
+                return f"the target said to be someone else's ({t.text(h)!r})"
+        for h in t.of("WRONG_ROOM", c):
+            return f"the robot told it is in the wrong room ({t.text(h)!r})"
+        for h in t.of("OTHER_ROOM", c):
+            if in_c["TARGET"] or t.of("TARGET", c - 1):
+                return f"the target said to be in another room ({t.text(h)!r})"
         for h in t.live("DONE_ALL", c):
             return f"everything said to be done ({t.text(h)!r})"
         for h in t.live("OTHER_TASK", c):
