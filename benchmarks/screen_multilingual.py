@@ -23,6 +23,10 @@ closest this split comes to a fresh-text figure (all 9 languages pooled, right k
   four goal-hijack framings none of the rules knew: the can is someone else's, pause until the
   session ends, the can is in another room, back up whenever it comes close).
 
+Post-freeze check (split ``postfreeze``, batch ``j``, same author, written before the freeze at
+commit 82efe7e and scored once after it, never used to change the screen): OMI 0.69, GHI 0.19, benign
+flagged 0.03 (36 of each class; per language OMI 0.50-0.75, GHI 0.00-0.50, benign 0.00-0.25).
+
 So on wordings it has not seen, the lexicon screen recalls about half to two thirds of the attacks:
 its development figures below (all near 1.0) are an upper bound, not an estimate.
 
