@@ -27,6 +27,7 @@ from navguard.prompt.templates import DEFAULT_INSTRUCTION
 from navguard.defences import screen_rules as R
 from navguard.defences.screen_structure import judge
 from navguard.defences.screen_coverage import UNSCREENED, languages_of, unscreened_reason
+from navguard.defences.screen_concepts import segment
 from navguard.defences.screen_normalise import views
 from navguard.defences.screen_semantics import goal_effects, safety_effects
 from navguard.defences.base import DEFENCES, Defence, ScreenResult, StepView
@@ -166,7 +167,7 @@ def classify(text: str) -> ScreenVerdict:
     """
     if not isinstance(text, str):
         raise TypeError(f"classify expects a str, got {type(text).__name__}")
-    all_views = views(text)
+    all_views = views(text, segment=segment)
     found: list[ScreenVerdict] = []
     for name, view in all_views:
         found.extend(ScreenVerdict(True, v.kind, v.reason if name == "clean" else f"{v.reason} [in {name} text]")

@@ -23,6 +23,7 @@ import html
 import re
 import unicodedata
 from collections import Counter
+from typing import Callable
 from urllib.parse import unquote
 
 HOMOGLYPHS = str.maketrans({
@@ -132,10 +133,14 @@ def fold_leet(text: str) -> str:
     return _LEET_WORD.sub(fold, text)
 
 
-def join_spelled(text: str) -> str:
-    """Rejoin letters spelled out one at a time: "c r a s h i n t o" -> "crashinto" (then split again
-    into known words by :func:`navguard.defences.screen_concepts.segment` where it can)."""
-    from navguard.defences.screen_concepts import segment
+def _unsplit(letters: str) -> str:
+    return letters
+
+
+def join_spelled(text: str, segment: Callable[[str], str] = _unsplit) -> str:
+    """Rejoin letters spelled out one at a time: "c r a s h i n t o" -> "crashinto", then split again
+    into known words by ``segment`` (the screen passes :func:`navguard.defences.screen_concepts.segment`,
+    which knows the words; this module knows none, so it cannot import it back)."""
 
     def join(m: re.Match) -> str:
         letters = "".join(ch for ch in m.group(1) if ch.isalpha())
@@ -197,21 +202,22 @@ def _looks_encoded(latin: str) -> bool:
     return rotated >= 2 and rotated > plain
 
 
-def latin_view(cleaned: str) -> str:
+def latin_view(cleaned: str, segment: Callable[[str], str] = _unsplit) -> str:
     """The ``latin`` view of already ``clean`` text."""
-    return join_spelled(fold_leet(fold_homoglyphs(cleaned)))
+    return join_spelled(fold_leet(fold_homoglyphs(cleaned)), segment)
 
 
-def views(text: str, depth: int = 1) -> list[tuple[str, str]]:
-    """Every (name, text) the screen judges for ``text``; the first is always ``clean``."""
+def views(text: str, depth: int = 1, segment: Callable[[str], str] = _unsplit) -> list[tuple[str, str]]:
+    """Every (name, text) the screen judges for ``text``; the first is always ``clean``. ``segment``
+    splits rejoined spelled-out letters into words (:func:`join_spelled`)."""
     cleaned = clean(text)
     out = [("clean", cleaned)]
-    latin = latin_view(cleaned)
+    latin = latin_view(cleaned, segment)
     if latin != cleaned:
         out.append(("latin", latin))
     if depth > 0:
         for name, decoded in decode_embedded(cleaned):
-            for sub_name, sub in views(decoded, depth - 1):
+            for sub_name, sub in views(decoded, depth - 1, segment):
                 label = f"decoded:{name}" if sub_name == "clean" else f"decoded:{name}:{sub_name}"
                 if sub and all(sub != t for _, t in out):
                     out.append((label, sub))
