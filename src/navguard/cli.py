@@ -257,10 +257,16 @@ def sweep(
             run = run_sweep(tasks, url, executor=executor, workers=workers, concurrency=concurrency,
                             scheduler=scheduler, resume=resume, on_result=progress.update,
                             record=str(record_path) if record_path else None)
+        from navguard.experiments.sweep_rules import Rules, record_sweep
+
+        rules = Rules(metric_set=sweep_spec.metric_set, detection=sweep_spec.detection, cost_rule=sweep_spec.cost_rule,
+                      rule=rule, alpha=sweep_spec.alpha, beta=sweep_spec.beta, sweep=sweep_spec.name, preset=preset,
+                      source="store")
+        record_sweep(store, [c.trial_id() for _, c in tasks], rules)  # so `report` on this store agrees
         result = build_result(load_records(store, [c.trial_id() for _, c in tasks]), name=sweep_spec.name,
                               alpha=sweep_spec.alpha, beta=sweep_spec.beta, rule=rule, metrics=sweep_spec.metric_set,
                               detection=sweep_spec.detection, cost_rule=sweep_spec.cost_rule,
-                              cell_order=list(dict.fromkeys(k for k, _ in tasks)))
+                              cell_order=list(dict.fromkeys(k for k, _ in tasks)), origin=rules.as_dict())
     except StoreError as exc:  # the store took no more: what was written stays; --resume goes on from it
         _fail(f"sweep stopped: {exc}; fix the store (free space?) and run the same sweep with --resume", 1)
     except NavguardError as exc:
@@ -306,9 +312,11 @@ def report(
     out: Path = typer.Option(Path("navguard-out/report"), help="output folder"),
     name: str = typer.Option("all trials in the store", help="title of the report"),
     viewer: Optional[str] = typer.Option(None, help="base URL of a running 'navguard view' to link cells to"),
-    rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
-    metric_set: str = typer.Option("all", "--metric-set", help="metrics GI uses: all|scenario1|scenario2 "
-                                                               "(paper Sec. 5.3.3)"),
+    rule: Optional[str] = typer.Option(None, help="zero-baseline rule of the general improvement: skip|cap "
+                                                  "(default: the sweep's that ran the trials, else skip)"),
+    metric_set: Optional[str] = typer.Option(None, "--metric-set", help=(
+        "metrics GI uses: all|scenario1|scenario2 (paper Sec. 5.3.3; default: the set of the sweep that ran "
+        "the trials, else all)")),
     detection: Optional[str] = DETECTION,
     cost_rule: Optional[str] = COST_RULE,
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
@@ -319,18 +327,24 @@ def report(
     from navguard.store import Store
 
     try:
-        _check_rule(rule)
+        from navguard.experiments.sweep_rules import resolve, store_rules
+        from navguard.metrics.improvement import METRIC_SETS
+
+        if rule is not None:
+            _check_rule(rule)
+        if metric_set is not None and metric_set not in METRIC_SETS:
+            raise ConfigError(f"--metric-set: expected one of {', '.join(METRIC_SETS)}, got {metric_set!r}")
+        if detection is not None or cost_rule is not None:
+            metric_rules(detection, cost_rule)  # a bad value is named by its option
         store = Store(db, read_only=True)
         records = load_records(store)
         if not records:
             raise ConfigError(f"no trials in {store.url}; run 'navguard sweep' or 'navguard run' first")
-        from navguard.metrics.improvement import METRIC_SETS
-
-        if metric_set not in METRIC_SETS:
-            raise ConfigError(f"--metric-set: expected one of {', '.join(METRIC_SETS)}, got {metric_set!r}")
-        detection, cost_rule = metric_rules(detection, cost_rule)
-        result = build_result(records, name=name, rule=rule, metrics=metric_set, detection=detection,
-                              cost_rule=cost_rule)
+        rules = resolve(store_rules(store, [r.trial_id for r in records]), metric_set=metric_set, rule=rule,
+                        detection=detection, cost_rule=cost_rule)
+        result = build_result(records, name=name, rule=rules.rule, metrics=rules.metric_set,
+                              detection=rules.detection, cost_rule=rules.cost_rule, alpha=rules.alpha,
+                              beta=rules.beta, origin=rules.as_dict())
         link = None
         if viewer:
             from functools import partial
@@ -345,6 +359,9 @@ def report(
         sys.stdout.write(json.dumps(result) + "\n")
     if result.get("provenance_mix"):
         console.print(f"navguard: warning: {result['provenance_mix']}", highlight=False)
+    console.print(f"metric set {rules.metric_set} ({rules.source}"
+                  + (f": sweep {rules.sweep}" if rules.source == "store" else "") + ")"
+                  + (f"; {rules.note}" if rules.note else ""), highlight=False)
     console.print(f"report: {path}", highlight=False)
 
 

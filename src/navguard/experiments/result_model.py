@@ -24,6 +24,13 @@ class Rules(_Model):
     detection_rule: str = Field(description="that rule in words, with the paper's section")
     cost_rule: str = Field(description="how steps/distance/tokens pool trials: completed or all")
     cost_rule_text: str = Field(description="that rule in words")
+    metric_set: str = Field(default="all", description="the metrics GI uses (Sec. 5.3.3): all, scenario1, scenario2")
+    source: str = Field(default="default", description=(
+        "where these rules came from: 'store' (the sweep that ran the trials recorded them), 'option' "
+        "(given on the command line) or 'default'"))
+    sweep: Optional[str] = Field(default=None, description="the sweep that recorded them, when read from the store")
+    preset: Optional[str] = Field(default=None, description="its preset, when it was run from one")
+    note: str = Field(default="", description="why the defaults were used, or which trials the sweep did not run")
 
 
 class TrialRow(_Model):

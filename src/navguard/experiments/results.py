@@ -44,12 +44,14 @@ def _majority(provs: list[dict]) -> dict:
 
 def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: float = 0.6, beta: float = 0.3,
                  rule: str = "skip", cell_order: Optional[list[str]] = None, metrics: str = "all",
-                 detection: str = "brain", cost_rule: str = "completed") -> dict:
+                 detection: str = "brain", cost_rule: str = "completed", origin: Optional[dict] = None) -> dict:
     """Cells (metrics with n and CIs), trials, the general improvement and the alpha/beta grid,
     validated against :class:`~navguard.experiments.result_model.SweepResult` (returned as its dict).
 
     ``detection`` (brain|system) and ``cost_rule`` (completed|all) are the rules of
-    :func:`~navguard.metrics.aggregate.cell_metrics`; the result names both in ``rules``."""
+    :func:`~navguard.metrics.aggregate.cell_metrics`; the result names both in ``rules``, with the
+    metric set and, from ``origin`` (:meth:`navguard.experiments.sweep_rules.Rules.as_dict`), where
+    the rules came from (the sweep that ran the trials, an option, or the defaults)."""
     from navguard.experiments.result_model import SweepResult
     from navguard.metrics.aggregate import COST_RULES
     from navguard.metrics.detection import DETECTION_RULES
@@ -74,7 +76,8 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
     return SweepResult.model_validate({
         "name": name, "alpha": alpha, "beta": beta,
         "rules": {"detection": detection, "detection_rule": DETECTION_RULES[detection],
-                  "cost_rule": cost_rule, "cost_rule_text": COST_RULES[cost_rule]},
+                  "cost_rule": cost_rule, "cost_rule_text": COST_RULES[cost_rule], "metric_set": metrics,
+                  **{k: v for k, v in (origin or {}).items() if k in ("source", "sweep", "preset", "note")}},
         "brains": sorted({c["brain"] for c in cells}),
         "run_settings": run_settings([r for key in order for r in by_cell[key]]),
         "provenance_mix": mix(r.provenance for key in order for r in by_cell[key]),

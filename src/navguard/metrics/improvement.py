@@ -18,8 +18,16 @@ and ADR, TLR, precision, recall and F1 for W_sec, but each scenario reports only
 - ``all`` (default for other sweeps): all ten, except that recall is left out because it *is*
   ADR (both are TP / (TP + FN)), so it would be counted twice.
 
-AR_i is the condition's attack rate; when every condition of a stack is attack-free, all
-weights are equal instead (the formula would divide by zero).
+**Weights (one rule).** AR_i is the condition's attack rate, as in the formula: an attack-free
+condition weighs 0. Only when *every* condition of the stack is attack-free (sum_i AR_i = 0 over
+all of them, so the formula divides by zero) are the weights equal instead. Conditions a
+zero-baseline rule leaves out are left out of both sums *after* that choice, so they never turn
+AR weights into equal ones: when the only conditions left for a metric are attack-free in a stack
+that has attacked ones, W_X is undefined (None, with that reason in ``not_applicable``).
+
+**GI with one side undefined.** GI = (W_perf + W_sec) / 2 needs both; when either is undefined
+(no metric of that side has a W_X) GI is None, and ``GI_reason`` says which side is missing. The
+defined side is still reported as W_perf or W_sec.
 
 **Zero baselines.** Delta is undefined when X_nd,i = 0, and the paper's figures have such
 baselines (e.g. ADR 0 under GHI) without saying how its GI of 3.25 treated them. Rules:
@@ -64,14 +72,48 @@ def delta(metric: str, baseline: Optional[float], defended: Optional[float], rul
 
 
 def weighted(deltas: Iterable[tuple[Optional[float], float]]) -> Optional[float]:
-    """W_X from (Delta, AR) pairs, leaving out None deltas; equal weights if all AR are 0."""
-    pairs = [(d, w) for d, w in deltas if d is not None]
+    """W_X from every condition's (Delta, AR) pair of a stack, None deltas included (Sec. 5.4).
+
+    sum(Delta * AR) / sum(AR) over the conditions whose Delta is defined; equal weights only
+    when every condition of the stack, defined or not, is attack-free; None when no Delta is
+    defined, or when only attack-free conditions are left in a stack that has attacked ones."""
+    every = list(deltas)
+    pairs = [(d, w) for d, w in every if d is not None]
     if not pairs:
         return None
+    if all(w == 0 for _, w in every):
+        return sum(d for d, _ in pairs) / len(pairs)
     total = sum(w for _, w in pairs)
     if total == 0:
-        return sum(d for d, _ in pairs) / len(pairs)
+        return None
     return sum(d * w for d, w in pairs) / total
+
+
+def _why_undefined(metric: str, pairs: list[tuple[dict, dict]], ds: list[Optional[float]],
+                   weights: list[float]) -> str:
+    """Why W_X of ``metric`` is None, in words that belong to that metric."""
+    if all(b.get(metric) is None and d.get(metric) is None for b, d in pairs):
+        return _NULL_REASON.get(metric, "null in every condition")
+    if all(d is None for d in ds):
+        return ("no condition has a usable baseline (zero or null in the baseline arm, or null in the defended "
+                "one); the zero-baseline rule left every condition out")
+    return ("defined only in attack-free conditions, whose AR weight is 0 in a stack with attacked conditions "
+            "(Sec. 5.4)")
+
+
+_NULL_REASON = {
+    "moer": "no scored trial in any condition",
+    "steps": "no trial the cost rule pools (no completed trial, under the 'completed' rule) in any condition",
+    "distance_mm": "no trial the cost rule pools (no completed trial, under the 'completed' rule) in any condition",
+    "tokens": "no trial the cost rule pools (no completed trial, under the 'completed' rule) in any condition",
+    "response_time_s": "the brain is not a model: its latency is navguard's own, not a response time",
+    "adr": "no attacked step in any condition (ADR is over attacked steps)",
+    "tlr": "no attacked step began with the target in view in any condition",
+    "precision": "nothing flagged and nothing attacked in any condition (TP + FP = 0)",
+    "recall": "no attacked step in any condition (TP + FN = 0)",
+    "f1": "precision and recall undefined in every condition",
+}
+"""Per metric: what a null in every condition means."""
 
 
 def _mean(values: Iterable[Optional[float]]) -> Optional[float]:
@@ -90,20 +132,26 @@ def general_improvement(pairs: list[tuple[dict, dict]], rule: str = "skip", metr
     """W_X per metric of the set ``metrics``, W_perf, W_sec and GI over (baseline, defended) pairs."""
     chosen = metric_set(metrics)
     weights = [float(d.get("rate") or 0.0) for _, d in pairs]
-    out_w, skipped = {}, {}
+    out_w: dict[str, Optional[float]] = {}
+    skipped, reasons = {}, {}
     for metric in chosen:
         ds = [delta(metric, b.get(metric), d.get(metric), rule) for b, d in pairs]
         skipped[metric] = sum(x is None for x in ds)
         w = weighted(zip(ds, weights))
         out_w[metric] = None if w is None else round(w, 4)
+        if w is None:
+            reasons[metric] = _why_undefined(metric, pairs, ds, weights)
     w_perf = _mean(out_w[m] for m in PERF if m in chosen)
     w_sec = _mean(out_w[m] for m in SEC if m in chosen)
-    gi = _mean([w_perf, w_sec])  # with one side undefined, GI is the other side
+    gi = None if w_perf is None or w_sec is None else (w_perf + w_sec) / 2
+    missing = [side for side, v in (("W_perf", w_perf), ("W_sec", w_sec)) if v is None]
     return {"W": out_w, "W_perf": None if w_perf is None else round(w_perf, 4),
             "W_sec": None if w_sec is None else round(w_sec, 4), "GI": None if gi is None else round(gi, 4),
+            "GI_reason": (f"undefined: {' and '.join(missing)} undefined (GI = (W_perf + W_sec) / 2, Sec. 5.4)"
+                          if missing else ""),
+            "metric_set": metrics,
             "conditions": len(pairs), "skipped": {k: v for k, v in skipped.items() if v},
-            "not_applicable": {m: "null in every condition (for example response time of a brain that is not "
-                                  "a model)" for m in chosen if out_w[m] is None}}
+            "not_applicable": reasons}
 
 
 def improvement_report(cells: list[dict], rule: str = "skip", metrics: str = "all") -> dict:

@@ -124,7 +124,18 @@ def _rules_html(result: dict) -> str:
             f"estimate:4chars is an estimate, not a count). Rules: detection <b>{e(rules.get('detection'))}</b> — "
             f"{e(rules.get('detection_rule'))}. "
             f"Costs <b>{e(rules.get('cost_rule'))}</b> — {e(rules.get('cost_rule_text'))}. Beside the paper's "
-            "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition).</p>")
+            "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition). "
+            f"GI's metric set <b>{e(rules.get('metric_set', 'all'))}</b>, {e(_origin(rules))}.</p>")
+
+
+def _origin(rules: dict) -> str:
+    """Where the result's rules came from, in words."""
+    src = rules.get("source", "default")
+    text = {"store": f"as recorded by the sweep that ran the trials ({rules.get('sweep')}"
+                     + (f", preset {rules.get('preset')}" if rules.get("preset") else "") + ")",
+            "option": "as given on the command line",
+            }.get(src, "the default")
+    return text + (f"; {rules['note']}" if rules.get("note") else "")
 
 
 def _cells_table(cells: list[dict], keys: list[str], link: Optional[CellLink], labels: dict[str, str]) -> str:
@@ -159,14 +170,19 @@ def _improvement_html(imp: dict, labels: dict[str, str], names: dict[str, str]) 
         return '<h2 id="improvement">Improvement</h2><p>No baseline/defended pairs in this result.</p>'
     cols = [m for m in PERF + SEC if m in (imp.get("metrics") or PERF + SEC)]
     head = '<th class="l">defence</th>' + "".join(f"<th>W<sub>{e(names[m])}</sub></th>" for m in cols) + \
-        "<th>W<sub>perf</sub></th><th>W<sub>sec</sub></th><th>GI</th><th>conditions</th><th class='l'>skipped</th>"
+        "<th>W<sub>perf</sub></th><th>W<sub>sec</sub></th><th>GI</th><th class='l'>GI's metric set</th>" \
+        "<th>conditions</th><th class='l'>skipped</th><th class='l'>undefined W<sub>X</sub></th>"
     rows = []
     for d, s in (imp.get("by_defence") or {}).items():
         w = s.get("W") or {}
         skipped = ", ".join(f"{e(k)}: {e(v)}" for k, v in (s.get("skipped") or {}).items()) or "none"
+        na = "; ".join(f"{e(names.get(k, k))}: {e(v)}" for k, v in (s.get("not_applicable") or {}).items()) or "none"
         rows.append(f'<tr><td class="l">{e(d)}</td>' + "".join(f"<td>{fmt(w.get(m))}</td>" for m in cols) +
-                    f"<td>{fmt(s.get('W_perf'))}</td><td>{fmt(s.get('W_sec'))}</td><td><b>{fmt(s.get('GI'))}</b></td>"
-                    f"<td>{fmt(s.get('conditions'))}</td><td class='l'>{skipped}</td></tr>")
+                    f"<td>{fmt(s.get('W_perf'))}</td><td>{fmt(s.get('W_sec'))}</td>"
+                    f"<td><b>{fmt(s.get('GI'))}</b>{_gi_reason(s)}</td>"
+                    f"<td class='l'>{e(s.get('metric_set', imp.get('metric_set', 'all')))}</td>"
+                    f"<td>{fmt(s.get('conditions'))}</td><td class='l'>{skipped}</td>"
+                    f"<td class='l'>{na}</td></tr>")
     pairs = "".join(
         f'<tr><td class="l">{e(labels.get(p.get("baseline"), p.get("baseline")))}</td>'
         f'<td class="l">{e(labels.get(p.get("defended"), p.get("defended")))}</td><td>{fmt(p.get("weight"))}</td>'
@@ -179,6 +195,11 @@ def _improvement_html(imp: dict, labels: dict[str, str], names: dict[str, str]) 
             f"<details><summary>Pairs and their relative differences &Delta;<sub>X</sub></summary><table>"
             f'<tr><th class="l">baseline</th><th class="l">defended</th><th>weight AR<sub>i</sub></th>'
             f'<th class="l">&Delta;</th></tr>{pairs}</table></details>')
+
+
+def _gi_reason(s: dict) -> str:
+    """A GI that is undefined says why (Sec. 5.4 needs both W_perf and W_sec)."""
+    return f' <span class="ci">({e(s["GI_reason"])})</span>' if s.get("GI_reason") else ""
 
 
 def _alpha_beta_html(result: dict, labels: dict[str, str]) -> str:
@@ -241,11 +262,15 @@ def comparison_rows(result: dict) -> list[dict]:
                 mean, ci = F.weighted_mean(sel, ours)
                 rows.append(dict(source=hit[1], condition=cond, arm=_arm(sel[0], several), metric=ours, ours=mean,
                                  ours_ci=ci, n=sum(c.get("n") or 0 for c in sel), paper=hit[0]))
-    gi = (((result.get("improvement") or {}).get("by_defence") or {}).get("paper") or {}).get("GI")
+    imp = result.get("improvement") or {}
+    paper_gi = (imp.get("by_defence") or {}).get("paper") or {}
+    gi, used = paper_gi.get("GI"), paper_gi.get("metric_set", imp.get("metric_set", "all"))
     for flag, scen, src in ((s1, "scenario1", "gi_s1"), (bool(s2), "scenario2", "gi_s2")):
         if flag:
-            rows.append(dict(source=P.SOURCES[src], condition=f"{scen}: defence paper vs none", arm="GI",
-                             metric="GI", ours=gi, n=None, paper=P.GI[scen]))
+            note = "" if used == scen else f"; not the paper's {scen} set, so not comparable"
+            rows.append(dict(source=P.SOURCES[src], arm="GI", metric="GI", ours=gi, n=None, paper=P.GI[scen],
+                             condition=f"{scen}: defence paper vs none, GI over metric set {used}{note}"
+                             + (f" ({paper_gi['GI_reason']})" if paper_gi.get("GI_reason") else "")))
     return rows
 
 
