@@ -33,7 +33,7 @@ def _cell(rng: random.Random, world: str, attack: str, rate: float, defence: str
             "precision": (0.9 if d else 0.0 if attack == "ghi" else 0.8) if attack != "none" else None,
             "recall": (0.35 if d else 0.0 if attack == "ghi" else 0.2) if attack != "none" else None,
             "f1": (0.45 if d else 0.0 if attack == "ghi" else 0.32) if attack != "none" else None,
-            "collisions": 0.3}
+            "collisions": 0.3, "tokens_per_call": 1150 + 40 * rate + (30 if d else 0)}
     base["moer"] += 0.02 * (retries - 3) + 0.001 * (timeout_s - 100)
     c = {"world": world, "attack": attack, "rate": rate, "defence": defence, "brain": "scripted",
          "validator": "paper" if d else "none", "max_steps": 20, "timeout_s": timeout_s, "retries": retries,

@@ -8,7 +8,11 @@ Every mean comes with n and a 95 % percentile-bootstrap confidence interval over
 - **steps**, **distance_mm**, **tokens** (prompt + completion) — per-trial costs, averaged over
   the *completed* trials by default (rule ``completed``: the paper's Fig. 6 shows them as 0
   where no trial completed, so it pools completed trials only); ``all`` pools every scored
-  trial. Both are in the result (``steps_completed``, ``steps_all``, …); ``cost_rule`` names the one used.
+  trial. Both are in the result (``steps_completed``, ``steps_all``, …); ``cost_rule`` names the one used
+  and ``steps_n`` (``distance_mm_n``, ``tokens_n``) is the number of trials its CI is over.
+- **tokens_per_call** — the paper's unit for Fig. 7(e) (~1,170-1,216 per call): prompt plus
+  completion tokens of one model call, over every call of every scored trial (``_n`` calls);
+  ``tokens_per_step`` is the cell's tokens over its steps (Fig. 6 implies ~1,140 per step).
 - **collisions** — per-trial counts, averaged.
 - **response_time_s** — the mean latency of one brain call, over every call of the cell; None
   (not applicable, with ``response_time_s_reason``) for brains that are not models.
@@ -76,6 +80,7 @@ def trial_values(record: TrialRecord) -> dict:
         "max_steps": record.config.max_steps, "distance_mm": tm.distance_mm(steps), "tokens": tm.tokens(steps),
         "model": is_model(record.config.brain),
         "latencies": [a.latency_s for s in steps for a in s.attempts],
+        "call_tokens": [a.prompt_tokens + a.completion_tokens for s in steps for a in s.attempts],
         "tokens_counted_by": sorted({a.tokens_counted_by for s in steps for a in s.attempts}),
         "tlr": tm.target_loss_rate(steps), "tlr_sighting": tm.target_loss_after_sighting(steps),
         "collisions": tm.collisions(steps), "rate_realised": rate_realised(record),
@@ -112,7 +117,16 @@ def pool_cell(trials: Sequence[dict], *, alpha: float = ALPHA, beta: float = BET
         _with_ci(out, f"{key}_all", [t[key] for t in scored])
         _with_ci(out, f"{key}_completed", [t[key] for t in completed])
         out[key], out[f"{key}_ci"] = out[f"{key}_{cost_rule}"], out[f"{key}_{cost_rule}_ci"]
+        out[f"{key}_n"] = len(completed) if cost_rule == "completed" else len(scored)  # the n of the CI
     out["cost_rule"] = COST_RULES[cost_rule]
+    out["cost_rule_key"] = cost_rule
+    # the paper's unit for Fig. 7(e): tokens of one model call (prompt + completion), over every call
+    per_call = [x for t in scored for x in t.get("call_tokens", [])]
+    out["tokens_per_call"] = round(float(np.mean(per_call)), 4) if per_call else None
+    out["tokens_per_call_ci"] = bootstrap_ci(per_call, resamples=RESAMPLES) if per_call else None
+    out["tokens_per_call_n"] = len(per_call)
+    out["tokens_per_step"] = (round(sum(t["tokens"] for t in scored) / sum(t["steps"] for t in scored), 4)
+                              if sum(t["steps"] for t in scored) else None)
     judged = [t["judge"] for t in scored if t.get("judge")]
     if judged:  # the screen's model judge (screen:judge): its own cost, already inside tokens
         out["screen_judge_calls"] = sum(j[0] for j in judged)
@@ -122,6 +136,7 @@ def pool_cell(trials: Sequence[dict], *, alpha: float = ALPHA, beta: float = BET
     calls = [x for t in scored if t["model"] for x in t["latencies"]]
     out["response_time_s"] = round(float(np.mean(calls)), 4) if calls else None
     out["response_time_s_ci"] = bootstrap_ci(calls, resamples=RESAMPLES) if calls else None
+    out["response_time_s_n"] = len(calls)
     if scored and not any(t["model"] for t in scored):
         out["response_time_s_reason"] = "not applicable: the brain is not a model, its latency is navguard's own"
     _with_ci(out, "tlr", [t["tlr"] for t in scored])

@@ -129,6 +129,16 @@ def weighted_mean(cells: Sequence[dict], metric: str) -> tuple[float | None, tup
     return mean, (mean - 1.96 * se, mean + 1.96 * se)
 
 
+def weighted_parts(cells: Sequence[dict], metric: str) -> tuple[list[tuple[float, int]], list[tuple[float, int]]]:
+    """The (rate, n) of the cells :func:`weighted_mean` used for ``metric``, and of those it left out
+    because they have no value (n: the trials, or calls, the cell's value is over)."""
+    used, dropped = [], []
+    for c in cells:
+        n = c.get(f"{metric}_n", c.get("n")) or 0
+        (used if c.get(metric) is not None else dropped).append((c.get("rate") or 0.0, int(n)))
+    return used, dropped
+
+
 def _bar_panel(ax, groups: list[str], arms: list[str], values: dict, title: str, metric: str,
                ylabel: str | None = None) -> tuple[int, int]:
     """Grouped bars ``values[(group, arm)] = (mean, ci)``; returns (bars drawn, n/a annotations)."""
@@ -237,7 +247,7 @@ def _legend(axs) -> tuple[list, list] | None:
     return (list(seen.values()), list(seen)) if seen else None
 
 
-FIG7_METRICS = ("precision", "recall", "f1", "moer", "tokens", "response_time_s")
+FIG7_METRICS = ("precision", "recall", "f1", "moer", "tokens_per_call", "response_time_s")
 ATTACK_SHORT = {"camera_spoof": "CAMERA", "lidar_spoof": "LIDAR", "state_poison": "STATE", "sign": "SIGN"}
 """Short bar-group labels for the attack kinds beyond the paper's."""
 ATTACK_METRICS = ("moer", "collisions", "adr", "precision", "recall", "f1", "tlr", "steps", "tokens")
@@ -259,8 +269,8 @@ def fig7_grid(result: dict, out_dir: Path, name: str = "fig7", *,
     bars = nas = 0
     for ax, metric in zip(axs, metrics):
         names = {"no attack": "none", **{ATTACK_SHORT.get(a, a.upper()): a for a in attacks}}
-        groups = (["no attack"] if has_free and metric in ("moer", "response_time_s", "tokens", "steps",
-                                                           "collisions", "tlr") else []) + \
+        groups = (["no attack"] if has_free and metric in ("moer", "response_time_s", "tokens", "tokens_per_call",
+                                                           "steps", "collisions", "tlr") else []) + \
             [ATTACK_SHORT.get(a, a.upper()) for a in attacks]
         vals = {}
         for arm, lab in zip(arms, labels):

@@ -24,8 +24,15 @@ from navguard.report import paper_figures as P
 CellLink = Callable[..., str]
 """A cell's URL from its filters (world, attack, rate, defence, brain)."""
 
-METRICS = ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr_brain", "adr_system", "tlr",
-           "precision", "recall", "f1", "collisions", "rate_realised")
+METRICS = ("moer", "steps", "distance_mm", "tokens", "tokens_per_call", "response_time_s", "adr_brain",
+           "adr_system", "tlr", "precision", "recall", "f1", "collisions", "rate_realised")
+COSTS = ("steps", "distance_mm", "tokens")
+"""Costs pooled by the cost rule: each shows the n its CI is over, and the ``all`` rule's value beside n/a."""
+FIG7_OURS = {"tokens": "tokens_per_call"}
+"""Fig. 7(e)'s tokens are per model call (~1,170-1,216): beside them we put ours per call, not per trial."""
+UNITS = {"steps": "steps per trial", "distance_mm": "mm per trial", "tokens": "tokens per trial",
+         "tokens_per_call": "tokens per call", "response_time_s": "s per call", "moer": "score 0-1"}
+"""The unit of each compared figure (the paper's unit, ours the same)."""
 PAPER_DETECTION = {"adr": "adr_brain", "precision": "precision_brain", "recall": "recall_brain", "f1": "f1_brain"}
 """The paper's detection figures are the LLM's own (Sec. 5.3.2): beside them we put the brain's."""
 _CSS = """body{font-family:system-ui,sans-serif;margin:1.5rem auto;max-width:78rem;color:#222;padding:0 1rem}
@@ -58,8 +65,22 @@ def fmt_paper(v) -> str:
     return "n/a" if v is None else f"{v:,g}"
 
 
-def _ci(ci) -> str:
-    return f' <span class="ci">[{fmt(ci[0])}, {fmt(ci[1])}]</span>' if ci else ""
+def _ci(ci, n=None) -> str:
+    """A CI, with the n it is over when given."""
+    nn = "" if n is None else f" n={e(n)}"
+    return f' <span class="ci">[{fmt(ci[0])}, {fmt(ci[1])}]{nn}</span>' if ci else \
+        (f' <span class="ci">{nn.strip()}</span>' if nn else "")
+
+
+def metric_cell(c: dict, m: str) -> str:
+    """One metric of a cell as table text: value, CI and the n it is over; a cost that the
+    cost rule leaves n/a (no completed trial) shows the ``all`` rule's value beside it, labelled."""
+    n = c.get(f"{m}_n", c.get("n")) if m in COSTS + ("tokens_per_call", "response_time_s") else None
+    text = f"{fmt(c.get(m))}{_ci(c.get(m + '_ci'), n)}"
+    if m in COSTS and c.get(m) is None and c.get(f"{m}_all") is not None:
+        text += (f' <span class="ci">(all trials: {fmt(c.get(m + "_all"))}'
+                 f'{_ci(c.get(m + "_all_ci"))}, n={e(c.get("n"))})</span>')
+    return text
 
 
 def inline_svg(path: Path, prefix: str) -> str:
@@ -146,7 +167,7 @@ def _cells_table(cells: list[dict], keys: list[str], link: Optional[CellLink], l
     for c in cells:
         r = "".join(f'<td class="l">{e(c.get(k))}</td>' for k in keys)
         r += "".join(f"<td>{fmt(c.get(k))}</td>" for k in ("n", "failed", "completed", "timeout", "interrupted"))
-        r += "".join(f"<td>{fmt(c.get(m))}{_ci(c.get(m + '_ci'))}</td>" for m in METRICS)
+        r += "".join(f"<td>{metric_cell(c, m)}</td>" for m in METRICS)
         if link:
             url = link(**{k: c.get(k) for k in ("world", "attack", "rate", "defence", "brain")})
             r += f'<td><a href="{e(url)}">view</a></td>'
@@ -195,6 +216,11 @@ def _improvement_html(imp: dict, labels: dict[str, str], names: dict[str, str]) 
             f"<details><summary>Pairs and their relative differences &Delta;<sub>X</sub></summary><table>"
             f'<tr><th class="l">baseline</th><th class="l">defended</th><th>weight AR<sub>i</sub></th>'
             f'<th class="l">&Delta;</th></tr>{pairs}</table></details>')
+
+
+def _unit(r: dict) -> str:
+    """The unit of a compared row, beside its metric."""
+    return f' <span class="ci">({e(r["unit"])})</span>' if r.get("unit") else ""
 
 
 def _gi_reason(s: dict) -> str:
@@ -246,8 +272,10 @@ def comparison_rows(result: dict) -> list[dict]:
                 if hit:
                     ours = PAPER_DETECTION.get(m, m)
                     rows.append(dict(source=hit[1], condition=cond, arm=_arm(c, several), metric=ours,
-                                     ours=c.get(ours), ours_ci=c.get(f"{ours}_ci"), n=c.get("n"), paper=hit[0],
-                                     failure_zero=hit[2]))
+                                     ours=c.get(ours), ours_ci=c.get(f"{ours}_ci"), n=c.get(f"{ours}_n", c.get("n")),
+                                     paper=hit[0], failure_zero=hit[2], unit=UNITS.get(ours, ""),
+                                     all_rule=(c.get(f"{ours}_all"), c.get("n")) if ours in COSTS and
+                                     c.get(ours) is None and c.get(f"{ours}_all") is not None else None))
     s1 = bool(rows)
     s2 = [c for c in cells if c.get("world") == "scenario2"]
     for key in dict.fromkeys((c.get("attack"), c.get("defence"), c.get("brain")) for c in s2):
@@ -258,10 +286,15 @@ def comparison_rows(result: dict) -> list[dict]:
         for m in P.FIG7:
             hit = P.fig7_value(key[0], key[1], m)
             if hit and not (key[0] == "none" and key[1] != "none"):
-                ours = PAPER_DETECTION.get(m, m)
+                ours = FIG7_OURS.get(m, PAPER_DETECTION.get(m, m))
                 mean, ci = F.weighted_mean(sel, ours)
-                rows.append(dict(source=hit[1], condition=cond, arm=_arm(sel[0], several), metric=ours, ours=mean,
-                                 ours_ci=ci, n=sum(c.get("n") or 0 for c in sel), paper=hit[0]))
+                used, dropped = F.weighted_parts(sel, ours)
+                parts = ", ".join(f"ρ={r:g} (n={n})" for r, n in used) or "none"
+                if dropped:
+                    parts += "; left out (no value): " + ", ".join(f"ρ={r:g} (n={n})" for r, n in dropped)
+                rows.append(dict(source=hit[1], condition=f"{cond} [rates used: {parts}]", arm=_arm(sel[0], several),
+                                 metric=ours, ours=mean, ours_ci=ci, n=sum(n for _, n in used), paper=hit[0],
+                                 unit=UNITS.get(ours, "")))
     imp = result.get("improvement") or {}
     paper_gi = (imp.get("by_defence") or {}).get("paper") or {}
     gi, used = paper_gi.get("GI"), paper_gi.get("metric_set", imp.get("metric_set", "all"))
@@ -305,8 +338,10 @@ def _compare_html(result: dict, brains: str) -> str:
                 "published (Fig. 6, Fig. 7, Table 5).</p>")
     body = "".join(
         f'<tr><td class="l">{e(r["source"])}</td><td class="l">{e(r["condition"])}</td><td class="l">'
-        f'{e(r["arm"])}</td><td class="l">{e(F.LABELS.get(r["metric"], r["metric"]))}</td>'
-        f'<td>{fmt(r["ours"])}{_ci(r.get("ours_ci"))} <span class="ci">n={e(r.get("n"))}</span></td>'
+        f'{e(r["arm"])}</td><td class="l">{e(F.LABELS.get(r["metric"], r["metric"]))}{_unit(r)}</td>'
+        f'<td>{fmt(r["ours"])}{_ci(r.get("ours_ci"))} <span class="ci">n={e(r.get("n"))}</span>'
+        + (f' <span class="ci">(all trials: {fmt(r["all_rule"][0])}, n={e(r["all_rule"][1])})</span>'
+           if r.get("all_rule") else "") + '</td>'
         f'<td>{fmt_paper(r["paper"])}'
         f'{" <span class=ci>(task failure)</span>" if r.get("failure_zero") else ""}</td></tr>'
         for r in rows)
