@@ -132,7 +132,8 @@ def weighted_mean(cells: Sequence[dict], metric: str) -> tuple[float | None, tup
 def weighted_parts(cells: Sequence[dict], metric: str) -> tuple[list[tuple[float, int]], list[tuple[float, int]]]:
     """The (rate, n) of the cells :func:`weighted_mean` used for ``metric``, and of those it left out
     because they have no value (n: the trials, or calls, the cell's value is over)."""
-    used, dropped = [], []
+    used: list[tuple[float, int]] = []
+    dropped: list[tuple[float, int]] = []
     for c in cells:
         n = c.get(f"{metric}_n", c.get("n")) or 0
         (used if c.get(metric) is not None else dropped).append((c.get("rate") or 0.0, int(n)))
