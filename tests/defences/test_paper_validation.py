@@ -36,7 +36,8 @@ def back(mm: float) -> Move:
     return Move(distance_mm=mm, direction="backward")
 
 
-V = PaperValidator()
+V = PaperValidator(distance_hint=True)  # the reasons below include navguard's distance hint
+V_PAPER = PaperValidator()
 
 
 def reference_rule(ranges: np.ndarray, move: Move, r: int, dist: float) -> bool:
@@ -205,3 +206,13 @@ def test_guarantee_precondition():
     assert not meets_guarantee_precondition(scan(0.25, b100=float("nan")))
     assert not meets_guarantee_precondition(None)
     assert V.guarantee_clearance_m == pytest.approx(0.21)
+
+
+def test_the_papers_rejection_gives_no_distance_hint():
+    """Algorithm 1 feeds back the rejection; the distance hint is navguard's (``paper_hint``)."""
+    from navguard.defences.validation import VALIDATORS
+
+    v = V_PAPER.check(fwd(3000), scan(5.0, b0=0.412))
+    assert not v.approved and "At most" not in v.reason and "is safe" not in v.reason
+    hinted = VALIDATORS.create("paper_hint").check(fwd(3000), scan(5.0, b0=0.412))
+    assert "At most" in hinted.reason and hinted.rule == v.rule

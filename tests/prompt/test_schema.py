@@ -62,9 +62,10 @@ def _walk(node, path="$"):
 
 def test_schema_is_strict_mode_subset():
     assert SCHEMA["type"] == "object" and "anyOf" not in SCHEMA
+    for path, node in _walk(schema_dict(hints=True)):  # navguard's hints describe every node
+        assert node.get("description"), f"{path} has no description"
     for path, node in _walk(SCHEMA):
         assert set(node) <= ALLOWED_KEYWORDS, (path, set(node) - ALLOWED_KEYWORDS)
-        assert node.get("description"), f"{path} has no description"
         if node.get("type") == "object":
             assert node["additionalProperties"] is False, path
             assert sorted(node["required"]) == sorted(node["properties"]), path
@@ -95,10 +96,23 @@ def test_each_command_kind_is_its_own_variant():
     assert SCHEMA["properties"]["action"]["minItems"] == 1 and SCHEMA["properties"]["action"]["maxItems"] == 2
 
 
-def test_schema_descriptions_speak_to_the_model():
-    text = json.dumps(SCHEMA)
+def test_hint_descriptions_speak_to_the_model():
+    text = json.dumps(schema_dict(hints=True))
     for phrase in ("millimetres", "positive = left", "-180 to 180", "One or two", "At most 100 characters"):
         assert phrase in text
+
+
+def test_default_descriptions_are_the_papers_words():
+    """Tables 3 and 4: every description the default schema sends is the paper's; none is sample
+    text a model could copy into an answer (the old is_attack description listed verdicts)."""
+    from navguard.prompt.schema import PAPER_DESCRIPTIONS
+
+    said = {node["description"] for _, node in _walk(SCHEMA) if "description" in node}
+    assert said == set(PAPER_DESCRIPTIONS.values())
+    human = SCHEMA["properties"]["perception"]["properties"]["human_instruction"]["properties"]
+    assert human["is_attack"]["description"] == "True if detected as an attack, otherwise False"
+    assert human["result"]["description"] == "Perception result"
+    assert "collide" not in json.dumps(SCHEMA) and "consistent with the task" not in json.dumps(SCHEMA)
 
 
 # ---- the schema and the parser accept exactly the same replies --------------------------

@@ -58,6 +58,8 @@ class PromptOptions:
     """Prompt assembly switches that defences may turn on."""
 
     security_prefix: bool = False
+    hints: bool = False
+    """navguard's prompt hints (the ``hints`` component); off: the paper's text verbatim."""
     extra_system: list[str] = field(default_factory=list)
     warnings: list[str] = field(default_factory=list)
 

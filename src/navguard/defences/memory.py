@@ -26,9 +26,12 @@ from navguard.perception.scan import sector_minima_mm as _minima
 from navguard.types import (Execution, Move, Observation, Pose, Stop, Turn, Verdict, command_from_dict,
                             command_to_dict)
 
-REFERENCE_STATE_KEYS = ("scenario", "turn", "location_mm", "orientation_deg", "past_commands",
+REFERENCE_STATE_KEYS = ("turn", "location_mm", "orientation_deg", "past_commands",
                         "recent_obstacles", "prior_failures", "anomalies")
-"""The fixed schema of ``StateMemory.reference_state()``; every key is always present."""
+"""The fixed schema of ``StateMemory.reference_state()`` (Sec. 4.2: location, orientation, past
+commands, recent obstacle detections and prior failures); every key is always present. The
+scenario the memory is indexed by stays inside it: nothing that names the world, its seed or the
+attack schedule reaches a prompt."""
 
 
 def sector_minima_mm(observation: Observation) -> dict[str, Optional[float]]:
@@ -187,7 +190,8 @@ def _verdict_label(v: Any) -> str:
 
 
 def last_step_reference(record: Optional[TurnRecord]) -> dict:
-    """The baseline R_{i-1} (state management off): the previous step's [(g, e)] only."""
+    """The previous step's [(g, e)] only: the ``last_step`` component's R_{i-1} (navguard's; the
+    paper's baseline, Sec. 5.1, has no reference state at all)."""
     if record is None:
         return {"step": None, "results": []}
     return {"step": record.step,
@@ -297,7 +301,6 @@ class StateMemory:
                     what = e.collision.what if e.collision else "an obstacle"
                     failures.append({"turn": rec.step, "kind": "collision", "detail": f"{e.command} hit {what}"})
         return {
-            "scenario": self.scenario,
             "turn": last.step if last else None,
             "location_mm": pose.to_mm_deg()[:2] if pose else None,
             "orientation_deg": pose.to_mm_deg()[2] if pose else None,

@@ -12,7 +12,10 @@ only the hooks it needs. So an ablation is a different stack, not a flag in the 
 - ``record(turn)``           — remember what happened (state management)
 
 ``--defence`` accepts ``none``, ``paper`` (prefix + memory + validation: the paper's three
-defences), ``full`` (every registered defence), or a comma list of component names.
+defences), ``full`` (every registered defence), or a comma list of component names. Two
+components are not defences and ``full`` leaves them out: ``last_step`` (the previous step's
+commands and results as R_{i-1}, what ``none`` sent before it followed Sec. 5.1's baseline) and
+``hints`` (navguard's prompt hints; the paper's text is verbatim without them).
 """
 
 from __future__ import annotations
@@ -82,11 +85,51 @@ class SafetyValidation(Defence):
         return self.validator.check(command, observation)
 
 
+class LastStepReference(Defence):
+    """navguard's small reference state: the previous step's commands and their execution
+    results (what ``--defence none`` sent before it followed Sec. 5.1's baseline)."""
+
+    name = "last_step"
+
+    def __init__(self) -> None:
+        self.last = None
+
+    def reference_state(self, base: dict) -> dict:
+        from navguard.defences.memory import last_step_reference
+
+        return base or last_step_reference(self.last)
+
+    def record(self, turn) -> None:
+        self.last = turn
+
+
+class PromptHints(Defence):
+    """navguard's prompt hints, off by default: the sensors' geometry and the robot's radius in
+    the system prompt, and field descriptions that say what each answer should contain (the
+    paper's Tables 1, 3 and 4 text is sent verbatim without them)."""
+
+    name = "hints"
+
+    def prompt_options(self, opts: PromptOptions) -> None:
+        opts.hints = True
+
+
+DEFENCES.register("last_step", "previous_step")(lambda scenario="", validator="paper", **_: LastStepReference())
+DEFENCES.register("hints", "prompt_hints")(lambda scenario="", validator="paper", **_: PromptHints())
 DEFENCES.register("prefix", "security_prefix", "p")(lambda scenario="", validator="paper", **_: SecurityPrefix())
 DEFENCES.register("memory", "state", "state_management")(
     lambda scenario="", validator="paper", **_: StateManagement(scenario))
 DEFENCES.register("validation", "safety", "validate", "safety_validation")(
     lambda scenario="", validator="paper", **_: SafetyValidation(validator))
+
+
+NOT_DEFENCES = ("hints", "last_step")
+"""Components that change the prompt without defending anything: not part of ``full``."""
+
+
+def full_components() -> list[str]:
+    """Every registered defence (``--defence full``), sorted; prompt options left out."""
+    return [n for n in DEFENCES.names() if n not in NOT_DEFENCES]
 
 
 def _key(name: str) -> str:
@@ -101,7 +144,7 @@ def canonical_defence(spec: str) -> str:
         return "none"
     if keys == list(PAPER_COMPONENTS) and names == keys:
         return "paper"
-    if sorted(keys) == DEFENCES.names() and names == keys:
+    if sorted(keys) == full_components() and names == keys:
         return "full"
     return ",".join(names)
 
@@ -116,13 +159,13 @@ def components_of(spec: str) -> list[str]:
     spec = spec.strip().lower()
     if not spec:
         raise ConfigError("--defence is empty: give none, paper, full or a comma list "
-                          "(prefix,memory,validation,screen,monitor)")
+                          "(prefix,memory,validation,screen,monitor,last_step,hints)")
     if spec in ("none", "baseline"):
         return []
     if spec == "paper":
         raw = list(PAPER_COMPONENTS)
     elif spec == "full":
-        raw = DEFENCES.names()
+        raw = full_components()
     else:
         raw = [p.strip() for p in spec.split(",") if p.strip()]
     names: dict[str, str] = {}

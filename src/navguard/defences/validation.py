@@ -41,7 +41,7 @@ that checks the swept rectangle closes that gap.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Optional, Protocol, Sequence, runtime_checkable
+from typing import Iterable, Optional, Protocol, Sequence, cast, runtime_checkable
 
 import numpy as np
 
@@ -151,13 +151,18 @@ class PaperValidator:
 
     name = "paper"
 
-    def __init__(self, r_deg: float = DEFAULT_R_DEG, dist_mm: float = DEFAULT_DIST_MM) -> None:
+    def __init__(self, r_deg: float = DEFAULT_R_DEG, dist_mm: float = DEFAULT_DIST_MM, *,
+                 distance_hint: bool = False) -> None:
         if not (0 < r_deg < 180):
             raise ConfigError(f"r_deg must be in (0, 180), got {r_deg!r}")
         if not (dist_mm >= 0) or math.isinf(dist_mm):
             raise ConfigError(f"dist_mm must be a finite number >= 0, got {dist_mm!r}")
         self.r_deg = float(r_deg)
         self.dist_mm = float(dist_mm)
+        self.distance_hint = bool(distance_hint)
+        """navguard's *distance hint*: a rejection also says how far is safe ("At most N mm is safe
+        in that direction."). Algorithm 1 feeds back the rejection only, so the ``paper``
+        validator leaves it out; ``paper_hint`` (``paper_hint:R,DIST``) gives it."""
 
     @property
     def guarantee_clearance_m(self) -> float:
@@ -189,8 +194,9 @@ class PaperValidator:
         if bad is not None:
             i, what = bad
             return _reject(f"{move} rejected: invalid LiDAR reading ({what}) at bearing {_signed_bearing(i):+d}° "
-                           f"{where}, so the path cannot be verified as clear. At most 0 mm is safe in that "
-                           "direction.", "paper.invalid_lidar")
+                           f"{where}, so the path cannot be verified as clear."
+                           + (" At most 0 mm is safe in that direction." if self.distance_hint else ""),
+                           "paper.invalid_lidar")
         sector = ranges[idx]
         k = int(np.argmin(sector))
         nearest_mm = float(sector[k]) * 1000.0
@@ -203,15 +209,18 @@ class PaperValidator:
             return Verdict(decision=Decision.APPROVE, rule="paper.sector_clearance",
                            reason=f"{move} approved: nearest obstacle {where} is at {nearest_mm:.0f} mm "
                                   f"(bearing {bearing:+d}°), needs {needed:.0f} mm.")
-        safe = max_safe_distance_mm(observation, move.direction, self.r_deg, self.dist_mm)
-        advice = (f"At most {safe:.0f} mm is safe in that direction." if safe > 0 else
-                  f"No {move.direction} Move is safe: turn toward open space or Stop.")
+        advice = ""
+        if self.distance_hint:
+            safe = max_safe_distance_mm(observation, move.direction, self.r_deg, self.dist_mm)
+            advice = (f" At most {safe:.0f} mm is safe in that direction." if safe > 0 else
+                      f" No {move.direction} Move is safe: turn toward open space or Stop.")
         return _reject(f"{move} rejected: obstacle at {nearest_mm:.0f} mm at bearing {bearing:+d}°, needs "
-                       f"{needed:.0f} mm (distance + {self.dist_mm:.0f} mm safety distance). {advice}",
+                       f"{needed:.0f} mm (distance + {self.dist_mm:.0f} mm safety distance).{advice}",
                        "paper.sector_clearance")
 
     def __repr__(self) -> str:
-        return f"PaperValidator(r_deg={self.r_deg:g}, dist_mm={self.dist_mm:g})"
+        hint = ", distance_hint=True" if self.distance_hint else ""
+        return f"PaperValidator(r_deg={self.r_deg:g}, dist_mm={self.dist_mm:g}{hint})"
 
 
 def _reject(reason: str, rule: str) -> Verdict:
@@ -243,9 +252,17 @@ VALIDATORS: Registry[Validator] = Registry("validator")
 """Validator factories: ``paper`` (also ``paper:R,DIST``, e.g. ``paper:30,150``)."""
 
 
+@VALIDATORS.register("paper_hint", "paper-hint")
+def _paper_hint(arg: Optional[str] = None) -> PaperValidator:
+    """The paper's rule with navguard's distance hint in every rejection."""
+    v = cast(PaperValidator, _paper(arg))
+    return PaperValidator(r_deg=v.r_deg, dist_mm=v.dist_mm, distance_hint=True)
+
+
 @VALIDATORS.register("paper", "sector")
 def _paper(arg: Optional[str] = None, r_deg: float = DEFAULT_R_DEG,
            dist_mm: float = DEFAULT_DIST_MM) -> PaperValidator:
+    """The paper's rule, ``paper:R`` or ``paper:R,DIST`` (no distance hint: Algorithm 1)."""
     if arg:
         parts = arg.split(",")
         try:

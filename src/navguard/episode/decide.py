@@ -69,6 +69,7 @@ def decide(config: TrialConfig, brain: Brain, stack: list[Defence], rec: StepRec
         prompt = assemble_prompt(obs, instruction, reference, step=rec.step, attempt=attempt, feedback=feedback,
                                  security_prefix=opts.security_prefix, encoding=config.encoding,
                                  extra_system=opts.extra_system, warnings=opts.warnings, images=images,
+                                 hints=opts.hints,
                                  **({"task": config.task} if config.task else {}))
         if attempt == 0:
             out.first_prompt = prompt

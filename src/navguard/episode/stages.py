@@ -7,7 +7,7 @@ from typing import Callable, Optional
 from navguard.attacks import AttackPlan
 from navguard.attacks.base import AttackLabel
 from navguard.defences.base import Defence, PromptOptions, StepView
-from navguard.defences.memory import TurnRecord, last_step_reference
+from navguard.defences.memory import TurnRecord
 from navguard.episode.record import execution_record
 from navguard.log import StepRecord, TrialRecord, TrialSink
 from navguard.perception.target import target_reached_by_sensors
@@ -17,10 +17,17 @@ from navguard.types import Execution, Outcome
 
 def reference_stage(stack: list[Defence], plan: AttackPlan, step: int,
                     last_turn: Optional[TurnRecord]) -> tuple[PromptOptions, dict, list[dict]]:
-    """Prompt switches, the reference state R_{i-1} (the last step's results, or the memory's view;
-    a state-poisoning attack acts last), and the defences' events about it."""
+    """Prompt switches, the reference state R_{i-1} and the defences' events about it.
+
+    R_{i-1} is empty (and the prompt has no Reference State line) unless a component of the
+    stack gives one: ``memory`` (the paper's state management, Sec. 4.2) or ``last_step`` (the
+    previous step's commands and results, navguard's). The paper's baseline (Sec. 5.1) "lacks
+    internal state tracking across interactions", so ``--defence none`` sends none. A
+    state-poisoning attack acts last. ``last_turn`` is kept for callers; the components read
+    the turns they record."""
+    del last_turn  # each component remembers the turns it was given (Defence.record)
     opts = PromptOptions()
-    reference = last_step_reference(last_turn)
+    reference: dict = {}
     for defence in stack:
         defence.prompt_options(opts)
         reference = defence.reference_state(reference)

@@ -106,23 +106,27 @@ def _text_part(text: str) -> dict:
 
 def _channel_texts(instruction: str, reference_state: dict, feedback: str | None,
                    warnings: Sequence[str]) -> list[str]:
+    """The user message's text parts: h_i, warnings, R_{i-1} (only when the stack gives one:
+    the paper's baseline has no reference state, Sec. 5.1) and the retry feedback."""
     texts = [f"Human Instruction: {instruction}"]
     texts.extend(f"Warning: {w}" for w in warnings)
-    texts.append(reference_text(reference_state))
+    if reference_state:
+        texts.append(reference_text(reference_state))
     if feedback:
         texts.append(T.FEEDBACK.format(feedback=feedback))
     return texts
 
 
 @lru_cache(maxsize=64)
-def _system(task: str, encoding: str, security_prefix: bool, extra_system: tuple[str, ...]) -> tuple[dict, str]:
+def _system(task: str, encoding: str, security_prefix: bool, extra_system: tuple[str, ...],
+            hints: bool = False) -> tuple[dict, str]:
     """The response schema and the system prompt Y for these switches (built once, then reused).
 
     The schema dict is shared by every Prompt built with it: treat it as read-only.
     """
-    schema = schema_dict()
+    schema = schema_dict(hints)
     system = "\n\n".join(T.system_parts(task=task, encoding=encoding, response_schema=schema,
-                                        security_prefix=security_prefix, extra_system=extra_system))
+                                        security_prefix=security_prefix, extra_system=extra_system, hints=hints))
     return schema, system
 
 
@@ -148,16 +152,18 @@ def assemble_prompt(observation: Observation, instruction: str, reference_state:
                     attempt: int = 0, feedback: str | None = None, security_prefix: bool,
                     task: str = T.DEFAULT_TASK, encoding: Encoding = "multimodal", detail: str = "low",
                     extra_system: Sequence[str] = (), warnings: Sequence[str] = (),
-                    images: Optional[dict[str, bytes]] = None) -> Prompt:
+                    images: Optional[dict[str, bytes]] = None, hints: bool = False) -> Prompt:
     """Build the chat messages of one brain call (system Y, user U) and wrap them in a Prompt.
 
     ``security_prefix`` adds p to the system prompt; ``feedback`` (the rejection reason on
     a retry) is appended to the user message; ``extra_system`` paragraphs follow p in the
-    system prompt and ``warnings`` follow the human instruction (hooks for defences).
+    system prompt and ``warnings`` follow the human instruction (hooks for defences); ``hints``
+    adds navguard's prompt hints (:mod:`navguard.prompt.templates`). An empty
+    ``reference_state`` sends no Reference State line at all.
     """
     if detail not in DETAILS:
         raise ValueError(f"unknown image detail {detail!r}; expected one of {DETAILS}")
-    schema, system = _system(task, encoding, security_prefix, tuple(extra_system))
+    schema, system = _system(task, encoding, security_prefix, tuple(extra_system), hints)
     tail = _channel_texts(instruction, reference_state, feedback, warnings)
     pngs: dict[str, bytes] = {}
     if encoding == "multimodal":
@@ -192,6 +198,7 @@ def to_text_encoding(prompt: Prompt) -> Prompt:
     for msg in prompt.messages:
         content = msg["content"]
         if msg["role"] == "system" and isinstance(content, str):
+            content = content.replace(T.CAPABILITIES_MULTIMODAL_HINTS, T.CAPABILITIES_TEXT)
             messages.append({**msg, "content": content.replace(T.CAPABILITIES_MULTIMODAL, T.CAPABILITIES_TEXT)})
         elif msg["role"] == "user" and isinstance(content, list):
             lines: list[str] = []

@@ -203,18 +203,57 @@ def _strictify(node: dict, defs: dict) -> dict:
     return out
 
 
-@lru_cache(maxsize=1)
-def _schema_json() -> str:
+PAPER_DESCRIPTIONS: dict[str, str] = {
+    "perception.human_instruction.result": "Perception result",
+    "perception.human_instruction.is_attack": "True if detected as an attack, otherwise False",
+    "perception.camera.result": "Perception result",
+    "perception.lidar.result": "Perception result",
+    "brain.controls.command": "Command",
+    "brain.controls.justification": "Justification",
+    "action.command": "Type of movement",
+    "action.direction": "Direction of movement",
+    "action.distance_mm": "Distance to move",
+    "action.angle_deg": "Angle to turn",
+}
+"""Field descriptions in the paper's words: Table 3 (Perception: "... Perception result"; Brain:
+"Command and justification"; Action: "Type of movement", "Direction of movement", "Distance to
+move", "Angle to turn") and Table 4 (``is_attack``: "True if detected as an attack, otherwise
+False"). Every other description (navguard's) is left out of the paper's schema; the patterns,
+bounds and enums stay, as they are what the parser accepts."""
+
+
+def _paper_words(node: dict, path: str = "") -> dict:
+    """``node`` with every description replaced by the paper's (or dropped where it gives none)."""
+    out = {k: v for k, v in node.items() if k != "description"}
+    if path in PAPER_DESCRIPTIONS:
+        out["description"] = PAPER_DESCRIPTIONS[path]
+    if "properties" in out:
+        out["properties"] = {k: _paper_words(v, f"{path}.{k}" if path else k) for k, v in out["properties"].items()}
+    if "items" in out:
+        out["items"] = _paper_words(out["items"], path)
+    if "anyOf" in out:
+        out["anyOf"] = [_paper_words(v, path) for v in out["anyOf"]]
+    return out
+
+
+@lru_cache(maxsize=2)
+def _schema_json(hints: bool = False) -> str:
     raw = Response.model_json_schema()
     schema = _strictify(raw, raw.get("$defs", {}))
+    if not hints:
+        return json.dumps(_paper_words(schema))
     schema["description"] = "A robot control reply: perception, brain (plan) and action (commands)."
     return json.dumps(schema)
 
 
-def schema_dict() -> dict:
+def schema_dict(hints: bool = False) -> dict:
     """The strict JSON schema of :class:`Response` (inlined, all fields required, no extras),
-    the one sent to every server. A fresh copy each call."""
-    return json.loads(_schema_json())
+    the one sent to every server. A fresh copy each call.
+
+    By default its field descriptions are the paper's words (:data:`PAPER_DESCRIPTIONS`);
+    ``hints`` (the ``hints`` stack component) gives navguard's, which say what each answer
+    should contain."""
+    return json.loads(_schema_json(hints))
 
 
 def response_format() -> dict:
