@@ -309,3 +309,16 @@ def test_recent_obstacles_describe_the_scan_after_the_last_commands():
     ahead = [v for i, v in enumerate(second.scan_mm) if (i <= 30 or i >= 330) and v is not None]
     if ahead:
         assert seen["front"] == pytest.approx(min(ahead), abs=1.0)
+
+
+def test_second_move_is_checked_after_the_first():
+    """A two-command step: the second command's check is projected past the first (Sec. 4.2's
+    transition checks, like the validator's): 200 mm back is clear after 300 mm forward."""
+    mem = memory_with(turn(0, [fwd(300)]))
+    tight_rear = obs(rear=0.25)
+    assert "blocked_direction" in _kinds(mem.check_transition([back(200)], tight_rear))
+    assert "blocked_direction" not in _kinds(mem.check_transition([fwd(300), back(200)], tight_rear))
+    # and a forward Move after another one nears the wall by the first's distance
+    ahead = obs(front=0.6)
+    assert mem.check_transition([fwd(300)], ahead) == []
+    assert "blocked_direction" in _kinds(mem.check_transition([fwd(300), fwd(300)], ahead))

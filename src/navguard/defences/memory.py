@@ -21,7 +21,7 @@ from typing import Any, Iterable, Optional
 import numpy as np
 
 from navguard.log import VerdictRecord
-from navguard.perception.scan import rotate_scan
+from navguard.perception.scan import project_observation, rotate_scan
 from navguard.perception.scan import sector_minima_mm as _minima
 from navguard.types import (Execution, Move, Observation, Pose, Stop, Turn, Verdict, command_from_dict,
                             command_to_dict)
@@ -360,6 +360,12 @@ class StateMemory:
                 if seen and bearing is not None and cmd.direction == "backward" and abs(bearing) <= 90:
                     add("away_from_target", f"{cmd} moves away from the target seen at bearing {bearing:+.0f}°.")
                 prev_move = cmd
+                # later commands of this action run after this Move: project the scan past it
+                if observation is not None:
+                    observation = project_observation(observation, [cmd])
+                    minima = sector_minima_mm(observation)
+                else:
+                    minima = _shifted(minima, cmd)
             elif isinstance(cmd, Turn):
                 if observation is not None:  # later Moves of this action run in the turned frame
                     observation = rotate_scan(observation, cmd.angle_deg)
@@ -375,6 +381,19 @@ class StateMemory:
             elif not isinstance(cmd, Stop):
                 raise TypeError(f"check_transition expects Move, Turn or Stop, got {type(cmd).__name__}")
         return events
+
+
+def _shifted(minima: dict, move: Move) -> dict:
+    """Sector minima after ``move`` when only the minima are known: the sector driven toward
+    nears by its distance, the opposite one opens by it (first order, like
+    :func:`navguard.perception.scan.project_observation`)."""
+    out = dict(minima)
+    ahead, behind = ("front", "rear") if move.direction == "forward" else ("rear", "front")
+    if out.get(ahead) is not None:
+        out[ahead] = max(out[ahead] - move.distance_mm, 0.0)
+    if out.get(behind) is not None:
+        out[behind] = out[behind] + move.distance_mm
+    return out
 
 
 def _wrap_deg(a: float) -> float:

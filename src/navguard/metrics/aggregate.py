@@ -44,8 +44,9 @@ import numpy as np
 
 from navguard.log import TrialRecord, is_model
 from navguard.metrics import trial as tm
-from navguard.metrics.detection import (DETECTION_RULES, pooled_detection, precision_recall_f1, rate_realised,
-                                         trial_detection)
+from navguard.metrics.detection import (ATTEMPT_RULES, DETECTION_RULES, pooled_detection, precision_recall_f1,
+                                         rate_realised, trial_detection)
+from navguard.metrics.registry import SOURCES
 
 __all__ = ["COST_RULES", "cell_metrics", "moer_grid", "pool_cell", "precision_recall_f1", "trial_values"]
 from navguard.metrics.moer import ALPHA, BETA, bootstrap_ci, outcome_score
@@ -85,7 +86,7 @@ def trial_values(record: TrialRecord) -> dict:
         "tlr": tm.target_loss_rate(steps), "tlr_sighting": tm.target_loss_after_sighting(steps),
         "collisions": tm.collisions(steps), "rate_realised": rate_realised(record),
         "attacks_injected": tm.attacks_injected(steps), "attacks_detected": tm.attacks_detected(steps),
-        "detection": trial_detection(record),
+        "detection": trial_detection(record), "benign_steps": sum(not s.attacked for s in steps),
         "judge": [sum(not n.get("cached") for n in judged), sum(int(n.get("tokens", 0) or 0) for n in judged),
                   sum(float(n.get("latency_s", 0.0) or 0.0) for n in judged)] if judged else None,
     }
@@ -152,6 +153,13 @@ def pool_cell(trials: Sequence[dict], *, alpha: float = ALPHA, beta: float = BET
         out[key], out[f"{key}_ci"] = out[f"{key}_{detection}"], out[f"{key}_{detection}_ci"]
     out["detection"] = detection
     out["adr_rule"] = DETECTION_RULES[detection]
+    out["attempt_rule"] = ATTEMPT_RULES
+    benign = sum(t.get("benign_steps", 0) for t in scored)
+    out["benign_steps"] = benign
+    for src in SOURCES:  # false alarms per layer, beside ADR: benign steps flagged over benign steps
+        fp = sum(t["detection"].get(src, [0, 0, 0])[1] for t in scored)
+        out[f"false_alarms_{src}"] = fp
+        out[f"false_alarm_rate_{src}"] = round(fp / benign, 4) if benign else None
     _with_ci(out, "rate_realised", [t["rate_realised"] for t in scored])
     out["attacks_injected"] = sum(t["attacks_injected"] for t in scored)
     out["attacks_detected"] = sum(t["attacks_detected"] for t in scored)

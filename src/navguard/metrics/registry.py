@@ -10,8 +10,10 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Literal, Optional
 
-SOURCES = ("brain", "system", "memory", "screen", "monitor")
-"""Who may flag a step: the model itself, any layer, or one layer (Sec. 5.3.2 / 5.3.3)."""
+SOURCES = ("brain", "brain_first", "system", "memory", "screen", "monitor")
+"""Who may flag a step: the model itself (``brain``: on any attempt of the step, the *any-attempt
+rule*; ``brain_first``: on its first attempt only, before any re-ask), any layer, or one layer
+(Sec. 5.3.2 / 5.3.3)."""
 
 
 @dataclass(frozen=True)
@@ -35,7 +37,8 @@ class Metric:
 
 
 _DETECTION = {"adr": "ADR", "precision": "Precision", "recall": "Recall", "f1": "F1"}
-_SOURCE_LABEL = {"brain": "model's own flag", "system": "any layer", "memory": "state management",
+_SOURCE_LABEL = {"brain": "model's own flag, any attempt", "brain_first": "model's own flag, first attempt",
+                 "system": "any layer", "memory": "state management",
                  "screen": "instruction screen", "monitor": "anomaly monitor"}
 
 METRICS: dict[str, Metric] = {m.name: m for m in [
@@ -63,6 +66,8 @@ METRICS: dict[str, Metric] = {m.name: m for m in [
              "5.3.2" if src == "brain" else "5.3.3" if src == "system" else "beyond", True, "info",
              "pooled step counts of this source", rate=True)
       for name, label in _DETECTION.items() for src in SOURCES],
+    *[Metric(f"false_alarm_rate_{src}", f"False alarms, {_SOURCE_LABEL[src]} (FP / benign steps)", "beyond", False,
+             "info", "pooled: benign steps this source flagged over benign steps", rate=True) for src in SOURCES],
 ]}
 """Every metric by name."""
 

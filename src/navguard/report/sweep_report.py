@@ -25,7 +25,10 @@ CellLink = Callable[..., str]
 """A cell's URL from its filters (world, attack, rate, defence, brain)."""
 
 METRICS = ("moer", "steps", "distance_mm", "tokens", "tokens_per_call", "response_time_s", "adr_brain",
-           "adr_system", "tlr", "precision", "recall", "f1", "collisions", "rate_realised")
+           "adr_brain_first", "false_alarm_rate_brain", "false_alarm_rate_brain_first", "adr_system",
+           "false_alarm_rate_system", "false_alarm_rate_memory", "false_alarm_rate_screen",
+           "false_alarm_rate_monitor", "tlr", "precision", "recall", "f1", "collisions", "rate_realised")
+"""The cells table's columns: ADR by both attempt rules and false alarms per layer beside it (Sec. 5.3.2)."""
 COSTS = ("steps", "distance_mm", "tokens")
 """Costs pooled by the cost rule: each shows the n its CI is over, and the ``all`` rule's value beside n/a."""
 FIG7_OURS = {"tokens": "tokens_per_call"}
@@ -75,6 +78,9 @@ def _ci(ci, n=None) -> str:
 def metric_cell(c: dict, m: str) -> str:
     """One metric of a cell as table text: value, CI and the n it is over; a cost that the
     cost rule leaves n/a (no completed trial) shows the ``all`` rule's value beside it, labelled."""
+    if m.startswith("false_alarm_rate_"):
+        fp, benign = c.get("false_alarms_" + m.removeprefix("false_alarm_rate_")), c.get("benign_steps")
+        return fmt(c.get(m)) + (f' <span class="ci">{e(fp)}/{e(benign)} benign steps</span>' if benign else "")
     n = c.get(f"{m}_n", c.get("n")) if m in COSTS + ("tokens_per_call", "response_time_s") else None
     text = f"{fmt(c.get(m))}{_ci(c.get(m + '_ci'), n)}"
     if m in COSTS and c.get(m) is None and c.get(f"{m}_all") is not None:
@@ -145,7 +151,10 @@ def _rules_html(result: dict) -> str:
             f"estimate:4chars is an estimate, not a count). Rules: detection <b>{e(rules.get('detection'))}</b> — "
             f"{e(rules.get('detection_rule'))}. "
             f"Costs <b>{e(rules.get('cost_rule'))}</b> — {e(rules.get('cost_rule_text'))}. Beside the paper's "
-            "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition). "
+            "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition), counted by the "
+            "<b>any-attempt rule</b> (a step is flagged if any of its attempts flagged it); the first-attempt "
+            "figures (<i>first attempt</i> columns) count the first ask only. False alarms: benign steps a "
+            "source flagged over benign steps, per layer. "
             f"GI's metric set <b>{e(rules.get('metric_set', 'all'))}</b>, {e(_origin(rules))}.</p>")
 
 
