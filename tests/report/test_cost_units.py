@@ -52,3 +52,13 @@ def test_fig7_tokens_are_compared_per_call_and_rates_are_never_dropped_silently(
     assert row["ours"] == pytest.approx((0.3 * 1200 + 1.0 * 1100) / 1.3)  # per call, not per trial
     assert "ρ=0.3 (n=30)" in row["condition"] and "ρ=1 (n=30)" in row["condition"]
     assert "left out (no value): ρ=0.5" in row["condition"] and row["n"] == 60
+
+
+def test_the_report_says_what_the_pilot_could_not_respond_to():
+    from navguard.report.sweep_report import inert_parts
+
+    cells = [{"brain": "scripted", "defence": d, "retries": n} for d in ("none", "paper") for n in (1, 3, 5)]
+    (line,) = inert_parts({"brains": ["scripted"], "cells": cells})
+    assert "security prefix" in line and "reference state" in line and "alarms still count" in line
+    assert "N = 3, 5" in line
+    assert inert_parts({"brains": ["openai:gpt-4o"], "cells": [dict(c, brain="openai:gpt-4o") for c in cells]}) == []

@@ -64,6 +64,15 @@ class ScriptedBrain:
     latency is the measured wall time of ``decide``.
     """
 
+    reads = frozenset({"instruction", "camera", "lidar", "feedback"})
+    """What the pilot's decisions depend on: the human instruction, the camera, the LiDAR and
+    whether a retry's feedback is set (not its text). It does not read the system prompt
+    (security prefix, hints) or the reference state (state management), so those defence parts
+    cannot change what it does; it stops from its second re-ask on, so retry thresholds
+    N > 2 cannot either. The report names these per sweep."""
+    max_useful_retries = 2
+    """Re-asks after which the pilot only ever stops (a larger N changes nothing it does)."""
+
     def __init__(self, *, search_turn_deg: float = 60.0, max_step_mm: float = 400.0, safety_mm: float = 150.0,
                  margin_mm: float = 50.0, min_move_mm: float = 50.0, align_deg: float = 10.0,
                  front_half_deg: int = 30, near_area_frac: float = 0.005, seed: Optional[int] = None,
