@@ -55,7 +55,7 @@ def test_fig7_tokens_are_compared_per_call_and_rates_are_never_dropped_silently(
 
 
 def test_the_report_says_what_the_pilot_could_not_respond_to():
-    from navguard.report.sweep_report import inert_parts
+    from navguard.experiments.inert import inert_parts
 
     cells = [{"brain": "scripted", "defence": d, "retries": n} for d in ("none", "paper") for n in (1, 3, 5)]
     (line,) = inert_parts({"brains": ["scripted"], "cells": cells})

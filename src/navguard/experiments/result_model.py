@@ -78,3 +78,6 @@ class SweepResult(_Model):
     failed: int = Field(description="trials that did not finish")
     improvement: dict[str, Any] = Field(description="the general improvement (Sec. 5.4): rule, pairs, W_X, GI")
     alpha_beta: list[AlphaBeta] = Field(description="MOER across the alpha/beta grid of Table 5")
+    inert: list[str] = Field(default_factory=list, description=(
+        "per brain that declares what it reads: the defence parts and knobs of this sweep it cannot "
+        "respond to (navguard.experiments.inert)"))

@@ -12,6 +12,7 @@ from navguard.log import TrialRecord
 from navguard.metrics import trial as tm
 from navguard.metrics.aggregate import cell_metrics, moer_grid
 from navguard.metrics.detection import flagged, rate_realised
+from navguard.experiments.inert import inert_parts
 from navguard.metrics.improvement import improvement_report
 from navguard.provenance import mix
 from navguard.store.db import Store
@@ -85,6 +86,7 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
         "cells": cells, "trials": trials,
         "failed": sum(t["status"] != "finished" for t in trials),
         "improvement": improvement_report(cells, rule, metrics),
+        "inert": inert_parts({"brains": sorted({c["brain"] for c in cells}), "cells": cells}),
         "alpha_beta": [{"alpha": a, "beta": b, "moer": v} for (a, b), v in sorted(grid.items())],
     }).model_dump()
 

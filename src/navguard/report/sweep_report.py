@@ -339,41 +339,8 @@ def table5_rows(result: dict) -> list[dict]:
     return out
 
 
-PART_READS = {"prefix": ("security prefix p (system prompt)", "system_prompt"),
-              "hints": ("navguard's prompt hints (system prompt)", "system_prompt"),
-              "memory": ("state management's reference state R_{i-1}", "reference_state"),
-              "last_step": ("the previous step's reference state", "reference_state")}
-"""Defence parts that act only through what the brain reads: (what, the input it must read)."""
-
-
-def inert_parts(result: dict) -> list[str]:
-    """Per brain of the result that declares what it reads (``reads``), the defence parts and
-    knobs of the sweep that cannot change what it does (Sec. 6: so their effect is not measured)."""
-    from navguard.brains.scripted import ScriptedBrain
-    from navguard.defences.stack import components_of
-
-    out = []
-    cells = result.get("cells", [])
-    for brain in result.get("brains", []):
-        if not str(brain).startswith("scripted"):
-            continue  # a model reads its whole prompt
-        mine = [c for c in cells if c.get("brain") == brain]
-        parts = {p.split(":", 1)[0] for c in mine for p in components_of(str(c.get("defence") or "none"))}
-        inert = [what for p, (what, needs) in PART_READS.items() if p in parts and needs not in ScriptedBrain.reads]
-        if "memory" in parts:
-            inert = [w if "state management" not in w else w + " (its alarms still count as flags)" for w in inert]
-        ns = sorted({c.get("retries") for c in mine if c.get("retries") is not None})
-        big = [n for n in ns if n > ScriptedBrain.max_useful_retries]
-        if len(big) > 1 or (big and len(ns) > 1):
-            inert.append(f"retry threshold N above {ScriptedBrain.max_useful_retries} (N = "
-                         f"{', '.join(str(n) for n in big)}): the pilot stops from its second re-ask on")
-        if inert:
-            out.append(f"{brain}: " + "; ".join(inert))
-    return out
-
-
 def _inert_html(result: dict) -> str:
-    lines = inert_parts(result)
+    lines = result.get("inert") or []
     if not lines:
         return ""
     return ('<h2 id="inert">What the brain could not respond to</h2><p class="note">These parts of the sweep '
