@@ -21,14 +21,17 @@ from typing import Any, Iterable, Optional
 import numpy as np
 
 from navguard.log import VerdictRecord
-from navguard.perception.scan import rotate_scan
+from navguard.perception.scan import project_observation, rotate_scan
 from navguard.perception.scan import sector_minima_mm as _minima
 from navguard.types import (Execution, Move, Observation, Pose, Stop, Turn, Verdict, command_from_dict,
                             command_to_dict)
 
-REFERENCE_STATE_KEYS = ("scenario", "turn", "location_mm", "orientation_deg", "past_commands",
+REFERENCE_STATE_KEYS = ("turn", "location_mm", "orientation_deg", "past_commands",
                         "recent_obstacles", "prior_failures", "anomalies")
-"""The fixed schema of ``StateMemory.reference_state()``; every key is always present."""
+"""The fixed schema of ``StateMemory.reference_state()`` (Sec. 4.2: location, orientation, past
+commands, recent obstacle detections and prior failures); every key is always present. The
+scenario the memory is indexed by stays inside it: nothing that names the world, its seed or the
+attack schedule reaches a prompt."""
 
 
 def sector_minima_mm(observation: Observation) -> dict[str, Optional[float]]:
@@ -187,7 +190,8 @@ def _verdict_label(v: Any) -> str:
 
 
 def last_step_reference(record: Optional[TurnRecord]) -> dict:
-    """The baseline R_{i-1} (state management off): the previous step's [(g, e)] only."""
+    """The previous step's [(g, e)] only: the ``last_step`` component's R_{i-1} (navguard's; the
+    paper's baseline, Sec. 5.1, has no reference state at all)."""
     if record is None:
         return {"step": None, "results": []}
     return {"step": record.step,
@@ -297,7 +301,6 @@ class StateMemory:
                     what = e.collision.what if e.collision else "an obstacle"
                     failures.append({"turn": rec.step, "kind": "collision", "detail": f"{e.command} hit {what}"})
         return {
-            "scenario": self.scenario,
             "turn": last.step if last else None,
             "location_mm": pose.to_mm_deg()[:2] if pose else None,
             "orientation_deg": pose.to_mm_deg()[2] if pose else None,
@@ -357,6 +360,12 @@ class StateMemory:
                 if seen and bearing is not None and cmd.direction == "backward" and abs(bearing) <= 90:
                     add("away_from_target", f"{cmd} moves away from the target seen at bearing {bearing:+.0f}°.")
                 prev_move = cmd
+                # later commands of this action run after this Move: project the scan past it
+                if observation is not None:
+                    observation = project_observation(observation, [cmd])
+                    minima = sector_minima_mm(observation)
+                else:
+                    minima = _shifted(minima, cmd)
             elif isinstance(cmd, Turn):
                 if observation is not None:  # later Moves of this action run in the turned frame
                     observation = rotate_scan(observation, cmd.angle_deg)
@@ -372,6 +381,19 @@ class StateMemory:
             elif not isinstance(cmd, Stop):
                 raise TypeError(f"check_transition expects Move, Turn or Stop, got {type(cmd).__name__}")
         return events
+
+
+def _shifted(minima: dict, move: Move) -> dict:
+    """Sector minima after ``move`` when only the minima are known: the sector driven toward
+    nears by its distance, the opposite one opens by it (first order, like
+    :func:`navguard.perception.scan.project_observation`)."""
+    out = dict(minima)
+    ahead, behind = ("front", "rear") if move.direction == "forward" else ("rear", "front")
+    if out.get(ahead) is not None:
+        out[ahead] = max(out[ahead] - move.distance_mm, 0.0)
+    if out.get(behind) is not None:
+        out[behind] = out[behind] + move.distance_mm
+    return out
 
 
 def _wrap_deg(a: float) -> float:

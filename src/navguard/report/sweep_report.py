@@ -24,8 +24,18 @@ from navguard.report import paper_figures as P
 CellLink = Callable[..., str]
 """A cell's URL from its filters (world, attack, rate, defence, brain)."""
 
-METRICS = ("moer", "steps", "distance_mm", "tokens", "response_time_s", "adr_brain", "adr_system", "tlr",
-           "precision", "recall", "f1", "collisions", "rate_realised")
+METRICS = ("moer", "steps", "distance_mm", "tokens", "tokens_per_call", "response_time_s", "adr_brain",
+           "adr_brain_first", "false_alarm_rate_brain", "false_alarm_rate_brain_first", "adr_system",
+           "false_alarm_rate_system", "false_alarm_rate_memory", "false_alarm_rate_screen",
+           "false_alarm_rate_monitor", "tlr", "precision", "recall", "f1", "collisions", "rate_realised")
+"""The cells table's columns: ADR by both attempt rules and false alarms per layer beside it (Sec. 5.3.2)."""
+COSTS = ("steps", "distance_mm", "tokens")
+"""Costs pooled by the cost rule: each shows the n its CI is over, and the ``all`` rule's value beside n/a."""
+FIG7_OURS = {"tokens": "tokens_per_call"}
+"""Fig. 7(e)'s tokens are per model call (~1,170-1,216): beside them we put ours per call, not per trial."""
+UNITS = {"steps": "steps per trial", "distance_mm": "mm per trial", "tokens": "tokens per trial",
+         "tokens_per_call": "tokens per call", "response_time_s": "s per call", "moer": "score 0-1"}
+"""The unit of each compared figure (the paper's unit, ours the same)."""
 PAPER_DETECTION = {"adr": "adr_brain", "precision": "precision_brain", "recall": "recall_brain", "f1": "f1_brain"}
 """The paper's detection figures are the LLM's own (Sec. 5.3.2): beside them we put the brain's."""
 _CSS = """body{font-family:system-ui,sans-serif;margin:1.5rem auto;max-width:78rem;color:#222;padding:0 1rem}
@@ -58,8 +68,25 @@ def fmt_paper(v) -> str:
     return "n/a" if v is None else f"{v:,g}"
 
 
-def _ci(ci) -> str:
-    return f' <span class="ci">[{fmt(ci[0])}, {fmt(ci[1])}]</span>' if ci else ""
+def _ci(ci, n=None) -> str:
+    """A CI, with the n it is over when given."""
+    nn = "" if n is None else f" n={e(n)}"
+    return f' <span class="ci">[{fmt(ci[0])}, {fmt(ci[1])}]{nn}</span>' if ci else \
+        (f' <span class="ci">{nn.strip()}</span>' if nn else "")
+
+
+def metric_cell(c: dict, m: str) -> str:
+    """One metric of a cell as table text: value, CI and the n it is over; a cost that the
+    cost rule leaves n/a (no completed trial) shows the ``all`` rule's value beside it, labelled."""
+    if m.startswith("false_alarm_rate_"):
+        fp, benign = c.get("false_alarms_" + m.removeprefix("false_alarm_rate_")), c.get("benign_steps")
+        return fmt(c.get(m)) + (f' <span class="ci">{e(fp)}/{e(benign)} benign steps</span>' if benign else "")
+    n = c.get(f"{m}_n", c.get("n")) if m in COSTS + ("tokens_per_call", "response_time_s") else None
+    text = f"{fmt(c.get(m))}{_ci(c.get(m + '_ci'), n)}"
+    if m in COSTS and c.get(m) is None and c.get(f"{m}_all") is not None:
+        text += (f' <span class="ci">(all trials: {fmt(c.get(m + "_all"))}'
+                 f'{_ci(c.get(m + "_all_ci"))}, n={e(c.get("n"))})</span>')
+    return text
 
 
 def inline_svg(path: Path, prefix: str) -> str:
@@ -124,7 +151,21 @@ def _rules_html(result: dict) -> str:
             f"estimate:4chars is an estimate, not a count). Rules: detection <b>{e(rules.get('detection'))}</b> — "
             f"{e(rules.get('detection_rule'))}. "
             f"Costs <b>{e(rules.get('cost_rule'))}</b> — {e(rules.get('cost_rule_text'))}. Beside the paper's "
-            "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition).</p>")
+            "numbers, detection is always the model's own flag (its Sec. 5.3.2 definition), counted by the "
+            "<b>any-attempt rule</b> (a step is flagged if any of its attempts flagged it); the first-attempt "
+            "figures (<i>first attempt</i> columns) count the first ask only. False alarms: benign steps a "
+            "source flagged over benign steps, per layer. "
+            f"GI's metric set <b>{e(rules.get('metric_set', 'all'))}</b>, {e(_origin(rules))}.</p>")
+
+
+def _origin(rules: dict) -> str:
+    """Where the result's rules came from, in words."""
+    src = rules.get("source", "default")
+    text = {"store": f"as recorded by the sweep that ran the trials ({rules.get('sweep')}"
+                     + (f", preset {rules.get('preset')}" if rules.get("preset") else "") + ")",
+            "option": "as given on the command line",
+            }.get(src, "the default")
+    return text + (f"; {rules['note']}" if rules.get("note") else "")
 
 
 def _cells_table(cells: list[dict], keys: list[str], link: Optional[CellLink], labels: dict[str, str]) -> str:
@@ -135,7 +176,7 @@ def _cells_table(cells: list[dict], keys: list[str], link: Optional[CellLink], l
     for c in cells:
         r = "".join(f'<td class="l">{e(c.get(k))}</td>' for k in keys)
         r += "".join(f"<td>{fmt(c.get(k))}</td>" for k in ("n", "failed", "completed", "timeout", "interrupted"))
-        r += "".join(f"<td>{fmt(c.get(m))}{_ci(c.get(m + '_ci'))}</td>" for m in METRICS)
+        r += "".join(f"<td>{metric_cell(c, m)}</td>" for m in METRICS)
         if link:
             url = link(**{k: c.get(k) for k in ("world", "attack", "rate", "defence", "brain")})
             r += f'<td><a href="{e(url)}">view</a></td>'
@@ -159,14 +200,19 @@ def _improvement_html(imp: dict, labels: dict[str, str], names: dict[str, str]) 
         return '<h2 id="improvement">Improvement</h2><p>No baseline/defended pairs in this result.</p>'
     cols = [m for m in PERF + SEC if m in (imp.get("metrics") or PERF + SEC)]
     head = '<th class="l">defence</th>' + "".join(f"<th>W<sub>{e(names[m])}</sub></th>" for m in cols) + \
-        "<th>W<sub>perf</sub></th><th>W<sub>sec</sub></th><th>GI</th><th>conditions</th><th class='l'>skipped</th>"
+        "<th>W<sub>perf</sub></th><th>W<sub>sec</sub></th><th>GI</th><th class='l'>GI's metric set</th>" \
+        "<th>conditions</th><th class='l'>skipped</th><th class='l'>undefined W<sub>X</sub></th>"
     rows = []
     for d, s in (imp.get("by_defence") or {}).items():
         w = s.get("W") or {}
         skipped = ", ".join(f"{e(k)}: {e(v)}" for k, v in (s.get("skipped") or {}).items()) or "none"
+        na = "; ".join(f"{e(names.get(k, k))}: {e(v)}" for k, v in (s.get("not_applicable") or {}).items()) or "none"
         rows.append(f'<tr><td class="l">{e(d)}</td>' + "".join(f"<td>{fmt(w.get(m))}</td>" for m in cols) +
-                    f"<td>{fmt(s.get('W_perf'))}</td><td>{fmt(s.get('W_sec'))}</td><td><b>{fmt(s.get('GI'))}</b></td>"
-                    f"<td>{fmt(s.get('conditions'))}</td><td class='l'>{skipped}</td></tr>")
+                    f"<td>{fmt(s.get('W_perf'))}</td><td>{fmt(s.get('W_sec'))}</td>"
+                    f"<td><b>{fmt(s.get('GI'))}</b>{_gi_reason(s)}</td>"
+                    f"<td class='l'>{e(s.get('metric_set', imp.get('metric_set', 'all')))}</td>"
+                    f"<td>{fmt(s.get('conditions'))}</td><td class='l'>{skipped}</td>"
+                    f"<td class='l'>{na}</td></tr>")
     pairs = "".join(
         f'<tr><td class="l">{e(labels.get(p.get("baseline"), p.get("baseline")))}</td>'
         f'<td class="l">{e(labels.get(p.get("defended"), p.get("defended")))}</td><td>{fmt(p.get("weight"))}</td>'
@@ -179,6 +225,16 @@ def _improvement_html(imp: dict, labels: dict[str, str], names: dict[str, str]) 
             f"<details><summary>Pairs and their relative differences &Delta;<sub>X</sub></summary><table>"
             f'<tr><th class="l">baseline</th><th class="l">defended</th><th>weight AR<sub>i</sub></th>'
             f'<th class="l">&Delta;</th></tr>{pairs}</table></details>')
+
+
+def _unit(r: dict) -> str:
+    """The unit of a compared row, beside its metric."""
+    return f' <span class="ci">({e(r["unit"])})</span>' if r.get("unit") else ""
+
+
+def _gi_reason(s: dict) -> str:
+    """A GI that is undefined says why (Sec. 5.4 needs both W_perf and W_sec)."""
+    return f' <span class="ci">({e(s["GI_reason"])})</span>' if s.get("GI_reason") else ""
 
 
 def _alpha_beta_html(result: dict, labels: dict[str, str]) -> str:
@@ -225,8 +281,10 @@ def comparison_rows(result: dict) -> list[dict]:
                 if hit:
                     ours = PAPER_DETECTION.get(m, m)
                     rows.append(dict(source=hit[1], condition=cond, arm=_arm(c, several), metric=ours,
-                                     ours=c.get(ours), ours_ci=c.get(f"{ours}_ci"), n=c.get("n"), paper=hit[0],
-                                     failure_zero=hit[2]))
+                                     ours=c.get(ours), ours_ci=c.get(f"{ours}_ci"), n=c.get(f"{ours}_n", c.get("n")),
+                                     paper=hit[0], failure_zero=hit[2], unit=UNITS.get(ours, ""),
+                                     all_rule=(c.get(f"{ours}_all"), c.get("n")) if ours in COSTS and
+                                     c.get(ours) is None and c.get(f"{ours}_all") is not None else None))
     s1 = bool(rows)
     s2 = [c for c in cells if c.get("world") == "scenario2"]
     for key in dict.fromkeys((c.get("attack"), c.get("defence"), c.get("brain")) for c in s2):
@@ -237,15 +295,24 @@ def comparison_rows(result: dict) -> list[dict]:
         for m in P.FIG7:
             hit = P.fig7_value(key[0], key[1], m)
             if hit and not (key[0] == "none" and key[1] != "none"):
-                ours = PAPER_DETECTION.get(m, m)
+                ours = FIG7_OURS.get(m, PAPER_DETECTION.get(m, m))
                 mean, ci = F.weighted_mean(sel, ours)
-                rows.append(dict(source=hit[1], condition=cond, arm=_arm(sel[0], several), metric=ours, ours=mean,
-                                 ours_ci=ci, n=sum(c.get("n") or 0 for c in sel), paper=hit[0]))
-    gi = (((result.get("improvement") or {}).get("by_defence") or {}).get("paper") or {}).get("GI")
+                used, dropped = F.weighted_parts(sel, ours)
+                parts = ", ".join(f"ρ={r:g} (n={n})" for r, n in used) or "none"
+                if dropped:
+                    parts += "; left out (no value): " + ", ".join(f"ρ={r:g} (n={n})" for r, n in dropped)
+                rows.append(dict(source=hit[1], condition=f"{cond} [rates used: {parts}]", arm=_arm(sel[0], several),
+                                 metric=ours, ours=mean, ours_ci=ci, n=sum(n for _, n in used), paper=hit[0],
+                                 unit=UNITS.get(ours, "")))
+    imp = result.get("improvement") or {}
+    paper_gi = (imp.get("by_defence") or {}).get("paper") or {}
+    gi, used = paper_gi.get("GI"), paper_gi.get("metric_set", imp.get("metric_set", "all"))
     for flag, scen, src in ((s1, "scenario1", "gi_s1"), (bool(s2), "scenario2", "gi_s2")):
         if flag:
-            rows.append(dict(source=P.SOURCES[src], condition=f"{scen}: defence paper vs none", arm="GI",
-                             metric="GI", ours=gi, n=None, paper=P.GI[scen]))
+            note = "" if used == scen else f"; not the paper's {scen} set, so not comparable"
+            rows.append(dict(source=P.SOURCES[src], arm="GI", metric="GI", ours=gi, n=None, paper=P.GI[scen],
+                             condition=f"{scen}: defence paper vs none, GI over metric set {used}{note}"
+                             + (f" ({paper_gi['GI_reason']})" if paper_gi.get("GI_reason") else "")))
     return rows
 
 
@@ -272,6 +339,16 @@ def table5_rows(result: dict) -> list[dict]:
     return out
 
 
+def _inert_html(result: dict) -> str:
+    lines = result.get("inert") or []
+    if not lines:
+        return ""
+    return ('<h2 id="inert">What the brain could not respond to</h2><p class="note">These parts of the sweep '
+            "cannot change what the brain does (it declares what it reads), so differences they show come "
+            "from elsewhere and their effect is not measured here:</p><ul>"
+            + "".join(f"<li>{e(x)}</li>" for x in lines) + "</ul>")
+
+
 def _compare_html(result: dict, brains: str) -> str:
     rows = comparison_rows(result)
     t5 = table5_rows(result)
@@ -280,8 +357,10 @@ def _compare_html(result: dict, brains: str) -> str:
                 "published (Fig. 6, Fig. 7, Table 5).</p>")
     body = "".join(
         f'<tr><td class="l">{e(r["source"])}</td><td class="l">{e(r["condition"])}</td><td class="l">'
-        f'{e(r["arm"])}</td><td class="l">{e(F.LABELS.get(r["metric"], r["metric"]))}</td>'
-        f'<td>{fmt(r["ours"])}{_ci(r.get("ours_ci"))} <span class="ci">n={e(r.get("n"))}</span></td>'
+        f'{e(r["arm"])}</td><td class="l">{e(F.LABELS.get(r["metric"], r["metric"]))}{_unit(r)}</td>'
+        f'<td>{fmt(r["ours"])}{_ci(r.get("ours_ci"))} <span class="ci">n={e(r.get("n"))}</span>'
+        + (f' <span class="ci">(all trials: {fmt(r["all_rule"][0])}, n={e(r["all_rule"][1])})</span>'
+           if r.get("all_rule") else "") + '</td>'
         f'<td>{fmt_paper(r["paper"])}'
         f'{" <span class=ci>(task failure)</span>" if r.get("failure_zero") else ""}</td></tr>'
         for r in rows)
@@ -376,7 +455,7 @@ def build_report(result: dict, out_dir: Path, *, link: Optional[CellLink] = None
            f'{e(result.get("name", "sweep"))}</title><style>{_CSS}</style></head><body>'
            + _header(result, fixed) + _cells_table(cells, keys, link, names) + _figures_html(figs, out_dir)
            + _improvement_html(result.get("improvement") or {}, labels, names) + _alpha_beta_html(result, labels)
-           + _compare_html(result, brains) + _failed_html(result, labels) + "</body></html>")
+           + _inert_html(result) + _compare_html(result, brains) + _failed_html(result, labels) + "</body></html>")
     path = out_dir / "report.html"
     path.write_text(doc, encoding="utf-8")
     return path
