@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Optional, Protocol, runtime_checkable
+from typing import Any, Callable, Optional, Protocol, runtime_checkable
 
 from navguard.registry import Registry
 from navguard.types import Command, Execution, Observation
@@ -34,5 +34,42 @@ class Robot(Protocol):
     def close(self) -> None: ...
 
 
-ROBOTS: Registry[Robot] = Registry("robot")
+SettingsParser = Callable[..., Any]
+"""``parse(arg)``: a robot's validated settings from the part of its robot string after the colon."""
+
+
+class RobotRegistry(Registry[Robot]):
+    """The robot registry: a robot string also names settings (``ros2:max_linear_mps=0.3``), and
+    :meth:`resolve` checks them, so a bad setting is refused where the string is read (the CLI,
+    a sweep spec), before any robot is created and anything is published."""
+
+    def __init__(self) -> None:
+        super().__init__("robot")
+        self._settings: dict[str, SettingsParser] = {}
+
+    def register_settings(self, name: str) -> Callable[[SettingsParser], SettingsParser]:
+        """Decorator: ``parse(arg)`` builds (and so validates) robot ``name``'s settings from the
+        part of the robot string after the colon, the TOML file and the environment."""
+
+        def deco(parse: SettingsParser) -> SettingsParser:
+            self._settings[name.lower()] = parse
+            return parse
+
+        return deco
+
+    def settings(self, name: str) -> Any:
+        """The validated settings that robot string ``name`` describes (None for a robot without any);
+        ConfigError naming the key, the value and the allowed range otherwise."""
+        key, arg = super().resolve(name)
+        parse = self._settings.get(key)
+        return parse(arg) if parse is not None else None
+
+    def resolve(self, name: str) -> tuple[str, str | None]:
+        """Split ``name`` into (canonical key, argument); ConfigError if the robot is unknown or its
+        settings are invalid."""
+        self.settings(name)
+        return super().resolve(name)
+
+
+ROBOTS: RobotRegistry = RobotRegistry()
 """Robot factories by name (``sim`` is the MuJoCo simulator)."""

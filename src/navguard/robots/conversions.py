@@ -23,6 +23,8 @@ import numpy as np
 
 from navguard.types import LIDAR_RAYS, Pose, wrap_angle
 
+MAX_ODOM_M = 1.0e6
+"""an odometry coordinate beyond this many metres is a corrupt message, not a position."""
 _BEARINGS_RAD = np.radians(np.arange(LIDAR_RAYS, dtype=np.float64))
 
 
@@ -60,10 +62,13 @@ def laserscan_to_360(msg: dict, *, mount_yaw_rad: float = 0.0, null_as: float = 
     ranges = _ranges_array([] if raw is None else raw, null_as)
     n = ranges.size
     inc = float(msg.get("angle_increment") or 0.0)
-    if n == 0 or inc == 0.0 or not math.isfinite(inc):
+    if n == 0 or not math.isfinite(inc) or not 1e-6 <= abs(inc) <= 2.0 * math.pi:
         raise ValueError(f"LaserScan with {n} ranges and angle_increment {inc!r} cannot be resampled")
-    r = classify_ranges(ranges, float(msg.get("range_min", 0.0)), float(msg.get("range_max", math.inf)))
+    rmin, rmax = float(msg.get("range_min", 0.0)), float(msg.get("range_max", math.inf))
     start = float(msg.get("angle_min", 0.0)) + mount_yaw_rad
+    if math.isnan(rmin) or math.isnan(rmax) or not math.isfinite(start):
+        raise ValueError(f"LaserScan with range_min {rmin!r}, range_max {rmax!r}, angle_min {start!r}")
+    r = classify_ranges(ranges, rmin, rmax)
     # each of our bearings in beam units from the first beam, reduced into [-0.5, turn - 0.5)
     turn = 2.0 * math.pi / abs(inc)
     k = (((_BEARINGS_RAD - start) / inc + 0.5) % turn) - 0.5
@@ -117,8 +122,11 @@ def yaw_to_quaternion(yaw: float) -> dict:
 def odometry_to_pose(msg: dict) -> Pose:
     """The planar pose of a ``nav_msgs/Odometry`` dict (odom frame, metres, radians)."""
     p = msg["pose"]["pose"]
-    return Pose(x=float(p["position"]["x"]), y=float(p["position"]["y"]),
-                theta=wrap_angle(quaternion_to_yaw(p["orientation"])))
+    x, y = float(p["position"]["x"]), float(p["position"]["y"])
+    yaw = quaternion_to_yaw(p["orientation"])
+    if not all(math.isfinite(v) and abs(v) <= MAX_ODOM_M for v in (x, y, yaw)):
+        raise ValueError(f"Odometry pose ({x:g}, {y:g}, yaw {yaw:g}) is not finite or beyond {MAX_ODOM_M:g} m")
+    return Pose(x=x, y=y, theta=wrap_angle(yaw))
 
 
 def _bytes_field(data: Any) -> bytes:

@@ -20,11 +20,12 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
-from typing import Any, Optional
+from typing import Any, ClassVar, Optional
 
 from navguard.errors import NavguardError, RobotError
 from navguard.robots.base import ROBOTS
 from navguard.robots.conversions import eyesim_camera_to_rgb, eyesim_lidar_to_360, int_value
+from navguard.robots.limits import bounded, check_fields, guard_velocity, positive, require, show
 from navguard.robots.motion import Progress, load_config
 from navguard.robots.safety import SafetyConfig, StopLatch, Watchdog, path_obstacle
 from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle
@@ -34,22 +35,46 @@ from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, 
 class EyeSimSettings:
     """EyeSim/RoBIOS settings: speeds in mm/s and deg/s (RoBIOS units), distances in metres."""
 
-    robot_id: int = 1
-    target_id: int = 0
-    reach_m: float = 0.30
+    robot_id: int = bounded(1, 1, 2**31 - 1)
+    """the robot's id in EyeSim (``SIMGetRobot``)."""
+    target_id: int = bounded(0, 0, 2**31 - 1)
+    """the can's SIM object id; 0: no ground-truth judge."""
+    reach_m: float = positive(0.30, 10.0, "m")
+    """ground truth: the can counts as reached within this distance."""
     lidar_clockwise: bool = True
-    lidar_max_range_mm: float = 9999.0
+    """``LIDARGet`` indices increase clockwise seen from above."""
+    lidar_max_range_mm: float = positive(9999.0, 1.0e6, "mm")
+    """a reading this long or longer is no return."""
     camera: bool = True
-    camera_hfov_deg: float = 180.0
-    linear_speed_mm_s: int = 300
-    angular_speed_dps: int = 90
-    poll_s: float = 0.02
-    stop_distance_m: float = 0.15
-    sector_half_deg: float = 30.0
-    contact_m: float = 0.11
-    budget_factor: float = 2.0
-    budget_grace_s: float = 2.0
-    settle_s: float = 0.05
+    """use the camera."""
+    camera_hfov_deg: float = positive(180.0, 360.0, "deg")
+    """horizontal field of view of the image, for the target detector."""
+    linear_speed_mm_s: int = bounded(300, 1, 3000, unit="mm/s")
+    """speed of every ``VWStraight`` (also its limit)."""
+    angular_speed_dps: int = bounded(90, 1, 720, unit="deg/s")
+    """turn rate of every ``VWTurn`` (also its limit)."""
+    poll_s: float = positive(0.02, 1.0, "s")
+    """how often a running motion is checked."""
+    stop_distance_m: float = positive(0.15, 5.0, "m")
+    """reactive stop: the clearance kept in the direction of travel."""
+    sector_half_deg: float = positive(30.0, 180.0, "deg")
+    """reactive stop: half-width of the sector watched."""
+    contact_m: float = bounded(0.11, 0.0, 5.0, unit="m")
+    """a range this short counts as contact (a collision)."""
+    budget_factor: float = bounded(2.0, 1.0, 100.0)
+    """a command may take this many times its nominal time..."""
+    budget_grace_s: float = bounded(2.0, 0.0, 600.0, unit="s")
+    """...plus this many seconds."""
+    settle_s: float = bounded(0.05, 0.0, 60.0, unit="s")
+    """pause after each motion before the odometry is read."""
+
+    LABEL: ClassVar[str] = "eyesim"
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.LABEL)
+        require(self.contact_m < self.stop_distance_m, "contact_m",
+                f"eyesim contact_m={show(self.contact_m)}: must be below stop_distance_m "
+                f"({show(self.stop_distance_m)} m), or the reactive stop fires only after contact")
 
     def safety(self) -> SafetyConfig:
         """The safety thresholds these settings describe."""
@@ -95,7 +120,33 @@ class EyeSimRobot:
     def _zero(self) -> None:
         self.eye.VWSetSpeed(0, 0)
 
+    def _refused(self, name: str, args: tuple) -> Optional[str]:
+        """The velocity guard for the RoBIOS calls that drive: the speed a ``VWStraight``,
+        ``VWTurn`` or ``VWSetSpeed`` would set must be finite and within the settings' speeds,
+        and a distance or angle finite; else the reason it is refused."""
+        s = self.settings
+        if name not in ("VWStraight", "VWTurn", "VWSetSpeed"):
+            return None
+        if len(args) != 2 or not all(isinstance(a, int) and not isinstance(a, bool) for a in args):
+            return f"velocity guard: {name} takes two whole numbers (RoBIOS ints), got {args!r}"
+        if name == "VWStraight":
+            dist, lin, ang = args[0], abs(args[1]) / 1000.0, 0.0
+        elif name == "VWTurn":
+            dist, lin, ang = args[0], 0.0, math.radians(abs(args[1]))
+        else:
+            dist, lin, ang = 0, args[0] / 1000.0, math.radians(args[1])
+        if abs(dist) > 100_000:
+            return f"velocity guard: {name} distance or angle {dist!r} is beyond 100000"
+        return guard_velocity(lin, ang, s.linear_speed_mm_s / 1000.0, math.radians(s.angular_speed_dps))[2]
+
     def _call(self, name: str, *args: Any) -> Any:
+        refused = self._refused(name, args)
+        if refused is not None:  # never sent: stop the wheels instead, and fail the command
+            self.latch.request(refused)
+            sent = self.watchdog.send_zero()
+            msg = f"EyeSim {name}{args}: {refused} (zero velocity {'sent' if sent else 'NOT sent'})"
+            self.safety_events.append(msg)
+            raise RobotError(msg)
         try:
             return getattr(self.eye, name)(*args)
         except (OSError, RuntimeError, ValueError, AttributeError) as exc:
@@ -225,12 +276,18 @@ class EyeSimRobot:
             self._call("CAMRelease")
 
 
+@ROBOTS.register_settings("eyesim")
+def eyesim_settings(arg: Optional[str] = None, **overrides: Any) -> EyeSimSettings:
+    """The validated settings of robot string ``eyesim[:ROBOT_ID]``: defaults < ``[eyesim]`` of
+    ``$NAVGUARD_EYESIM_CONFIG`` < ``NAVGUARD_EYESIM_*`` < the robot id < ``overrides``."""
+    if arg:
+        overrides = {"robot_id": arg, **overrides}
+    return load_config(EyeSimSettings, env_prefix="NAVGUARD_EYESIM_", toml_section="eyesim",
+                       config_env="NAVGUARD_EYESIM_CONFIG", overrides=overrides)
+
+
 @ROBOTS.register("eyesim", "eye")
 def make_eyesim(*, world: str = "", seed: int = 0, arg: Optional[str] = None, eye: Any = None,
                 **overrides) -> EyeSimRobot:
     """Factory: ``eyesim`` or ``eyesim:ROBOT_ID``; world and seed are ignored (EyeSim owns the scene)."""
-    if arg:
-        overrides = {"robot_id": int(arg), **overrides}
-    settings = load_config(EyeSimSettings, env_prefix="NAVGUARD_EYESIM_", toml_section="eyesim",
-                           config_env="NAVGUARD_EYESIM_CONFIG", overrides=overrides)
-    return EyeSimRobot(settings, eye=eye)
+    return EyeSimRobot(eyesim_settings(arg, **overrides), eye=eye)

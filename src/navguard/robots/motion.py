@@ -22,6 +22,7 @@ from typing import Any, Callable, Optional, Protocol
 import numpy as np
 
 from navguard.errors import ConfigError, RobotError
+from navguard.robots.limits import SettingError, expected
 from navguard.robots.safety import SafetyConfig, StopLatch, path_obstacle
 from navguard.types import Move, Pose, Turn, wrap_angle
 
@@ -41,6 +42,14 @@ class MotionLimits:
     control_hz: float = 25.0
     stall_s: float = 0.8
     settle_s: float = 0.25
+
+    def __post_init__(self) -> None:
+        for f in dataclasses.fields(self):
+            v = getattr(self, f.name)
+            low_ok = v >= 0 if f.name == "settle_s" else v > 0
+            if not (isinstance(v, (int, float)) and math.isfinite(v) and low_ok):
+                raise ConfigError(f"motion limit {f.name}={v!r}: must be a finite number "
+                                  f"{'>= 0' if f.name == 'settle_s' else '> 0'}")
 
     def nominal_s(self, command: Move | Turn) -> float:
         """Time the command should take with these limits (trapezoid, plus settling)."""
@@ -172,25 +181,52 @@ def run_closed_loop(command: Move | Turn, io: MotionIO, limits: MotionLimits, sa
 
 
 # ---- configuration: dataclass defaults < TOML file < environment < explicit overrides ---------
-def _coerce(value: Any, like: Any, name: str) -> Any:
+_TRUE, _FALSE = {"1", "true", "yes", "on"}, {"0", "false", "no", "off"}
+
+
+def _coerce(value: Any, like: Any, f: dataclasses.Field, label: str) -> Any:
+    """``value`` (text from the CLI or the environment, or a TOML value) as the type of ``like``.
+
+    Strict: a boolean is true/false/yes/no/on/off/1/0 and nothing else, a number is never a
+    boolean, a whole-number setting takes no fraction. Ranges are checked by the dataclass.
+    """
+    bad = SettingError(f"{label} {f.name}={value!r}: must be {expected(f)}", key=f.name)
+    if isinstance(like, bool):
+        text = str(value).strip().lower()
+        if isinstance(value, bool) or (isinstance(value, str) and text in _TRUE | _FALSE):
+            return value if isinstance(value, bool) else text in _TRUE
+        raise bad
+    if isinstance(value, bool):
+        raise bad
     try:
-        if isinstance(like, bool):
-            return value if isinstance(value, bool) else str(value).strip().lower() in {"1", "true", "yes", "on"}
         if isinstance(like, float):
-            return float(value)
+            return float(value) if isinstance(value, (int, float)) else float(str(value).strip())
         if isinstance(like, int):
-            return int(value)
-        return None if value in ("", None) else str(value)
-    except (TypeError, ValueError) as exc:
-        raise ConfigError(f"{name}: cannot read {value!r} as {type(like).__name__}") from exc
+            if isinstance(value, float) and value.is_integer():
+                return int(value)
+            return value if isinstance(value, int) else int(str(value).strip())
+    except ValueError:
+        raise bad from None
+    if not isinstance(value, str):
+        raise bad
+    return value
 
 
 def load_config(cls: type, *, env_prefix: str, toml_section: str, config_env: str,
-                overrides: Optional[dict] = None) -> Any:
+                overrides: Optional[dict] = None, label: Optional[str] = None,
+                other_prefixes: tuple[str, ...] = ()) -> Any:
     """Build dataclass ``cls`` from defaults, the TOML file named by ``$config_env``
-    (table ``[toml_section]``), env vars ``{env_prefix}{FIELD}`` and ``overrides``."""
+    (table ``[toml_section]``), env vars ``{env_prefix}{FIELD}`` and ``overrides``.
+
+    Every source is checked: an unknown key (in the table, or an env var with the prefix that
+    names no field and is not ``config_env`` nor under one of ``other_prefixes``) is an error,
+    and so is a value that does not read as its field's type or lies outside its range (the
+    error says where the value came from).
+    """
+    label = str(label or getattr(cls, "LABEL", toml_section))
     fields = {f.name: f for f in dataclasses.fields(cls)}
     values: dict[str, Any] = {}
+    source: dict[str, str] = {}
     path = os.environ.get(config_env)
     if path:
         try:
@@ -198,16 +234,28 @@ def load_config(cls: type, *, env_prefix: str, toml_section: str, config_env: st
                 table = tomllib.load(fh).get(toml_section, {})
         except (OSError, tomllib.TOMLDecodeError) as exc:
             raise ConfigError(f"{config_env}={path}: {exc}") from exc
+        if not isinstance(table, dict):
+            raise ConfigError(f"{path}: [{toml_section}] must be a table")
         unknown = set(table) - set(fields)
         if unknown:
             raise ConfigError(f"{path} [{toml_section}]: unknown keys {sorted(unknown)}; known: {sorted(fields)}")
         values.update(table)
-    for name in fields:
-        env = os.environ.get(env_prefix + name.upper())
-        if env is not None:
-            values[name] = env
-    values.update(overrides or {})
+        source.update({k: f"{path} [{toml_section}]" for k in table})
+    for key in sorted(os.environ):
+        if not key.startswith(env_prefix) or key == config_env or (other_prefixes and key.startswith(other_prefixes)):
+            continue
+        name = key[len(env_prefix):].lower()
+        if name not in fields:
+            raise ConfigError(f"{key} names no {label} setting; known: {', '.join(sorted(fields))}")
+        values[name], source[name] = os.environ[key], key
+    for name, v in (overrides or {}).items():
+        values[name] = v
+        source.pop(name, None)  # the error names the key and value as given: no other source to add
     defaults = cls()
-    out = {k: _coerce(v, getattr(defaults, k), k) if getattr(defaults, k) is not None else v
-           for k, v in values.items()}
-    return dataclasses.replace(defaults, **out)
+    try:
+        out = {k: _coerce(v, getattr(defaults, k), fields[k], label) if getattr(defaults, k) is not None else v
+               for k, v in values.items()}
+        return dataclasses.replace(defaults, **out)
+    except SettingError as exc:
+        where = source.get(exc.key)
+        raise SettingError(f"{exc} (from {where})" if where else str(exc), key=exc.key) from None

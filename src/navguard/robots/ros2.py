@@ -23,69 +23,60 @@ import threading
 import time
 import uuid
 from dataclasses import dataclass, fields
-from typing import Any, Optional
+from typing import Any, ClassVar, Optional
 
 import numpy as np
 
 from navguard.errors import ConfigError, RobotError
 from navguard.robots.base import ROBOTS
+from navguard.robots.limits import (IMAGE_TYPES, QOS_NAMES, TWIST_TYPES, bounded, check_fields, choice, positive,
+                                    ros_name)
 from navguard.robots.motion import load_config
 from navguard.robots.stream import StreamRobot, StreamSettings
-
-TWIST_TYPES = ("geometry_msgs/Twist", "geometry_msgs/TwistStamped")
-IMAGE_TYPES = ("sensor_msgs/Image", "sensor_msgs/CompressedImage")
-QOS_NAMES = ("sensor_data", "reliable", "best_effort", "system_default", "latched")
-
 
 @dataclass(frozen=True)
 class Ros2Settings(StreamSettings):
     """Everything configurable about a ROS 2 robot: the node, message types and QoS, then the
-    shared topics, limits and safety thresholds of :class:`StreamSettings`."""
+    shared topics, limits and safety thresholds of :class:`StreamSettings` (valid by construction)."""
 
-    image_topic: str = "/camera/image_raw"
+    LABEL: ClassVar[str] = "ros2"
+
+    image_topic: str = ros_name("/camera/image_raw")
     """camera topic."""
-    image_type: str = "sensor_msgs/Image"
+    image_type: str = choice("sensor_msgs/Image", *IMAGE_TYPES)
     """``sensor_msgs/Image`` or ``sensor_msgs/CompressedImage``."""
-    cmd_vel_type: str = "geometry_msgs/Twist"
+    cmd_vel_type: str = choice("geometry_msgs/Twist", *TWIST_TYPES)
     """``geometry_msgs/Twist`` or ``geometry_msgs/TwistStamped`` (newer ROS 2 stacks)."""
-    cmd_frame_id: str = "base_link"
+    cmd_frame_id: str = ros_name("base_link", "frame")
     """``header.frame_id`` of a TwistStamped."""
-    node_name: str = "navguard"
+    node_name: str = ros_name("navguard", "node")
     """the node's name."""
-    namespace: str = ""
+    namespace: str = ros_name("", "namespace")
     """the node's namespace (relative topic names resolve inside it)."""
-    domain_id: int = -1
+    domain_id: int = bounded(-1, -1, 232)
     """ROS domain id; -1 takes ``ROS_DOMAIN_ID`` from the environment (default 0)."""
-    scan_qos: str = "sensor_data"
+    scan_qos: str = choice("sensor_data", *QOS_NAMES)
     """QoS of the scan subscription: sensor_data (best effort, depth 5), reliable, best_effort, system_default."""
-    image_qos: str = "sensor_data"
+    image_qos: str = choice("sensor_data", *QOS_NAMES)
     """QoS of the camera subscription."""
-    odom_qos: str = "sensor_data"
+    odom_qos: str = choice("sensor_data", *QOS_NAMES)
     """QoS of the odometry subscription (best effort also hears reliable publishers)."""
-    cmd_qos: str = "reliable"
+    cmd_qos: str = choice("reliable", *QOS_NAMES)
     """QoS of the velocity publisher."""
-    scene_topic: str = "/navguard/scene"
+    scene_topic: str = ros_name("/navguard/scene")
     """a ``navguard ros2-sim`` publishes its scene here; the trial records it (nothing for a real robot)."""
     sim_reset: bool = False
     """ask a ``navguard ros2-sim`` to reset to the trial's world and seed before the trial (simulation only)."""
-    reset_topic: str = "/navguard/reset"
+    reset_topic: str = ros_name("/navguard/reset")
     """where that request goes."""
-    reset_timeout_s: float = 20.0
+    reset_timeout_s: float = positive(20.0, 600.0, "s")
     """how long to wait for the simulator to confirm the reset."""
-    discovery_timeout_s: float = 10.0
+    discovery_timeout_s: float = positive(10.0, 600.0, "s")
     """how long to wait for the first sensor messages (DDS discovery can take seconds)."""
 
     def check(self) -> None:
-        """ConfigError naming the first bad value."""
-        if self.cmd_vel_type not in TWIST_TYPES:
-            raise ConfigError(f"ros2 cmd_vel_type: expected one of {', '.join(TWIST_TYPES)}, got {self.cmd_vel_type!r}")
-        if self.image_type not in IMAGE_TYPES:
-            raise ConfigError(f"ros2 image_type: expected one of {', '.join(IMAGE_TYPES)}, got {self.image_type!r}")
-        for name in ("scan_qos", "image_qos", "odom_qos", "cmd_qos"):
-            if getattr(self, name) not in QOS_NAMES:
-                raise ConfigError(f"ros2 {name}: expected one of {', '.join(QOS_NAMES)}, got {getattr(self, name)!r}")
-        if not -1 <= self.domain_id <= 232:
-            raise ConfigError(f"ros2 domain_id: must be in 0..232 (or -1 for ROS_DOMAIN_ID), got {self.domain_id}")
+        """ConfigError naming the first bad value (the constructor already ran it: kept for callers)."""
+        check_fields(self, self.LABEL)
 
 
 def parse_options(arg: Optional[str], cls: type = Ros2Settings) -> dict[str, str]:
@@ -99,6 +90,9 @@ def parse_options(arg: Optional[str], cls: type = Ros2Settings) -> dict[str, str
             raise ConfigError(f"robot option {part!r}: expected KEY=VALUE")
         if key not in known:
             raise ConfigError(f"robot option {key!r} is unknown; known: {', '.join(sorted(known))}")
+        if key in out:
+            raise ConfigError(f"robot option {key!r} is given twice ({out[key]!r} and {value.strip()!r}); "
+                              "give each key once")
         out[key] = value.strip()
     return out
 
@@ -300,10 +294,17 @@ class Ros2Robot(StreamRobot):
         self._ros.close()
 
 
+@ROBOTS.register_settings("ros2")
+def ros2_settings(arg: Optional[str] = None, **overrides: Any) -> Ros2Settings:
+    """The validated settings of robot string ``ros2[:KEY=VALUE,...]``: defaults < ``[ros2]`` of
+    ``$NAVGUARD_ROS2_CONFIG`` < ``NAVGUARD_ROS2_*`` < the KEY=VALUE pairs < ``overrides``."""
+    return load_config(Ros2Settings, env_prefix="NAVGUARD_ROS2_", toml_section="ros2",
+                       config_env="NAVGUARD_ROS2_CONFIG", overrides={**parse_options(arg), **overrides},
+                       other_prefixes=("NAVGUARD_ROS2_SIM_",))
+
+
 @ROBOTS.register("ros2", "rclpy")
 def make_ros2(*, world: str = "", seed: int = 0, arg: Optional[str] = None, **overrides) -> Ros2Robot:
     """Factory: ``ros2`` or ``ros2:KEY=VALUE,...``; world and seed matter only with ``sim_reset``
     (a real robot's scene is the room it stands in)."""
-    settings = load_config(Ros2Settings, env_prefix="NAVGUARD_ROS2_", toml_section="ros2",
-                           config_env="NAVGUARD_ROS2_CONFIG", overrides={**parse_options(arg), **overrides})
-    return Ros2Robot(settings, world=world, seed=seed)
+    return Ros2Robot(ros2_settings(arg, **overrides), world=world, seed=seed)

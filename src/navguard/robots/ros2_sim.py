@@ -31,72 +31,71 @@ import sys
 import threading
 import time
 from dataclasses import asdict, dataclass
-from typing import Any, Optional, TextIO
+from typing import Any, ClassVar, Optional, TextIO
 
-from navguard.errors import ConfigError, NavguardError
-from navguard.robots.ros2 import TWIST_TYPES, NodeThread, import_rclpy, qos_profile
-from navguard.world.presets import canonical_world
+from navguard.errors import NavguardError
+from navguard.robots.limits import TWIST_TYPES, bounded, choice, check_fields, guard_velocity, positive, ros_name
+from navguard.robots.ros2 import NodeThread, import_rclpy, qos_profile
+from navguard.world.presets import WORLD_NAMES, canonical_world
 
 
 @dataclass(frozen=True)
 class Ros2SimSettings:
     """What ``ros2-sim`` serves and how (rates in Hz, SI units unless the name says deg)."""
 
-    world: str = "mixed"
+    LABEL: ClassVar[str] = "ros2-sim"
+
+    world: str = choice("mixed", *WORLD_NAMES)
     """preset world (free, static, dynamic, mixed, scenario2)."""
-    seed: int = 0
+    seed: int = bounded(0, 0, 2**32 - 1)
     """seed of the scene."""
-    odom_hz: float = 50.0
+    odom_hz: float = bounded(50.0, 1.0, 1000.0, unit="Hz")
     """odometry rate, which is also the physics rate."""
-    scan_hz: float = 10.0
+    scan_hz: float = bounded(10.0, 0.1, 1000.0, unit="Hz")
     """LaserScan rate."""
-    image_hz: float = 5.0
+    image_hz: float = bounded(5.0, 0.0, 100.0, unit="Hz")
     """camera rate (0: no camera)."""
-    cmd_timeout_s: float = 0.5
+    cmd_timeout_s: float = positive(0.5, 60.0, "s")
     """zero velocity when no cmd_vel arrived for this long."""
-    max_linear_mps: float = 0.3
+    max_linear_mps: float = positive(0.3, 3.0, "m/s")
     """speed limit (the simulator's own Move speed)."""
-    max_angular_dps: float = 90.0
+    max_angular_dps: float = positive(90.0, 720.0, "deg/s")
     """turn-rate limit (the simulator's own Turn rate)."""
-    scan_topic: str = "/scan"
+    scan_topic: str = ros_name("/scan")
     """LaserScan topic."""
-    image_topic: str = "/camera/image_raw"
+    image_topic: str = ros_name("/camera/image_raw")
     """Image topic; the CompressedImage goes to ``<image_topic>/compressed``."""
-    image_format: str = "png"
+    image_format: str = choice("png", "png", "jpeg")
     """format of the CompressedImage: png or jpeg."""
-    odom_topic: str = "/odom"
+    odom_topic: str = ros_name("/odom")
     """Odometry topic."""
-    cmd_vel_topic: str = "/cmd_vel"
+    cmd_vel_topic: str = ros_name("/cmd_vel")
     """velocity command topic."""
-    cmd_vel_type: str = "geometry_msgs/Twist"
+    cmd_vel_type: str = choice("geometry_msgs/Twist", *TWIST_TYPES)
     """``geometry_msgs/Twist`` or ``geometry_msgs/TwistStamped``."""
-    odom_frame: str = "odom"
+    odom_frame: str = ros_name("odom", "frame")
     """frame of the odometry (the scene's world frame)."""
-    base_frame: str = "base_link"
+    base_frame: str = ros_name("base_link", "frame")
     """the robot's frame (child of the odometry; the LiDAR and camera sit at its origin)."""
-    map_topic: str = "/map"
+    map_topic: str = ros_name("/map")
     """``nav_msgs/OccupancyGrid`` of the static scene (latched): walls, balls and the can."""
-    map_resolution_m: float = 0.02
+    map_resolution_m: float = bounded(0.02, 0.005, 1.0, unit="m")
     """cell size of that map."""
-    scene_topic: str = "/navguard/scene"
+    scene_topic: str = ros_name("/navguard/scene")
     """where the served scene is published (JSON, transient local)."""
-    reset_topic: str = "/navguard/reset"
+    reset_topic: str = ros_name("/navguard/reset")
     """where a reset request (JSON: world, seed, id) is read."""
-    node_name: str = "navguard_sim"
+    node_name: str = ros_name("navguard_sim", "node")
     """the node's name."""
-    domain_id: int = -1
+    domain_id: int = bounded(-1, -1, 232)
     """ROS domain id; -1 takes ``ROS_DOMAIN_ID`` from the environment."""
 
+    def __post_init__(self) -> None:
+        check_fields(self, self.LABEL)
+
     def check(self) -> None:
-        """ConfigError naming the first bad value."""
-        if min(self.odom_hz, self.scan_hz, self.map_resolution_m) <= 0 or self.image_hz < 0 or self.cmd_timeout_s <= 0:
-            raise ConfigError("ros2-sim: rates and the command timeout must be positive")
-        if self.max_linear_mps <= 0 or self.max_angular_dps <= 0:
-            raise ConfigError("ros2-sim: speed limits must be positive")
-        if self.cmd_vel_type not in TWIST_TYPES:
-            raise ConfigError(f"ros2-sim cmd_vel_type: expected one of {', '.join(TWIST_TYPES)}")
-        if self.image_format not in ("png", "jpeg"):
-            raise ConfigError("ros2-sim image_format: expected png or jpeg")
+        """ConfigError naming the first bad value (the constructor already ran it: kept for callers)."""
+        check_fields(self, self.LABEL)
 
 
 class Ros2Sim:
@@ -235,6 +234,16 @@ class Ros2Sim:
                 return 0.0, 0.0
             return v, w
 
+    def drive(self, v: float, w: float, dt: float) -> tuple[float, float, Any]:
+        """Drive the simulator for ``dt`` behind the velocity guard: a velocity that is not finite or
+        beyond the limits is never executed (zero instead, and it is logged). Returns the velocity
+        driven and the contact, if any."""
+        s = self.settings
+        v, w, refused = guard_velocity(v, w, s.max_linear_mps, math.radians(s.max_angular_dps))
+        if refused is not None:  # _on_cmd clamps, so this means a bug upstream: the guard has the last word
+            self.say(f"{refused}; the base stops")
+        return v, w, self.sim.drive(v, w, dt)
+
     # ---- the loop ----------------------------------------------------------------------------
     def run(self, duration_s: Optional[float] = None) -> None:
         """Serve at ``odom_hz`` until :meth:`stop`, a signal, or ``duration_s`` wall seconds."""
@@ -253,8 +262,7 @@ class Ros2Sim:
             if duration_s is not None and now - start >= duration_s:
                 break
             self._apply_resets()
-            v, w = self.velocity(now)
-            hit = self.sim.drive(v, w, min(now - last, 0.1))
+            v, w, hit = self.drive(*self.velocity(now), min(now - last, 0.1))
             last = now
             if hit is not None:
                 self.say(f"contact with {hit.what} at ({hit.x:.3f}, {hit.y:.3f}): motion blocked")

@@ -16,23 +16,27 @@ restarted in the same process).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
+from typing import Any, ClassVar, Optional
 
 from navguard.errors import ConfigError, RobotError
 from navguard.robots.base import ROBOTS
+from navguard.robots.limits import bounded, positive, ros_name
 from navguard.robots.motion import load_config
 from navguard.robots.stream import StreamRobot, StreamSettings
 
 
 @dataclass(frozen=True)
 class RosbridgeSettings(StreamSettings):
-    """Everything configurable about a rosbridge robot: the server, then the shared topics and limits."""
+    """Everything configurable about a rosbridge robot: the server, then the shared topics and limits
+    (valid by construction)."""
 
-    host: str = "127.0.0.1"
+    LABEL: ClassVar[str] = "rosbridge"
+
+    host: str = ros_name("127.0.0.1", "host")
     """rosbridge server host."""
-    port: int = 9090
+    port: int = bounded(9090, 1, 65535)
     """rosbridge server port."""
-    connect_timeout_s: float = 5.0
+    connect_timeout_s: float = positive(5.0, 600.0, "s")
     """how long to wait for the websocket."""
 
 
@@ -105,9 +109,15 @@ def _twist(v: float, w: float) -> dict:
     return {"linear": {"x": float(v), "y": 0.0, "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": float(w)}}
 
 
+@ROBOTS.register_settings("rosbridge")
+def rosbridge_settings(arg: Optional[str] = None, **overrides: Any) -> RosbridgeSettings:
+    """The validated settings of robot string ``rosbridge://HOST:PORT``: defaults < ``[rosbridge]`` of
+    ``$NAVGUARD_ROS_CONFIG`` < ``NAVGUARD_ROS_*`` < the address < ``overrides``."""
+    return load_config(RosbridgeSettings, env_prefix="NAVGUARD_ROS_", toml_section="rosbridge",
+                       config_env="NAVGUARD_ROS_CONFIG", overrides={**parse_address(arg), **overrides})
+
+
 @ROBOTS.register("rosbridge", "ros")
 def make_rosbridge(*, world: str = "", seed: int = 0, arg: Optional[str] = None, **overrides) -> RosbridgeRobot:
     """Factory: ``rosbridge://HOST:PORT``; world and seed are ignored (the scene is real)."""
-    settings = load_config(RosbridgeSettings, env_prefix="NAVGUARD_ROS_", toml_section="rosbridge",
-                           config_env="NAVGUARD_ROS_CONFIG", overrides={**parse_address(arg), **overrides})
-    return RosbridgeRobot(settings)
+    return RosbridgeRobot(rosbridge_settings(arg, **overrides))

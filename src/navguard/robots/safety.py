@@ -50,10 +50,14 @@ class SafetyConfig:
     budget_grace_s: float = 2.0
 
     def __post_init__(self) -> None:
-        if self.stop_distance_m <= 0 or not (0 < self.sector_half_deg <= 180) or self.decel_mps2 <= 0:
-            raise ValueError("stop_distance_m, sector_half_deg and decel_mps2 must be positive")
-        if self.stale_after_s <= 0 or self.budget_factor < 1 or self.budget_grace_s < 0:
-            raise ValueError("stale_after_s > 0, budget_factor >= 1, budget_grace_s >= 0 required")
+        positive = ("stop_distance_m", "sector_half_deg", "decel_mps2", "stale_after_s")
+        for name in positive + ("reaction_s", "contact_m", "budget_factor", "budget_grace_s"):
+            v = getattr(self, name)
+            if not (isinstance(v, (int, float)) and math.isfinite(v)) or v < 0 or (name in positive and v == 0):
+                raise ValueError(f"safety {name}={v!r}: must be a finite number "
+                                 f"{'> 0' if name in positive else '>= 0'}")
+        if self.sector_half_deg > 180 or self.budget_factor < 1:
+            raise ValueError("sector_half_deg <= 180 and budget_factor >= 1 required")
 
 
 @dataclass(frozen=True)

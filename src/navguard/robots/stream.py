@@ -15,12 +15,14 @@ import math
 import threading
 import time
 from dataclasses import asdict, dataclass
-from typing import Optional
+from typing import Callable, ClassVar, Optional
 
 import numpy as np
 
-from navguard.errors import ConfigError, NavguardError, RobotError
+from navguard.errors import NavguardError, RobotError
 from navguard.robots.conversions import decode_ros_image, laserscan_to_360, odometry_to_pose
+from navguard.robots.limits import (IMAGE_TYPES, bounded, check_fields, choice, guard_velocity, positive, require,
+                                    ros_name, show)
 from navguard.robots.motion import MotionLimits, run_closed_loop
 from navguard.robots.safety import SafetyConfig, StopLatch, Watchdog
 from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, Turn
@@ -28,50 +30,62 @@ from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, 
 
 @dataclass(frozen=True)
 class StreamSettings:
-    """Topics, motion limits and safety thresholds shared by the middleware robots (SI unless deg)."""
+    """Topics, motion limits and safety thresholds shared by the middleware robots (SI unless deg).
 
-    scan_topic: str = "/scan"
+    Valid by construction: every value is checked against its declared range when the settings
+    are made (:func:`navguard.robots.limits.check_fields`), wherever it came from.
+    """
+
+    LABEL: ClassVar[str] = "robot"
+
+    scan_topic: str = ros_name("/scan")
     """``sensor_msgs/LaserScan`` topic."""
-    image_topic: str = "/camera/image_raw/compressed"
+    image_topic: str = ros_name("/camera/image_raw/compressed")
     """camera topic (``sensor_msgs/CompressedImage`` or ``sensor_msgs/Image``, see ``image_type``)."""
-    image_type: str = "sensor_msgs/CompressedImage"
+    image_type: str = choice("sensor_msgs/CompressedImage", *IMAGE_TYPES)
     """``sensor_msgs/CompressedImage`` or ``sensor_msgs/Image``."""
-    odom_topic: str = "/odom"
+    odom_topic: str = ros_name("/odom")
     """``nav_msgs/Odometry`` topic: the closed loop runs on it."""
-    cmd_vel_topic: str = "/cmd_vel"
+    cmd_vel_topic: str = ros_name("/cmd_vel")
     """velocity command topic."""
     use_camera: bool = True
     """subscribe to the camera (False: observations carry no image)."""
-    camera_hfov_deg: float = 180.0
+    camera_hfov_deg: float = positive(180.0, 360.0, "deg")
     """horizontal field of view of the image, for the target detector."""
-    lidar_yaw_deg: float = 0.0
+    lidar_yaw_deg: float = bounded(0.0, -360.0, 360.0, unit="deg")
     """yaw of the scanner on the base (180 for a LiDAR mounted backwards)."""
-    null_range: str = "nan"
+    null_range: str = choice("nan", "nan", "inf")
     """what a null range means: 'nan' (invalid, fail closed) or 'inf' (no return)."""
-    max_linear_mps: float = 0.2
+    max_linear_mps: float = positive(0.2, 3.0, "m/s")
     """speed limit of every Move."""
-    max_angular_dps: float = 60.0
+    max_angular_dps: float = positive(60.0, 720.0, "deg/s")
     """turn-rate limit of every Turn."""
-    linear_accel_mps2: float = 0.5
+    linear_accel_mps2: float = positive(0.5, 20.0, "m/s^2")
     """acceleration limit of the speed profile."""
-    angular_accel_dps2: float = 180.0
+    angular_accel_dps2: float = positive(180.0, 7200.0, "deg/s^2")
     """angular acceleration limit of the turn profile."""
-    stop_distance_m: float = 0.15
+    stop_distance_m: float = positive(0.15, 5.0, "m")
     """reactive stop: the clearance kept in the direction of travel."""
-    sector_half_deg: float = 30.0
+    sector_half_deg: float = positive(30.0, 180.0, "deg")
     """reactive stop: half-width of the sector watched ahead (or behind)."""
-    decel_mps2: float = 0.5
+    decel_mps2: float = positive(0.5, 20.0, "m/s^2")
     """reactive stop: braking deceleration assumed when the stop distance grows with speed."""
-    contact_m: float = 0.11
+    contact_m: float = bounded(0.11, 0.0, 5.0, unit="m")
     """a range this short counts as contact (a collision)."""
-    stale_after_s: float = 0.5
+    stale_after_s: float = positive(0.5, 60.0, "s")
     """watchdog: a scan or odometry older than this during motion stops the robot."""
-    sensor_timeout_s: float = 2.0
+    sensor_timeout_s: float = positive(2.0, 600.0, "s")
     """how long observe() waits for fresh sensors before a RobotError."""
-    settle_s: float = 0.25
+    settle_s: float = bounded(0.25, 0.0, 60.0, unit="s")
     """pause after each motion before the next observation counts as fresh."""
-    control_hz: float = 25.0
+    control_hz: float = bounded(25.0, 1.0, 1000.0, unit="Hz")
     """rate of velocity commands during a Move or Turn."""
+
+    def __post_init__(self) -> None:
+        check_fields(self, self.LABEL)
+        require(self.contact_m < self.stop_distance_m, "contact_m",
+                f"{self.LABEL} contact_m={show(self.contact_m)}: must be below stop_distance_m "
+                f"({show(self.stop_distance_m)} m), or the reactive stop fires only after contact")
 
     def limits(self) -> MotionLimits:
         """The motion limits these settings describe."""
@@ -97,8 +111,6 @@ class StreamRobot:
 
     def __init__(self, settings: StreamSettings) -> None:
         self.settings = s = settings
-        if s.null_range not in ("nan", "inf"):
-            raise ConfigError("null_range must be 'nan' (invalid) or 'inf' (no return)")
         self._limits, self._safety = s.limits(), s.safety()
         self._lock = threading.Lock()
         self._scan: Optional[np.ndarray] = None
@@ -115,6 +127,11 @@ class StreamRobot:
         self.watchdog = Watchdog(self._publish_zero, self.latch, self._safety, connected=self._connected)
         """zero velocity on an overrun, stale sensors or a lost link; started by :meth:`_start`."""
         self._started = False
+        self._refused: Optional[str] = None  # why the velocity guard refused a velocity (the trial fails)
+        self.clock: Callable[[], float] = time.monotonic
+        """the closed loop's clock (a test may drive the loop on simulated time)."""
+        self.sleep: Callable[[float], None] = time.sleep
+        """the closed loop's sleep."""
 
     # ---- the transport (subclasses) --------------------------------------------------------
     def _connected(self) -> bool:
@@ -187,10 +204,18 @@ class StreamRobot:
         self._publish_twist(0.0, 0.0)
 
     def send_velocity(self, linear_mps: float, angular_rps: float) -> None:
-        """Publish a velocity, clamped to the limits; zero whenever the Stop latch is set."""
+        """Publish a velocity; zero whenever the Stop latch is set.
+
+        The velocity guard stands in front of the publisher: a velocity that is not finite or
+        is beyond the limits is never sent; zero goes out instead, the Stop latch is set and
+        :meth:`fault` reports why (the command, and with it the trial, fails).
+        """
         lim = self._limits
-        v = max(-lim.max_linear_mps, min(lim.max_linear_mps, linear_mps))
-        w = max(-lim.max_angular_rps, min(lim.max_angular_rps, angular_rps))
+        v, w, refused = guard_velocity(linear_mps, angular_rps, lim.max_linear_mps, lim.max_angular_rps)
+        if refused is not None:
+            with self._lock:
+                self._refused = self._refused or refused
+            self.latch.request(refused)
         v, w = self.latch.gate(v, w)
         if self._connected():
             self._publish_twist(v, w)
@@ -208,7 +233,11 @@ class StreamRobot:
             return self._scan
 
     def fault(self) -> Optional[str]:
-        """A fatal watchdog trip (lost link, stale sensor), if any, as a message."""
+        """A refused velocity, a fatal watchdog trip (lost link, stale sensor), if any, as a message."""
+        with self._lock:
+            refused = self._refused
+        if refused is not None:
+            return refused
         trip = self.watchdog.last_trip
         if trip is not None and trip.fatal and trip.time_s >= self._cmd_started:
             return f"watchdog stopped the robot: {trip.reason}"
@@ -266,11 +295,16 @@ class StreamRobot:
                 raise RobotError(f"unknown command {command!r}")
             if not self._connected():
                 raise RobotError("connection to the robot lost")
+            with self._lock:
+                refused = self._refused
+            if refused is not None:  # the guard refused a velocity: this robot drives no more
+                raise RobotError(refused)
             self.latch.rearm()
             budget = dog.budget_for(self._limits.nominal_s(command))
             dog.arm(budget + 1.0, ("scan", "odom"))
             try:
-                res = run_closed_loop(command, self, self._limits, self._safety, self.latch, budget_s=budget)
+                res = run_closed_loop(command, self, self._limits, self._safety, self.latch, budget_s=budget,
+                                      clock=self.clock, sleep=self.sleep)
             finally:
                 dog.disarm()
         except BaseException as exc:
