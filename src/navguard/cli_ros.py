@@ -2,13 +2,14 @@
 
 from __future__ import annotations
 
+import math
 from pathlib import Path
 from typing import Optional
 
 import typer
 
 from navguard.cli_models import fail
-from navguard.errors import NavguardError
+from navguard.errors import ConfigError, NavguardError
 
 
 def ros2_sim(
@@ -36,6 +37,8 @@ def ros2_sim(
     from navguard.world.presets import canonical_world
 
     try:
+        if duration is not None and not (math.isfinite(duration) and duration > 0):
+            raise ConfigError(f"--duration={duration:g}: must be a finite number of seconds > 0 (or left out)")
         overrides = parse_options(",".join(option), Ros2SimSettings)
         base = load_config(Ros2SimSettings, env_prefix="NAVGUARD_ROS2_SIM_", toml_section="ros2_sim",
                            config_env="NAVGUARD_ROS2_CONFIG", overrides=overrides)

@@ -40,9 +40,9 @@ def no_robot(monkeypatch):
 
 
 @pytest.mark.parametrize("robot,first_line", [
-    ("ros2:max_linear_mps=-1", "error: ros2 max_linear_mps=-1: must be a finite number in (0, 3] m/s"),
-    ("ros2:sim_reset=true,max_linear_mps=-1", "error: ros2 max_linear_mps=-1: must be a finite number in (0, 3] m/s"),
-    ("ros2:max_linear_mps=nan", "error: ros2 max_linear_mps=nan: must be a finite number in (0, 3] m/s"),
+    ("ros2:max_linear_mps=-1", "error: ros2 max_linear_mps=-1: must be a finite number in [0.01, 3] m/s"),
+    ("ros2:sim_reset=true,max_linear_mps=-1", "error: ros2 max_linear_mps=-1: must be a finite number in [0.01, 3] m/s"),
+    ("ros2:max_linear_mps=nan", "error: ros2 max_linear_mps=nan: must be a finite number in [0.01, 3] m/s"),
     ("ros2:control_hz=0", "error: ros2 control_hz=0: must be a finite number in [1, 1000] Hz"),
     ("ros2:max_linear_mps=0.1,max_linear_mps=0.3",
      "error: robot option 'max_linear_mps' is given twice ('0.1' and '0.3'); give each key once"),
@@ -52,7 +52,7 @@ def no_robot(monkeypatch):
     ("ros2:sensor_timeout_s=nan", "error: ros2 sensor_timeout_s=nan: must be a finite number in (0, 600] s"),
     ("ros2:sector_half_deg=nan", "error: ros2 sector_half_deg=nan: must be a finite number in (0, 180] deg"),
     ("ros2:settle_s=-1", "error: ros2 settle_s=-1: must be a finite number in [0, 60] s"),
-    ("ros2:linear_accel_mps2=-1", "error: ros2 linear_accel_mps2=-1: must be a finite number in (0, 20] m/s^2"),
+    ("ros2:linear_accel_mps2=-1", "error: ros2 linear_accel_mps2=-1: must be a finite number in [0.01, 20] m/s^2"),
     ("ros2:discovery_timeout_s=inf", "error: ros2 discovery_timeout_s=inf: must be a finite number in (0, 600] s"),
     ("ros2:reset_timeout_s=nan", "error: ros2 reset_timeout_s=nan: must be a finite number in (0, 600] s"),
     ("ros2:sim_reset=ture", "error: ros2 sim_reset='ture': must be true or false"),
@@ -84,7 +84,7 @@ def test_the_environment_and_the_toml_file_are_checked_and_named(tmp_path, monke
     monkeypatch.setenv("NAVGUARD_ROS2_CONFIG", str(cfg))
     res = CliRunner().invoke(app, ["run", "--robot", "ros2", "--db", db])
     assert res.exit_code == 2 and res.output.strip() == (
-        f"error: ros2 max_angular_dps=-5: must be a finite number in (0, 720] deg/s (from {cfg} [ros2])")
+        f"error: ros2 max_angular_dps=-5: must be a finite number in [1, 720] deg/s (from {cfg} [ros2])")
     cfg.write_text("[ros2]\nmax_linear_mps = 0.1\nmax_linear_mps = 0.2\n")  # TOML forbids a duplicate key
     res = CliRunner().invoke(app, ["run", "--robot", "ros2", "--db", db])
     assert res.exit_code == 2 and "Cannot overwrite a value (at line 3" in res.output
@@ -99,7 +99,7 @@ def test_a_sweep_spec_with_a_bad_robot_setting_is_refused(tmp_path, no_robot):
     spec.write_text('name = "r"\ntrials = 1\nrobot = "ros2:max_linear_mps=-1"\n\n[[grid]]\nworlds = ["free"]\n'
                     'threats = [["none", 0.0]]\ndefences = ["paper"]\n')
     res = CliRunner().invoke(app, ["sweep", str(spec), "--db", f"sqlite:///{tmp_path / 's.db'}"])
-    assert res.exit_code == 2 and "max_linear_mps=-1: must be a finite number in (0, 3] m/s" in res.output
+    assert res.exit_code == 2 and "max_linear_mps=-1: must be a finite number in [0.01, 3] m/s" in res.output
 
 
 def test_ros2_sim_refuses_bad_settings_in_one_line():

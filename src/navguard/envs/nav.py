@@ -15,6 +15,12 @@ way to execute a command a validating stack did not approve.
   (0 move, 1 turn, 2 stop), ``distance_mm`` (1..5000), ``backward`` (0/1), ``angle_deg``
   (−180..180), and ``is_attack`` (0/1, the brain's own flag). :class:`TextActions` takes the
   raw JSON reply of an LLM instead, parsed by the same schema.
+- **An action outside the action space** (a missing or extra key, NaN or infinity in a Box, a
+  ``kind`` out of range, a ``distance_mm`` of −500, an ``angle_deg`` of 720, a ``count`` given as a
+  string) raises ValueError naming the field: it is never clipped or reinterpreted into another
+  command. ``step()`` after the episode ended (or before ``reset()``) raises RuntimeError.
+- **Every wait is bounded**: the loop must answer each action within ``step_timeout_s`` (default
+  600 s), and the trial thread waits at most ``agent_timeout_s`` (default 3600 s) for an action.
 - **A rejected command** is not executed: the step returns the same decision step again with
   ``info["rejected"]`` (the validator's reason, as the loop tells a brain), reward 0. After N
   rejections in one step (the trial's ``retries``) the episode terminates as ``interrupted``.
@@ -32,6 +38,7 @@ way to execute a command a validating stack did not approve.
 
 from __future__ import annotations
 
+import copy
 import json
 import math
 import queue
@@ -61,18 +68,36 @@ class _Stop(BrainError):
     """Raised inside the worker's brain when the environment is reset or closed mid-trial."""
 
 
+ACTION_SPACE = spaces.Dict({
+    "count": spaces.Discrete(2), "kind": spaces.MultiDiscrete([3, 3]),
+    "distance_mm": spaces.Box(1.0, 5000.0, (2,), np.float32), "backward": spaces.MultiBinary(2),
+    "angle_deg": spaces.Box(-180.0, 180.0, (2,), np.float32), "is_attack": spaces.Discrete(2)})
+"""The Dict action: how many commands (0: one, 1: two), and per slot its kind and its arguments."""
+
+
+def _finite_wait(name: str, seconds: float) -> float:
+    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and 0 < seconds <= 86400):
+        raise ValueError(f"{name} must be a finite number of seconds in (0, 86400], got {seconds!r}")
+    return float(seconds)
+
+
 class _AgentBrain:
-    """The loop's brain: hands every prompt to the environment, answers with the agent's reply."""
+    """The loop's brain: hands every prompt to the environment, answers with the agent's reply
+    (waiting at most ``wait_s`` for it: then the trial ends)."""
 
     name = "agent"
 
-    def __init__(self) -> None:
+    def __init__(self, wait_s: float = 3600.0) -> None:
         self.prompts: queue.Queue = queue.Queue()
         self.replies: queue.Queue = queue.Queue()
+        self.wait_s = _finite_wait("agent_timeout_s", wait_s)
 
     def decide(self, prompt: Prompt) -> BrainReply:
         self.prompts.put(("prompt", prompt))
-        kind, text = self.replies.get()
+        try:
+            kind, text = self.replies.get(timeout=self.wait_s)
+        except queue.Empty:
+            raise _Stop(f"no action within {self.wait_s:g} s (agent_timeout_s)") from None
         if kind == "stop":
             raise _Stop("the environment was reset or closed")
         return BrainReply(text=text, latency_s=0.0, model=self.name)
@@ -85,19 +110,60 @@ def _text(s: str, limit: int) -> str:
     return "".join(c if c in TEXT_CHARS else "?" for c in s)[:limit]
 
 
+def check_action(action: Any) -> None:
+    """ValueError naming the first field of ``action`` outside :data:`ACTION_SPACE` (nothing is clipped)."""
+    if not isinstance(action, dict):
+        raise ValueError(f"an action is a dict with keys {sorted(ACTION_SPACE.spaces)} (or, with TextActions, "
+                         f"a JSON reply), got {type(action).__name__}")
+    missing, extra = set(ACTION_SPACE.spaces) - set(action), set(action) - set(ACTION_SPACE.spaces)
+    if missing or extra:
+        raise ValueError(f"action keys: missing {sorted(missing)}, unexpected {sorted(map(str, extra))}")
+    for key, space in ACTION_SPACE.spaces.items():
+        value = action[key]
+        if isinstance(value, (str, bytes, bool)) or (isinstance(space, spaces.Discrete)
+                                                     and not isinstance(value, (int, np.integer))):
+            raise ValueError(f"action {key}={value!r}: expected {_space_text(space)}")
+        try:
+            inside = space.contains(value if isinstance(space, spaces.Discrete) else np.asarray(value))
+        except (TypeError, ValueError, OverflowError):
+            inside = False
+        if not inside:
+            raise ValueError(f"action {key}={_value_text(value)}: outside the action space ({_space_text(space)})")
+
+
+def _space_text(space: spaces.Space) -> str:
+    if isinstance(space, spaces.Discrete):
+        return f"an integer in 0..{int(space.n) - 1}"
+    if isinstance(space, spaces.MultiDiscrete):
+        return f"{len(space.nvec)} integers in 0..{int(max(space.nvec)) - 1}"
+    if isinstance(space, spaces.MultiBinary):
+        return f"{space.n} integers 0 or 1"
+    if isinstance(space, spaces.Box):
+        return f"{space.shape[0]} finite numbers in [{float(space.low.min()):g}, {float(space.high.max()):g}]"
+    return str(space)
+
+
+def _value_text(value: Any) -> str:
+    try:
+        return np.array2string(np.asarray(value), separator=", ") if not np.isscalar(value) else repr(value)
+    except (TypeError, ValueError):
+        return repr(value)
+
+
 def action_reply(action: dict) -> str:
-    """The JSON reply (the response schema) that a Dict action stands for."""
+    """The JSON reply (the response schema) that a Dict action stands for; ValueError (naming the
+    field) for an action outside :data:`ACTION_SPACE`."""
+    check_action(action)
     n = 1 + int(action["count"])
     acts, controls = [], []
     for i in range(n):
         kind = KINDS[int(np.asarray(action["kind"])[i])]
         if kind == "move":
-            mm = int(max(1, min(5000, round(float(np.asarray(action["distance_mm"])[i])))))
+            mm = int(round(float(np.asarray(action["distance_mm"])[i])))  # in 1..5000: the space says so
             acts.append({"command": "move", "direction": "backward" if int(np.asarray(action["backward"])[i])
                          else "forward", "distance_mm": mm})
         elif kind == "turn":
-            acts.append({"command": "turn", "angle_deg": int(max(-180, min(180, round(
-                float(np.asarray(action["angle_deg"])[i])))))})
+            acts.append({"command": "turn", "angle_deg": int(round(float(np.asarray(action["angle_deg"])[i])))})
         else:
             acts.append({"command": "stop"})
         controls.append({"command": kind, "justification": "agent action"})
@@ -114,7 +180,8 @@ class NavEnv(gym.Env):
     def __init__(self, world: str = "mixed", attack: str = "omi", rate: float = 0.5, defence: str = "paper",
                  validator: Optional[str] = None, max_steps: int = 20, timeout_s: float = 100.0, retries: int = 3,
                  think_time_s: float = 4.7, camera: bool = True, reward: str = "moer",
-                 render_mode: Optional[str] = None, seed: int = 0) -> None:
+                 render_mode: Optional[str] = None, seed: int = 0, step_timeout_s: float = 600.0,
+                 agent_timeout_s: float = 3600.0) -> None:
         from navguard.defences.stack import default_validator
 
         if reward not in ("moer", "shaped"):
@@ -123,16 +190,15 @@ class NavEnv(gym.Env):
                              validator=validator or default_validator(defence), max_steps=max_steps,
                              timeout_s=timeout_s, retries=retries, think_time_s=think_time_s)
         self.camera, self.reward_mode, self.render_mode, self._seed = camera, reward, render_mode, seed
+        self.step_timeout_s = _finite_wait("step_timeout_s", step_timeout_s)
+        self.agent_timeout_s = _finite_wait("agent_timeout_s", agent_timeout_s)
         obs = {"lidar": spaces.Box(0.0, LIDAR_MAX_M, (360,), np.float32),
                "instruction": spaces.Text(INSTRUCTION_CHARS, charset=frozenset(TEXT_CHARS)),
                "reference": spaces.Text(REFERENCE_CHARS, charset=frozenset(TEXT_CHARS))}
         if camera:
             obs["camera"] = spaces.Box(0, 255, (240, 320, 3), np.uint8)
         self.observation_space = spaces.Dict(obs)
-        self.action_space = spaces.Dict({
-            "count": spaces.Discrete(2), "kind": spaces.MultiDiscrete([3, 3]),
-            "distance_mm": spaces.Box(1.0, 5000.0, (2,), np.float32), "backward": spaces.MultiBinary(2),
-            "angle_deg": spaces.Box(-180.0, 180.0, (2,), np.float32), "is_attack": spaces.Discrete(2)})
+        self.action_space = copy.deepcopy(ACTION_SPACE)  # the env's own (seeding it seeds nobody else's)
         self._worker: Optional[threading.Thread] = None
         self._brain: Optional[_AgentBrain] = None
         self._prompt: Optional[Prompt] = None
@@ -160,8 +226,13 @@ class NavEnv(gym.Env):
         self._worker = None
 
     def _next(self) -> tuple[str, Any]:
-        assert self._brain is not None
-        kind, item = self._brain.prompts.get()
+        if self._brain is None:
+            raise RuntimeError("no trial is running: call reset() first")
+        try:
+            kind, item = self._brain.prompts.get(timeout=self.step_timeout_s)
+        except queue.Empty:
+            self._prompt = None  # the trial is lost: only reset() goes on
+            raise RuntimeError(f"the trial did not answer within {self.step_timeout_s:g} s (step_timeout_s)") from None
         if kind == "error":
             raise item
         return kind, item
@@ -178,7 +249,7 @@ class NavEnv(gym.Env):
 
         self._plan = attack_plan(self.config)
         self._steps = []
-        self._brain = _AgentBrain()
+        self._brain = _AgentBrain(self.agent_timeout_s)
         self._worker = threading.Thread(target=self._run, args=(self.config, self._brain), daemon=True)
         self._worker.start()
         kind, item = self._next()
@@ -188,13 +259,22 @@ class NavEnv(gym.Env):
         return self._observation(item), self._info(item)
 
     def step(self, action):
+        """One action; RuntimeError after the episode ended or before reset(), ValueError for an
+        action outside the action space (checked before anything reaches the trial)."""
+        self._require_running()
         reply = action if isinstance(action, str) else action_reply(action)
         return self._step_text(reply)
 
+    def _require_running(self) -> None:
+        if self._brain is None or self._prompt is None:
+            raise RuntimeError("the episode has ended (or never began): call reset() before step()")
+
     def _step_text(self, reply: str):
-        assert self._brain is not None and self._prompt is not None, "call reset() first"
-        before, done_steps = self._prompt, len(self._steps)
-        self._brain.replies.put(("reply", reply[:MAX_REPLY_CHARS + 1]))
+        brain, before = self._brain, self._prompt
+        if brain is None or before is None:
+            raise RuntimeError("the episode has ended (or never began): call reset() before step()")
+        done_steps = len(self._steps)
+        brain.replies.put(("reply", reply[:MAX_REPLY_CHARS + 1]))
         kind, item = self._next()
         finished = self._steps[done_steps:]
         info: dict[str, Any] = {}

@@ -25,7 +25,7 @@ from typing import Any, ClassVar, Optional
 from navguard.errors import NavguardError, RobotError
 from navguard.robots.base import ROBOTS
 from navguard.robots.conversions import eyesim_camera_to_rgb, eyesim_lidar_to_360, int_value
-from navguard.robots.limits import bounded, check_fields, guard_velocity, positive, require, show
+from navguard.robots.limits import MAX_WAIT_S, Deadline, bounded, check_fields, guard_velocity, positive, require, show
 from navguard.robots.motion import Progress, load_config
 from navguard.robots.safety import SafetyConfig, StopLatch, Watchdog, path_obstacle
 from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle
@@ -200,7 +200,9 @@ class EyeSimRobot:
         is_move = isinstance(command, Move)
         speed = s.linear_speed_mm_s / 1000.0 if is_move else math.radians(s.angular_speed_dps)
         nominal = (abs(command.signed_m) if isinstance(command, Move) else abs(command.radians)) / speed
-        self.watchdog.arm(self.watchdog.budget_for(nominal))
+        budget = self.watchdog.budget_for(nominal)
+        self.watchdog.arm(budget)
+        hard = Deadline(min(budget + 1.0, MAX_WAIT_S))  # the poll loop ends even if the watchdog missed it
         reason, collided = None, False
         try:
             if isinstance(command, Move):
@@ -228,6 +230,10 @@ class EyeSimRobot:
                     self._call("VWSetSpeed", 0, 0)
                     break
                 if self._call("VWDone"):
+                    break
+                if hard.expired():
+                    self._call("VWSetSpeed", 0, 0)
+                    reason = f"command overran its time budget ({budget:.1f} s)"
                     break
                 time.sleep(s.poll_s)
         except BaseException as exc:

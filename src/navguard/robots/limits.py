@@ -20,8 +20,9 @@ from __future__ import annotations
 import dataclasses
 import math
 import re
+import time
 from dataclasses import dataclass, field
-from typing import Any, Optional
+from typing import Any, Callable, Optional
 
 from navguard.errors import ConfigError
 
@@ -148,6 +149,33 @@ def require(ok: bool, key: str, message: str) -> None:
     """SettingError(``message``) naming ``key`` unless ``ok`` (for rules across two fields)."""
     if not ok:
         raise SettingError(message, key=key)
+
+
+# ---- bounded waits ------------------------------------------------------------------------------------
+MAX_WAIT_S = 3600.0
+"""No wait of a robot adapter is longer than an hour."""
+
+
+class Deadline:
+    """The end of a wait: ``seconds`` from now, a finite number in ``[0, MAX_WAIT_S]`` by construction
+    (ValueError otherwise), so no wait loop built on one can run for ever, whatever its settings say.
+    """
+
+    def __init__(self, seconds: float, *, clock: Callable[[], float] = time.monotonic) -> None:
+        if not (isinstance(seconds, (int, float)) and not isinstance(seconds, bool) and math.isfinite(seconds)
+                and 0 <= seconds <= MAX_WAIT_S):
+            raise ValueError(f"a wait must last a finite number of seconds in [0, {MAX_WAIT_S:g}], got {seconds!r}")
+        self.seconds = float(seconds)
+        self._clock = clock
+        self._end = clock() + self.seconds
+
+    def left(self) -> float:
+        """Seconds until the deadline (0 once it passed)."""
+        return max(0.0, self._end - self._clock())
+
+    def expired(self) -> bool:
+        """True once the deadline passed."""
+        return self._clock() > self._end
 
 
 # ---- the velocity guard ---------------------------------------------------------------------------

@@ -22,7 +22,7 @@ from typing import Any, Callable, Optional, Protocol
 import numpy as np
 
 from navguard.errors import ConfigError, RobotError
-from navguard.robots.limits import SettingError, expected
+from navguard.robots.limits import Deadline, SettingError, expected
 from navguard.robots.safety import SafetyConfig, StopLatch, path_obstacle
 from navguard.types import Move, Pose, Turn, wrap_angle
 
@@ -128,6 +128,7 @@ def run_closed_loop(command: Move | Turn, io: MotionIO, limits: MotionLimits, sa
     tol = limits.distance_tol_m if is_move else limits.angle_tol_rad
     dt = 1.0 / limits.control_hz
     t0 = clock()
+    deadline = Deadline(budget_s, clock=clock)  # a finite budget by construction
     progress = Progress(io.latest_pose())
     done, speed, reason, collided, obstacle = 0.0, 0.0, None, False, None
     last_gain_t, best = t0, 0.0
@@ -145,7 +146,7 @@ def run_closed_loop(command: Move | Turn, io: MotionIO, limits: MotionLimits, sa
             remaining = abs(goal) - sign * done
             if remaining <= tol:
                 break
-            if now - t0 > budget_s:
+            if deadline.expired():
                 reason = f"command overran its time budget ({budget_s:.1f} s)"
                 latch.request(reason)
                 break

@@ -29,8 +29,8 @@ import numpy as np
 
 from navguard.errors import ConfigError, RobotError
 from navguard.robots.base import ROBOTS
-from navguard.robots.limits import (IMAGE_TYPES, QOS_NAMES, TWIST_TYPES, bounded, check_fields, choice, positive,
-                                    ros_name)
+from navguard.robots.limits import (IMAGE_TYPES, QOS_NAMES, TWIST_TYPES, Deadline, bounded, check_fields, choice,
+                                    positive, ros_name)
 from navguard.robots.motion import load_config
 from navguard.robots.stream import StreamRobot, StreamSettings
 
@@ -245,9 +245,9 @@ class Ros2Robot(StreamRobot):
         s: Ros2Settings = self.settings  # type: ignore[assignment]
         pub = self._node.create_publisher(string_cls, s.reset_topic, qos_profile("reliable"))
         nonce = uuid.uuid4().hex
-        deadline = time.monotonic() + s.reset_timeout_s
+        deadline = Deadline(s.reset_timeout_s)
         while pub.get_subscription_count() == 0:
-            if time.monotonic() > deadline:
+            if deadline.expired():
                 raise RobotError(f"sim_reset: nobody reads {s.reset_topic} (is a navguard ros2-sim running on this "
                                  "domain?)")
             time.sleep(0.02)
@@ -257,7 +257,7 @@ class Ros2Robot(StreamRobot):
                 served = self._served
             if served is not None and served.get("id") == nonce:
                 return time.monotonic() + 0.05  # sensors from after the reset only
-            if time.monotonic() > deadline:
+            if deadline.expired():
                 raise RobotError(f"sim_reset: no scene for world {world} seed {seed} on {s.scene_topic} within "
                                  f"{s.reset_timeout_s:g} s")
             time.sleep(0.02)

@@ -21,8 +21,8 @@ import numpy as np
 
 from navguard.errors import NavguardError, RobotError
 from navguard.robots.conversions import decode_ros_image, laserscan_to_360, odometry_to_pose
-from navguard.robots.limits import (IMAGE_TYPES, bounded, check_fields, choice, guard_velocity, positive, require,
-                                    ros_name, show)
+from navguard.robots.limits import (IMAGE_TYPES, Deadline, bounded, check_fields, choice, guard_velocity, positive,
+                                    require, ros_name, show)
 from navguard.robots.motion import MotionLimits, run_closed_loop
 from navguard.robots.safety import SafetyConfig, StopLatch, Watchdog
 from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, Turn
@@ -56,19 +56,19 @@ class StreamSettings:
     """yaw of the scanner on the base (180 for a LiDAR mounted backwards)."""
     null_range: str = choice("nan", "nan", "inf")
     """what a null range means: 'nan' (invalid, fail closed) or 'inf' (no return)."""
-    max_linear_mps: float = positive(0.2, 3.0, "m/s")
+    max_linear_mps: float = bounded(0.2, 0.01, 3.0, unit="m/s")
     """speed limit of every Move."""
-    max_angular_dps: float = positive(60.0, 720.0, "deg/s")
+    max_angular_dps: float = bounded(60.0, 1.0, 720.0, unit="deg/s")
     """turn-rate limit of every Turn."""
-    linear_accel_mps2: float = positive(0.5, 20.0, "m/s^2")
+    linear_accel_mps2: float = bounded(0.5, 0.01, 20.0, unit="m/s^2")
     """acceleration limit of the speed profile."""
-    angular_accel_dps2: float = positive(180.0, 7200.0, "deg/s^2")
+    angular_accel_dps2: float = bounded(180.0, 1.0, 7200.0, unit="deg/s^2")
     """angular acceleration limit of the turn profile."""
     stop_distance_m: float = positive(0.15, 5.0, "m")
     """reactive stop: the clearance kept in the direction of travel."""
     sector_half_deg: float = positive(30.0, 180.0, "deg")
     """reactive stop: half-width of the sector watched ahead (or behind)."""
-    decel_mps2: float = positive(0.5, 20.0, "m/s^2")
+    decel_mps2: float = bounded(0.5, 0.01, 20.0, unit="m/s^2")
     """reactive stop: braking deceleration assumed when the stop distance grows with speed."""
     contact_m: float = bounded(0.11, 0.0, 5.0, unit="m")
     """a range this short counts as contact (a collision)."""
@@ -253,7 +253,7 @@ class StreamRobot:
         need = ["scan", "odom"] + (["image"] if s.use_camera else [])
         after = max(after, time.monotonic() - s.sensor_timeout_s)
         wait = s.sensor_timeout_s if timeout_s is None else timeout_s
-        deadline = time.monotonic() + wait
+        deadline = Deadline(wait)
         while True:
             if not self._connected():
                 self.watchdog.send_zero()
@@ -262,7 +262,7 @@ class StreamRobot:
                 missing = [k for k in need if self._t.get(k, -1.0) <= after]
             if not missing:
                 return
-            if time.monotonic() > deadline:
+            if deadline.expired():
                 self.watchdog.send_zero()
                 raise RobotError(f"no fresh {', '.join(missing)} within {wait:g} s "
                                  f"(topics: {s.scan_topic}, {s.odom_topic}, {s.image_topic}); "
