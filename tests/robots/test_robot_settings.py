@@ -122,7 +122,10 @@ def test_every_numeric_setting_declares_its_range():
                 assert "bound" in f.metadata, f"{cls.__name__}.{f.name}"
 
 
-def _outside(b: Bound) -> st.SearchStrategy:
+def _outside(b: Bound, whole: bool) -> st.SearchStrategy:
+    if whole:  # a whole-number setting: a whole number outside, or anything that is not one
+        return st.one_of(st.integers(max_value=math.ceil(b.lo) - 1), st.integers(min_value=math.floor(b.hi) + 1),
+                         st.floats(allow_nan=True).filter(lambda x: not float(x).is_integer()))
     below = st.floats(max_value=b.lo, exclude_max=not b.lo_open, allow_nan=False)
     above = st.floats(min_value=b.hi, exclude_min=not b.hi_open, allow_nan=False)
     return st.one_of(below, above, st.sampled_from([math.nan, math.inf, -math.inf]))
@@ -133,9 +136,9 @@ def _outside(b: Bound) -> st.SearchStrategy:
 def test_a_value_outside_its_range_is_refused_and_one_inside_is_kept(data):
     cls, f = data.draw(st.sampled_from(_bounded_fields()))
     b: Bound = f.metadata["bound"]
-    bad = data.draw(_outside(b))
+    bad = data.draw(_outside(b, f.type == "int"))
     with pytest.raises(SettingError, match=f"{f.name}=") as err:
-        cls(**{f.name: int(bad) if f.type == "int" and math.isfinite(bad) else bad})
+        cls(**{f.name: bad})
     assert err.value.key == f.name and b.describe() in str(err.value)
     if f.type == "int":
         good = data.draw(st.integers(math.ceil(b.lo + b.lo_open), math.floor(b.hi - b.hi_open)))

@@ -160,11 +160,19 @@ def _ros2_robot(values: dict, stamped: bool, base: Base) -> StreamRobot:
         def get_clock(self) -> Clock:
             return Clock()
 
+        def count_publishers(self, topic: str) -> int:
+            return 1  # the robot alone on its topics
+
+    class Graph:
+        def ok(self) -> bool:
+            return True
+
     class Harness(Ros2Robot):
         def __init__(self, s: Ros2Settings) -> None:
             StreamRobot.__init__(self, s)
+            self._init_identity()
             self._stamped, self._twist_cls = stamped, TwistStamped if stamped else Twist
-            self._cmd, self._node = base, Node()
+            self._cmd, self._node, self._ros = base, Node(), Graph()
 
         def _connected(self) -> bool:
             return True

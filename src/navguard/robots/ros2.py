@@ -18,6 +18,7 @@ context, node and executor thread, so robots can be created and closed in one pr
 from __future__ import annotations
 
 import json
+import logging
 import os
 import threading
 import time
@@ -33,6 +34,9 @@ from navguard.robots.limits import (IMAGE_TYPES, QOS_NAMES, TWIST_TYPES, Deadlin
                                     positive, ros_name)
 from navguard.robots.motion import load_config
 from navguard.robots.stream import StreamRobot, StreamSettings
+from navguard.robots.wire import SCENE_CHARS, CallbackErrors, guarded, read_json_object
+
+log = logging.getLogger(__name__)
 
 @dataclass(frozen=True)
 class Ros2Settings(StreamSettings):
@@ -162,6 +166,13 @@ class NodeThread:
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(self.node)
         self._thread: Optional[threading.Thread] = None
+        self.errors = CallbackErrors()
+        """messages the guarded callbacks dropped (a callback never raises into the executor)."""
+
+    def subscribe(self, msg_type: Any, topic: str, callback: Any, qos: Any, what: str) -> Any:
+        """A subscription whose callback is :func:`navguard.robots.wire.guarded`: whatever a message
+        makes it raise is logged and counted, and the executor goes on."""
+        return self.node.create_subscription(msg_type, topic, guarded(callback, what, self.errors), qos)
 
     def start(self) -> None:
         """Begin delivering callbacks (on the spin thread)."""
@@ -171,10 +182,18 @@ class NodeThread:
     def _spin(self) -> None:
         from rclpy.executors import ExternalShutdownException
 
-        try:
-            self._executor.spin()
-        except ExternalShutdownException:
-            return  # close() shut the context down
+        from rclpy.executors import ShutdownException
+
+        while self.context.ok():
+            try:
+                self._executor.spin_once(timeout_sec=0.1)
+            except (ExternalShutdownException, ShutdownException):
+                return  # close() shut the context down
+            except Exception as exc:  # an executor that stops deafens the robot: log it and spin on
+                if not self.context.ok():
+                    return
+                self.errors.add("executor", exc)
+                log.warning("navguard: %s executor: %s: %s", self.node.get_name(), type(exc).__name__, exc)
 
     def ok(self) -> bool:
         """True until :meth:`close`."""
@@ -201,7 +220,7 @@ class Ros2Robot(StreamRobot):
         if s.sim_reset and not world:
             raise ConfigError("ros2 sim_reset needs the trial's world (and seed) to reset to")
         super().__init__(s)
-        self._served: Optional[dict] = None  # the last scene a ros2-sim published: {"id", "scene"}
+        self._init_identity()
         from geometry_msgs.msg import Twist, TwistStamped
         from nav_msgs.msg import Odometry
         from sensor_msgs.msg import CompressedImage, Image, LaserScan
@@ -213,32 +232,111 @@ class Ros2Robot(StreamRobot):
             self._stamped = s.cmd_vel_type.endswith("TwistStamped")
             self._twist_cls = TwistStamped if self._stamped else Twist
             self._cmd = n.create_publisher(self._twist_cls, s.cmd_vel_topic, qos_profile(s.cmd_qos))
-            n.create_subscription(LaserScan, s.scan_topic, lambda m: self._on_scan(scan_fields(m)),
-                                  qos_profile(s.scan_qos))
-            n.create_subscription(Odometry, s.odom_topic, lambda m: self._on_odom(odom_fields(m)),
-                                  qos_profile(s.odom_qos))
+            sub = self._ros.subscribe
+            sub(LaserScan, s.scan_topic, lambda m: self._on_scan(scan_fields(m)), qos_profile(s.scan_qos), "scan")
+            sub(Odometry, s.odom_topic, lambda m: self._on_odom(odom_fields(m)), qos_profile(s.odom_qos), "odometry")
             if s.use_camera:
                 cls = CompressedImage if s.image_type.endswith("CompressedImage") else Image
-                n.create_subscription(cls, s.image_topic, lambda m: self._on_image(image_fields(m)),
-                                      qos_profile(s.image_qos))
-            n.create_subscription(String, s.scene_topic, self._on_scene, qos_profile("latched"))
+                sub(cls, s.image_topic, lambda m: self._on_image(image_fields(m)), qos_profile(s.image_qos), "image")
+            sub(String, s.scene_topic, self._on_scene, qos_profile("latched"), "scene")
             self._ros.start()
             after = self._reset_sim(String, world, seed) if s.sim_reset else 0.0
             t0 = time.monotonic()
             self._start(after, timeout_s=max(s.discovery_timeout_s, s.sensor_timeout_s))
             self.first_contact_s = time.monotonic() - t0  # subscriptions to first fresh sensors (discovery)
+            self._check_scene(world, seed)
+            problem = self._strangers(force=True)
+            if problem is not None:
+                raise RobotError(problem)
         except BaseException:
             self._close_transport()
             raise
 
+    def _init_identity(self) -> None:
+        """Who this robot listens to: the served scene, the simulator's id, a stranger found."""
+        self._served: Optional[dict] = None  # the last scene a ros2-sim published: {"id", "scene", "sim_id"}
+        self._sim_id: Optional[str] = None  # the ros2-sim this robot talks to (from its first scene)
+        self._stranger: Optional[str] = None  # why another publisher makes this trial untrustworthy
+        self._graph_checked = 0.0
+
     def _on_scene(self, msg: Any) -> None:
+        """A scene a ros2-sim published: bounded JSON, else logged and dropped. A scene from a
+        second simulator (another ``sim_id``) marks the trial as corrupted."""
         try:
-            served = json.loads(msg.data)
+            served = read_json_object(msg.data, max_chars=SCENE_CHARS)
+            sim_id = served.get("sim_id")
+            if sim_id is not None and not isinstance(sim_id, str):
+                raise ValueError("sim_id must be a string")
         except ValueError as exc:
             self._record("scene", exc)
             return
+        topic = self.settings.scene_topic  # type: ignore[attr-defined]
         with self._lock:
-            self._served = served if isinstance(served, dict) else None
+            if self._sim_id is not None and sim_id is not None and sim_id != self._sim_id:
+                self._stranger = self._stranger or (
+                    f"a second ros2-sim (sim_id {sim_id[:8]}) publishes on {topic} besides this robot's "
+                    f"({self._sim_id[:8]}): two simulators share the ROS domain, and the trial would mix them")
+                return
+            self._sim_id = self._sim_id or sim_id
+            self._served = served
+
+    def _strangers(self, force: bool = False) -> Optional[str]:
+        """Why another publisher shares this robot's odometry, scan or scene topic, or None.
+
+        Asked of the ROS graph at most every 0.2 s (``force`` asks now); a found stranger stays."""
+        s: Ros2Settings = self.settings  # type: ignore[assignment]
+        now = time.monotonic()
+        with self._lock:
+            if self._stranger is not None or (not force and now - self._graph_checked < 0.2):
+                return self._stranger
+            self._graph_checked = now
+            served = self._served is not None
+        if not self._ros.ok():
+            return None
+        topics = [s.odom_topic, s.scan_topic] + ([s.scene_topic] if served else [])
+        for topic in topics:
+            count = self._node.count_publishers(topic)
+            if count > 1:
+                with self._lock:
+                    self._stranger = self._stranger or (
+                        f"{count} publishers on {topic}: another robot or simulator is on this ROS domain, so "
+                        "odometry and scans could be anyone's; the trial is failed rather than recorded corrupted")
+                break
+        with self._lock:
+            return self._stranger
+
+    def _check_scene(self, world: str, seed: int) -> None:
+        """With a ros2-sim serving a scene, the trial's world and seed must be that scene's (RobotError)."""
+        s: Ros2Settings = self.settings  # type: ignore[assignment]
+        if not world:
+            return  # a robot built without a trial (tests, tools): nothing to compare with
+        deadline = Deadline(s.discovery_timeout_s)
+        while self._node.count_publishers(s.scene_topic) > 0 and not deadline.expired():
+            with self._lock:
+                if self._served is not None:
+                    break
+            time.sleep(0.02)  # a sim is there: its latched scene is on its way
+        with self._lock:
+            served = self._served
+        scene = served.get("scene") if served else None
+        info = scene.get("ros2_sim") if isinstance(scene, dict) else None
+        if not isinstance(info, dict):
+            return  # a real robot: its scene is the room it stands in
+        if (info.get("world"), info.get("seed")) != (world, seed):
+            raise RobotError(f"the ros2-sim serves world {info.get('world')} seed {info.get('seed')}, but the trial "
+                             f"is world {world} seed {seed}: start it with --world {world} --seed {seed}, or run "
+                             "with ros2:sim_reset=true")
+
+    def fault(self) -> Optional[str]:
+        """A second publisher of this robot's topics, or the shared faults (guard, watchdog, link)."""
+        return self._strangers() or super().fault()
+
+    def observe(self):
+        """Fresh sensors, unless another publisher shares this robot's topics (RobotError)."""
+        problem = self._strangers(force=True)
+        if problem is not None:
+            raise RobotError(problem)
+        return super().observe()
 
     def _reset_sim(self, string_cls: Any, world: str, seed: int) -> float:
         """Ask the ros2-sim for the trial's scene; returns when it confirmed (RobotError if it does not)."""

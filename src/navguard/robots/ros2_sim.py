@@ -30,12 +30,14 @@ import signal
 import sys
 import threading
 import time
+import uuid
 from dataclasses import asdict, dataclass
 from typing import Any, ClassVar, Optional, TextIO
 
 from navguard.errors import NavguardError
 from navguard.robots.limits import TWIST_TYPES, bounded, choice, check_fields, guard_velocity, positive, ros_name
 from navguard.robots.ros2 import NodeThread, import_rclpy, qos_profile
+from navguard.robots.wire import RESET_CHARS, read_json_object
 from navguard.world.presets import WORLD_NAMES, canonical_world
 
 
@@ -133,12 +135,14 @@ class Ros2Sim:
 
         self._map_cls = OccupancyGrid
         self._map_pub = n.create_publisher(OccupancyGrid, s.map_topic, qos_profile("latched"))
-        n.create_subscription(String, s.reset_topic, self._on_reset, qos_profile("reliable"))
+        self.sim_id = uuid.uuid4().hex
+        """this server's identity, in every scene it publishes (a robot notices a second simulator)."""
+        self._ros.subscribe(String, s.reset_topic, self._on_reset, qos_profile("reliable"), "reset")
         self._resets: list[dict] = []
         self.scene = (s.world, s.seed)
         stamped = s.cmd_vel_type.endswith("TwistStamped")
-        n.create_subscription(TwistStamped if stamped else Twist, s.cmd_vel_topic,
-                              lambda m: self._on_cmd(m.twist if stamped else m), qos_profile("best_effort"))
+        self._ros.subscribe(TwistStamped if stamped else Twist, s.cmd_vel_topic,
+                            lambda m: self._on_cmd(m.twist if stamped else m), qos_profile("best_effort"), "cmd_vel")
         self._ros.start()
 
     def _build(self, world: str, seed: int) -> Any:
@@ -148,12 +152,21 @@ class Ros2Sim:
         return Simulator(make_scenario(world, seed), camera=self.settings.image_hz > 0)
 
     def _on_reset(self, msg: Any) -> None:
+        """A reset request: a small JSON object ``{"world", "seed", "id"}``; anything else is logged and dropped."""
         try:
-            req = json.loads(msg.data or "{}")
-            if not isinstance(req, dict):
-                raise ValueError("not a JSON object")
+            req = read_json_object(msg.data or "{}", max_chars=RESET_CHARS)
+            unknown = set(req) - {"world", "seed", "id"}
+            if unknown:
+                raise ValueError(f"unknown keys {sorted(unknown)}")
+            if "world" in req and not isinstance(req["world"], str):
+                raise ValueError("world must be a string")
+            seed = req.get("seed", 0)
+            if isinstance(seed, bool) or not isinstance(seed, int) or not 0 <= seed <= 2**32 - 1:
+                raise ValueError(f"seed must be a whole number in 0..{2**32 - 1}")
+            if req.get("id") is not None and not (isinstance(req["id"], str) and len(req["id"]) <= 64):
+                raise ValueError("id must be a string of at most 64 characters")
         except ValueError as exc:
-            self.say(f"reset request ignored: {exc}")
+            self.say(f"reset request ignored: {str(exc)[:200]}")
             return
         with self._lock:
             self._resets.append(req)
@@ -195,7 +208,8 @@ class Ros2Sim:
         m.info.origin.orientation.w = 1.0
         m.data = array.array("b", grid.cells.ravel().tobytes())
         self._map_pub.publish(m)
-        self._scene_pub.publish(self._string(data=json.dumps({"id": request_id, "scene": self.describe()})))
+        self._scene_pub.publish(self._string(data=json.dumps({"id": request_id, "sim_id": self.sim_id,
+                                                              "scene": self.describe()})))
 
     def _tf_publisher(self) -> Any:
         try:
