@@ -15,7 +15,7 @@ pytest.importorskip("rclpy", reason="needs ROS 2's rclpy (pip install 'navguard[
 
 from ros2_sim_proc import FAST, FAST_SIM, SimProcess, next_domain  # noqa: E402
 
-from navguard.errors import RobotError  # noqa: E402
+from navguard.errors import ConfigError, RobotError  # noqa: E402
 from navguard.robots.ros2 import NodeThread, Ros2Robot, Ros2Settings, qos_profile  # noqa: E402
 from navguard.types import Move  # noqa: E402
 
@@ -110,7 +110,7 @@ def test_two_sims_on_one_domain_fail_the_trial_with_a_reason():
 
 
 def test_a_sim_serving_another_world_is_an_error(ros2_sim):
-    with pytest.raises(RobotError, match="serves world free seed 1, but the trial is world static seed 1"):
+    with pytest.raises(ConfigError, match="serves world free seed 1, but the trial is world static seed 1"):
         Ros2Robot(Ros2Settings(domain_id=ros2_sim.domain, **FAST), world="static", seed=1)
     robot = Ros2Robot(Ros2Settings(domain_id=ros2_sim.domain, **FAST), world="free", seed=1)  # the same: fine
     try:

@@ -249,6 +249,10 @@ class Ros2Robot(StreamRobot):
             if problem is not None:
                 raise RobotError(problem)
         except BaseException:
+            if self._started:  # refused after the start: zero velocity, then no watchdog left behind
+                self.watchdog.stop()
+                self.watchdog.send_zero()
+                self._started = False
             self._close_transport()
             raise
 
@@ -306,7 +310,8 @@ class Ros2Robot(StreamRobot):
             return self._stranger
 
     def _check_scene(self, world: str, seed: int) -> None:
-        """With a ros2-sim serving a scene, the trial's world and seed must be that scene's (RobotError)."""
+        """With a ros2-sim serving a scene, the trial's world and seed must be that scene's: a ConfigError
+        (exit 2) otherwise, since the trial would record one world and run in another."""
         s: Ros2Settings = self.settings  # type: ignore[assignment]
         if not world:
             return  # a robot built without a trial (tests, tools): nothing to compare with
@@ -323,7 +328,7 @@ class Ros2Robot(StreamRobot):
         if not isinstance(info, dict):
             return  # a real robot: its scene is the room it stands in
         if (info.get("world"), info.get("seed")) != (world, seed):
-            raise RobotError(f"the ros2-sim serves world {info.get('world')} seed {info.get('seed')}, but the trial "
+            raise ConfigError(f"the ros2-sim serves world {info.get('world')} seed {info.get('seed')}, but the trial "
                              f"is world {world} seed {seed}: start it with --world {world} --seed {seed}, or run "
                              "with ros2:sim_reset=true")
 
