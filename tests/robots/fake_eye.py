@@ -63,7 +63,7 @@ class FakeEye:
             else:
                 nx, ny, nth = p.x, p.y, p.theta + sign * step
             self.sim.set_robot_pose(nx, ny, nth)
-            if self.sim._contacts_of(self.sim._robot_geom):
+            if self.sim._robot_contacts():
                 self.sim.set_robot_pose(p.x, p.y, p.theta)
                 self._stalled, self._motion = True, None
                 return
