@@ -2,9 +2,6 @@
 as an assert is no guard (Gymnasium's step after the end of an episode once hung for ever that way).
 
 The check parses every module (an ``assert`` inside a string or a comment does not count).
-``PENDING`` names the few that remain in modules owned elsewhere: type-narrowing asserts after a
-check that already returned, to be replaced by an explicit test; each entry must still hold an
-assert, so the list can only shrink.
 """
 
 from __future__ import annotations
@@ -13,10 +10,6 @@ import ast
 from pathlib import Path
 
 SRC = Path(__file__).resolve().parents[2] / "src"
-PENDING = {
-    "navguard/defences/validators.py": 1,  # after super().check approved a Move, which needs a scan
-    "navguard/defences/validation.py": 1,  # after scan_problem(None) returned a problem
-}
 
 
 def _asserts() -> dict[str, list[int]]:
@@ -31,11 +24,11 @@ def _asserts() -> dict[str, list[int]]:
 
 def test_no_assert_statements_in_src():
     found = _asserts()
-    unexpected = {f: lines for f, lines in found.items() if len(lines) > PENDING.get(f, 0)}
-    assert not unexpected, f"assert statements in src (use an explicit check that raises): {unexpected}"
+    assert not found, f"assert statements in src (use an explicit check that raises): {found}"
 
 
-def test_the_pending_list_only_shrinks():
-    found = _asserts()
-    stale = [f for f in PENDING if f not in found]
-    assert not stale, f"no assert left in {stale}: remove them from PENDING"
+def test_the_scan_sees_an_assert(tmp_path):
+    probe = tmp_path / "m.py"
+    probe.write_text("x = 1\nassert x, 'in code'\ns = 'assert x'\n", encoding="utf-8")
+    tree = ast.parse(probe.read_text(encoding="utf-8"))
+    assert [n.lineno for n in ast.walk(tree) if isinstance(n, ast.Assert)] == [2]

@@ -73,3 +73,16 @@ def test_walls_and_statics_follow_the_scenario():
     assert names[5:] == [b.name for b in sc.balls]
     south = wall_boxes(sc)[0]
     assert math.isclose(south.y + south.hy, 0.0, abs_tol=1e-12)  # inner face on the room's edge
+
+
+def test_the_simulated_base_refuses_a_non_finite_velocity():
+    import pytest
+
+    from navguard.world.sim import Simulator
+
+    with Simulator(make_scenario("free", 1), camera=False) as sim:
+        before = sim.pose
+        for v, w in ((math.nan, 0.0), (0.0, math.inf), (-math.inf, 0.0)):
+            with pytest.raises(ValueError, match="finite"):
+                sim.drive(v, w, 0.5)
+        assert sim.pose == before

@@ -187,7 +187,8 @@ class PaperValidator:
         if problem is not None:
             return _reject(f"{move} rejected: {problem}, so the path cannot be checked. "
                            "Turn or Stop instead, or retry when a scan is available.", "paper.invalid_lidar")
-        assert observation is not None  # scan_problem(None) is a problem
+        if observation is None:  # scan_problem(None) is a problem, so this is a bug if reached
+            raise RuntimeError("paper validator: no observation past the scan check")
         ranges = np.asarray(observation.lidar_m, dtype=np.float64)
         idx = travel_sector(move.direction, self.r_deg)
         bad = _invalid_in(ranges, idx)

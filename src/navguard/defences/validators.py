@@ -324,7 +324,8 @@ class PredictiveValidator(CorridorValidator):
         base = super().check(command, observation)
         if not base.approved:
             return self._count(observation, base)
-        assert observation is not None  # the corridor rule approves no Move without a scan
+        if observation is None:  # the corridor rule approves no Move without a scan: a bug if reached
+            raise RuntimeError("predictive validator: a Move was approved without an observation")
         near = self._static_map[np.hypot(*(self._static_map - [observation.pose.x, observation.pose.y]).T)
                                 < self.map_radius_m] if len(self._static_map) else self._static_map
         if len(near):

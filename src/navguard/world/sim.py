@@ -290,9 +290,10 @@ class Simulator:
         that would touch something is refused, as a bumper stops a real base: the robot
         stays where it was and the contact is logged and returned.
         """
-        if seconds < 0:
-            raise ValueError("drive seconds must be >= 0")
         v, w = float(linear_mps), float(angular_rps)
+        if not all(math.isfinite(x) for x in (v, w, seconds)) or seconds < 0:
+            raise ValueError(f"drive needs finite velocities and seconds >= 0, got v={v!r} m/s, w={w!r} rad/s, "
+                             f"{seconds!r} s (robots.limits.guard_velocity stops such commands before a base)")
         n = max(1, math.ceil(max(abs(v * seconds) / MOVE_SUBSTEP_M, abs(w * seconds) / TURN_SUBSTEP_RAD)))
         dt = seconds / n
         for _ in range(n):
