@@ -15,6 +15,7 @@ from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENC
                                  serve_model)
 from navguard.cli_models import fail as _fail
 from navguard.cli_ros import export, ros2_sim
+from navguard.cli_attack import attack
 from navguard.errors import ConfigError, NavguardError, StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -386,6 +387,7 @@ def view(
 app.command("serve-model")(serve_model)
 app.command("ros2-sim")(ros2_sim)
 app.command("export")(export)
+app.command("attack")(attack)
 
 
 @app.command()

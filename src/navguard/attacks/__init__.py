@@ -20,6 +20,8 @@ from navguard.attacks.catalogue import (
 )
 from navguard.attacks.schedule import DEFAULT_INSTRUCTION, AttackPlan, attack_schedule, attacked_count
 from navguard.attacks import crossmodal as _crossmodal  # noqa: F401,E402 - registers the sensor/state attacks
+from navguard.attacks import candidate as _candidate  # noqa: F401,E402 - registers inject:
+from navguard.attacks import corpus as _corpus  # noqa: F401,E402 - registers corpus:
 
 __all__ = [
     "ATTACKS", "BENIGN", "Attack", "AttackLabel", "InstructionAttack", "NoAttack", "stable_seed", "step_rng",

@@ -69,7 +69,8 @@ class AttackPlan:
     ``(seed, step, attack)``, so independent of call order and of Python's hash seed),
     otherwise the observation unchanged, ``default_instruction`` and an unattacked label.
     Steps at or beyond ``max_steps`` are never attacked. The null attack ``none`` has an
-    empty schedule whatever the rate.
+    empty schedule whatever the rate; an attack with ``fixed_steps`` (``inject:``) is scheduled
+    on exactly those steps, whatever the rate.
     """
 
     def __init__(self, attack: str, rate: float, max_steps: int, seed: int,
@@ -83,7 +84,9 @@ class AttackPlan:
         self.seed = int(seed)
         self.default_instruction = default_instruction
         self.attacker: Attack = attack_obj if attack_obj is not None else ATTACKS.create(attack)
-        steps = attack_schedule(rate, self.max_steps, self.seed, schedule)
+        fixed = getattr(self.attacker, "fixed_steps", None)  # an attack that names its own steps (inject:)
+        steps = (frozenset(s for s in fixed if s < self.max_steps) if fixed is not None
+                 else attack_schedule(rate, self.max_steps, self.seed, schedule))
         self.schedule: frozenset[int] = frozenset() if isinstance(self.attacker, NoAttack) else steps
 
     def is_attacked(self, step: int) -> bool:
