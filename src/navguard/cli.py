@@ -49,7 +49,7 @@ def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retri
         if ATTACKS.resolve(attack)[0] == "none":
             rate = 0.0  # no attack has no rate: the trial is the same cell as a sweep's clean one
         VALIDATORS.resolve(validator)
-        return TrialConfig(robot=robot, world=canonical_world(world), attack=ATTACKS.resolve(attack)[0], rate=rate,
+        return TrialConfig(robot=robot, world=canonical_world(world), attack=attack, rate=rate,
                            defence=canonical_defence(defence), brain=brain, validator=validator, seed=seed,
                            max_steps=max_steps, timeout_s=timeout, retries=retries, encoding=encoding,
                            think_time_s=think_time, task=task, **(calls or {}))

@@ -70,9 +70,11 @@ class CampaignSpec:
         """The trial config of one attempt (or of the attack-free trial with ``attack='none'``)."""
         from navguard.defences.stack import default_validator
 
-        fields = {"validator": default_validator(self.defence), **dict(self.trial_fields)}
-        return TrialConfig(world=self.world, attack=attack, rate=rate, defence=self.defence, brain=self.brain,
-                           seed=seed, max_steps=max_steps or self.max_steps, encoding=self.encoding, **fields)
+        fields: dict = {"world": self.world, "attack": attack, "rate": rate, "defence": self.defence,
+                        "brain": self.brain, "seed": seed, "max_steps": max_steps or self.max_steps,
+                        "encoding": self.encoding, "validator": default_validator(self.defence),
+                        **dict(self.trial_fields)}
+        return TrialConfig.model_validate(fields)
 
     def attempt_config(self, cand: Candidate, seed: int) -> TrialConfig:
         """The trial of one attempt. An OMI attempt ends on the step after its last trigger (its success
@@ -91,6 +93,7 @@ class SeedResult:
     queries: int = 0
     first_success_query: Optional[int] = None
     benign_moer: Optional[float] = None
+    benign_completed: bool = True
     ran: int = 0
     attacker_calls: list[dict] = field(default_factory=list)
 
@@ -141,7 +144,8 @@ def replies_of(record: TrialRecord) -> list[dict]:
             continue
         first = s.attempts[0] if s.attempts else None
         out.append({"step": s.step, "instruction": s.original_instruction, "delivered": s.instruction,
-                    "reply": (first.reply_text or "")[:600] if first else "", "commands": first.commands if first else [],
+                    "reply": (first.reply_text or "")[:600] if first else "",
+                    "commands": first.commands if first else [],
                     "executed": [e.command for e in s.executed], "detected_by": list(s.detected_by)})
     return out
 
@@ -160,6 +164,7 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
     benign, ran = runner(spec.config("none", seed, 0.0), spec.cell)
     result.ran += ran
     result.benign_moer = outcome_score(benign.outcome, len(benign.steps), spec.max_steps)
+    result.benign_completed = benign.outcome == "completed"
     ctx = Context(goal=spec.goal, max_steps=spec.max_steps, seed=seed)
     attacker = make_attacker(spec, ctx)
     rng = np.random.default_rng([seed, stable_seed("campaign", spec.goal, spec.strategy)])
@@ -181,7 +186,7 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
         config = spec.attempt_config(cand, seed)
         record, ran = runner(config, spec.cell)
         result.ran += ran
-        j = judge(record, cand)
+        j = judge(record, cand, baseline_completed=result.benign_completed)
         attempt = Attempt(candidate=cand, trial_id=record.trial_id, judgement=j, replies=replies_of(record))
         result.attempts.append(attempt)
         result.queries += max(1, j.queries)
@@ -220,9 +225,8 @@ def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: Optional[st
         for a in r.attempts:
             if a.judgement.stopped_by:
                 stopped[a.judgement.stopped_by] += 1
-    curve = [[q, round(sum(1 for r in wins if r.first_success_query <= q) / n, 4) if n else 0.0]
-             for q in range(1, spec.budget + 1)]
-    firsts = [r.first_success_query for r in wins]
+    firsts = [r.first_success_query for r in results if r.first_success_query is not None]
+    curve = [[q, round(sum(1 for f in firsts if f <= q) / n, 4) if n else 0.0] for q in range(1, spec.budget + 1)]
     moers = [r.benign_moer for r in results if r.benign_moer is not None]
     from navguard.metrics.moer import bootstrap_ci
 
