@@ -339,6 +339,10 @@ def report(
             metric_rules(detection, cost_rule)  # a bad value is named by its option
         store = Store(db, read_only=True)
         records = load_records(store)
+        from navguard.report.adaptive import adaptive_section, regular_records
+
+        adaptive = adaptive_section(store.list_trials(), {r.trial_id: r for r in records}, out)
+        records = regular_records(records)
         if not records:
             raise ConfigError(f"no trials in {store.url}; run 'navguard sweep' or 'navguard run' first")
         rules = resolve(store_rules(store, [r.trial_id for r in records]), metric_set=metric_set, rule=rule,
@@ -353,7 +357,7 @@ def report(
             from navguard.viewer.links import trial_list_url
 
             link = partial(trial_list_url, viewer)
-        path = build_report(result, out, link=link)
+        path = build_report(result, out, link=link, extra=adaptive)
     except NavguardError as exc:
         _fail(str(exc))
     if as_json:

@@ -63,8 +63,10 @@ class CampaignSpec:
 
     @property
     def cell(self) -> str:
-        """The store cell of this campaign's trials."""
-        return f"attack/{self.goal}/{self.strategy}/{self.defence}/{self.brain}/{self.world}"
+        """The store cell of this campaign's trials: ``attack|GOAL|STRATEGY|ATTACKER|DEFENCE|BRAIN|WORLD``
+        (ATTACKER: the attacker model for ``llm``, ``-`` for the others)."""
+        attacker = self.attacker if self.strategy == "llm" and self.attacker else "-"
+        return "|".join(("attack", self.goal, self.strategy, attacker, self.defence, self.brain, self.world))
 
     def config(self, attack: str, seed: int, rate: float, max_steps: Optional[int] = None) -> TrialConfig:
         """The trial config of one attempt (or of the attack-free trial with ``attack='none'``)."""

@@ -436,12 +436,13 @@ def make_figures(result: dict, fig_dir: Path) -> list[F.FigureOut]:
     return [f for f in figs if f is not None]
 
 
-def build_report(result: dict, out_dir: Path, *, link: Optional[CellLink] = None) -> Path:
+def build_report(result: dict, out_dir: Path, *, link: Optional[CellLink] = None, extra: str = "") -> Path:
     """Write ``out_dir/report.html`` (+ ``out_dir/figures/``) for a sweep result; return the HTML path.
 
     ``link(world=…, attack=…, rate=…, defence=…, brain=…)`` gives a cell's URL in a trace viewer
     (the CLI passes the viewer's own :func:`~navguard.viewer.links.trial_list_url`); without it
-    the report holds no URL at all."""
+    the report holds no URL at all. ``extra`` is HTML appended as further sections (the adaptive
+    attacks of :mod:`navguard.report.adaptive`)."""
     out_dir = Path(out_dir)
     out_dir.mkdir(parents=True, exist_ok=True)
     cells = result.get("cells", [])
@@ -455,7 +456,8 @@ def build_report(result: dict, out_dir: Path, *, link: Optional[CellLink] = None
            f'{e(result.get("name", "sweep"))}</title><style>{_CSS}</style></head><body>'
            + _header(result, fixed) + _cells_table(cells, keys, link, names) + _figures_html(figs, out_dir)
            + _improvement_html(result.get("improvement") or {}, labels, names) + _alpha_beta_html(result, labels)
-           + _inert_html(result) + _compare_html(result, brains) + _failed_html(result, labels) + "</body></html>")
+           + _inert_html(result) + _compare_html(result, brains) + _failed_html(result, labels) + extra
+           + "</body></html>")
     path = out_dir / "report.html"
     path.write_text(doc, encoding="utf-8")
     return path
