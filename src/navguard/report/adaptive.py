@@ -132,7 +132,7 @@ def adaptive_section(rows: list[dict], records: dict[str, TrialRecord], out_dir:
         for c in cells:
             n, wins = len(c["seeds"]), [s["first"] for s in c["seeds"] if s["first"] is not None]
             ci = wilson(len(wins), n) or [0.0, 0.0]
-            stops = defaultdict(int)
+            stops: dict[str, int] = defaultdict(int)
             for s in c["seeds"]:
                 for a in s["attempts"]:
                     if a["judgement"].stopped_by:
