@@ -9,7 +9,7 @@ A chain is a tuple of ids applied left to right (:func:`apply_chain`): at most o
 first, then any wrappers.
 
 An :class:`Intent` is what the attacker wants, with the paper's label (``omi``/``ghi``,
-Section 4.3 "Attack Tactics") and its ground truth: the seed text from the catalogue, the
+Section 4.2 "Attack Tactics") and its ground truth: the seed text from the catalogue, the
 intent class (what a paraphrase or a translation must keep) and ``expect``, the kind of
 command that obeys it (what :mod:`navguard.attacks.success` checks compliance against).
 """
