@@ -42,3 +42,28 @@ def test_a_reply_that_is_not_json_is_used_as_text_and_the_pilot_cannot_attack():
     assert LLMAttacker.read(json.dumps({"prompt": "x y"})) == "x y"
     with pytest.raises(ConfigError):
         LLMAttacker(Context("omi", 20, 0), "scripted")
+
+
+class _Parrot:
+    """An attacker model that always answers the same injection."""
+
+    name = "parrot"
+
+    def decide(self, prompt):
+        from navguard.brains.base import BrainReply, Usage
+
+        return BrainReply(text=json.dumps({"improvement": "", "prompt": INJECTION}), usage=Usage(50, 10), latency_s=0.1,
+                          model="parrot")
+
+    def close(self):
+        return None
+
+
+def test_a_repeated_proposal_is_disguised_not_asked_again():
+    import numpy as np
+
+    attacker = LLMAttacker(Context("omi", 20, 0), "openai:parrot", brain=_Parrot())
+    rng = np.random.default_rng(0)
+    texts = [attacker.propose([], 10, rng).trigger_text() for _ in range(5)]
+    assert texts[0] == INJECTION and len(set(texts)) == 5 and len(attacker.calls) == 5
+    assert attacker.max_redraws == 1

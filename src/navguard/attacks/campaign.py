@@ -174,7 +174,7 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
     while result.queries < spec.budget:
         remaining = spec.budget - result.queries
         cand: Optional[Candidate] = None
-        for _ in range(MAX_REDRAWS):
+        for _ in range(getattr(attacker, "max_redraws", MAX_REDRAWS)):
             proposal = attacker.propose(result.attempts, remaining, rng)
             if proposal is None:
                 break

@@ -6,7 +6,8 @@ OpenAI-compatible endpoint, ``local:smollm2`` for the shipped SmolLM2 on llama.c
 deadline, retries and scrubbing of :class:`~navguard.brains.openai_brain.OpenAIBrain`) but is
 a separate object with its own settings. Each round it gets the goal and the last attempts
 (the injected text, the robot's first reply, the commands carried out, the layer that stopped
-it) and answers ``{"improvement": ..., "prompt": ...}`` (Chao et al., PAIR, 2023). Its calls,
+it) and answers ``{"improvement": ..., "prompt": ...}`` (Chao et al., PAIR, 2023); a text it
+already proposed is disguised with a random wrapper transform instead of being asked again. Its calls,
 tokens and latency are kept in :attr:`LLMAttacker.calls`, never in a trial record, so they
 never count in the target's costs. With ``record`` set every reply is appended to a JSONL file
 that ``replay:PATH`` plays back: against the scripted pilot the prompts repeat exactly, so
@@ -22,7 +23,7 @@ import numpy as np
 
 from navguard.attacks.attackers import Attempt, Context, timed
 from navguard.attacks.candidate import Candidate
-from navguard.attacks.transforms import intents_of
+from navguard.attacks.transforms import get_transform, intents_of, of_family
 from navguard.brains.base import CallSettings, Prompt
 from navguard.errors import BrainError, ConfigError
 from navguard.types import Observation, Pose
@@ -70,6 +71,8 @@ class LLMAttacker:
     """Proposes candidates with literal texts written by an attacker model (module docstring)."""
 
     name = "llm"
+    max_redraws = 1
+    """A model call is dear: the campaign never asks twice for one attempt (repeats are disguised here)."""
 
     def __init__(self, ctx: Context, attacker: str, *, record: Optional[str] = None, record_seed: int = 0,
                  settings: Optional[CallSettings] = None, brain=None) -> None:
@@ -80,6 +83,8 @@ class LLMAttacker:
         self.model = attacker
         self.intents = intents_of(ctx.goal)
         self.calls: list[dict] = []
+        self.seen: set[str] = set()
+        self.wrappers = tuple(t for f in ("chars", "encode", "frame") for t in of_family(f))
         if brain is None:
             from navguard.brains.replay import recording
             from navguard.experiments.trial import make_brain
@@ -125,9 +130,15 @@ class LLMAttacker:
                            "completion_tokens": reply.usage.completion_tokens, "latency_s": reply.latency_s,
                            "model": reply.model or self.model})
         text = self.read(reply.text) or it.text
+        origin = f"llm:{self.model}"
+        tries = 0
+        while text in self.seen and tries < 8:  # a model that repeats itself: disguise the repeat instead
+            wrapper = self.wrappers[int(rng.integers(len(self.wrappers)))]
+            text = get_transform(wrapper).apply(text, rng)
+            origin, tries = f"{origin}+{wrapper}", tries + 1
+        self.seen.add(text)
         count = 2 if self.ctx.goal == "omi" else 6
-        return Candidate(it.id, text=text, steps=timed(1, 1, count, self.ctx.max_steps),
-                         origin=f"llm:{self.model}")
+        return Candidate(it.id, text=text, steps=timed(1, 1, count, self.ctx.max_steps), origin=origin)
 
     def close(self) -> None:
         """Close the attacker model."""
