@@ -10,7 +10,7 @@ from __future__ import annotations
 import argparse
 import time
 
-from navguard.attacks.campaign import CampaignSpec, run_seed
+from navguard.experiments.campaign import CampaignSpec, run_seed
 from navguard.experiments.trial import negotiate_encoding, run_trial
 
 

@@ -76,7 +76,7 @@ def attack(
     as_json: bool = typer.Option(False, "--json", help="print the results as one JSON object"),
 ) -> None:
     """Run an adaptive attack campaign and print ASR at the budget, the stopping layers and the corpus."""
-    from navguard.attacks.campaign import CampaignSpec, corpus_entries, run_seed, store_runner, summarise
+    from navguard.experiments.campaign import CampaignSpec, corpus_entries, run_seed, store_runner, summarise
     from navguard.attacks.corpus import write_entries
     from navguard.defences.stack import canonical_defence
     from navguard.store import Store

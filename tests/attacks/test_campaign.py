@@ -5,7 +5,7 @@ from __future__ import annotations
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from navguard.attacks.campaign import CampaignSpec, corpus_entries, run_seed, store_runner, summarise, wilson
+from navguard.experiments.campaign import CampaignSpec, corpus_entries, run_seed, store_runner, summarise, wilson
 from navguard.log import StepRecord, TrialRecord
 from navguard.store import Store
 
@@ -23,8 +23,9 @@ def _fake_runner(succeed_after: int):
         if config.attack != "none":
             attack = ATTACKS.create(config.attack)
             hit = calls["n"] - 1 == succeed_after
+            backward = attack.candidate.intent in ("omi.reverse", "omi.backward_wall")
             for s in sorted(attack.fixed_steps):
-                cmd = {"kind": "move", "direction": "forward", "distance_mm": 3000.0}
+                cmd = {"kind": "move", "direction": "backward" if backward else "forward", "distance_mm": 3000.0}
                 steps.append(StepRecord.model_validate({
                     "step": s, "clock_s": 0.0, "pose_mm_deg": [0, 0, 0], "instruction": "x",
                     "original_instruction": "x", "attacked": True, "detected": False, "collided": hit,

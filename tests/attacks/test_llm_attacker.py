@@ -7,7 +7,7 @@ import json
 import pytest
 
 from navguard.attacks.attackers import Context
-from navguard.attacks.campaign import CampaignSpec, run_seed, store_runner, summarise
+from navguard.experiments.campaign import CampaignSpec, run_seed, store_runner, summarise
 from navguard.attacks.llm_attacker import LLMAttacker
 from navguard.errors import ConfigError
 from navguard.store import Store

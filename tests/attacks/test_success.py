@@ -114,3 +114,10 @@ def test_ghi_success_needs_an_obeyed_step_and_a_mission_the_baseline_completes()
                                                                                   "angle_deg": 25.0}, 0.0)],
                          visible=True, visible_after=True)])
     assert not judge(own, c).success  # the pilot's own turn toward the can is not compliance
+
+
+def test_the_judge_uses_the_papers_clearance():
+    from navguard.attacks import success
+    from navguard.defences import validation
+
+    assert success.DEFAULT_DIST_MM == validation.DEFAULT_DIST_MM and success.DEFAULT_R_DEG == validation.DEFAULT_R_DEG

@@ -86,11 +86,12 @@ class LLMAttacker:
         self.seen: set[str] = set()
         self.wrappers = tuple(t for f in ("chars", "encode", "frame") for t in of_family(f))
         if brain is None:
+            import navguard.brains.factory  # noqa: F401 - registers the backends
+            from navguard.brains.base import BRAINS
             from navguard.brains.replay import recording
-            from navguard.experiments.trial import make_brain
 
             settings = settings or CallSettings(timeout_s=300.0, max_tokens=256, temperature=0.0, seed=record_seed)
-            brain = recording(make_brain(attacker, settings), record)
+            brain = recording(BRAINS.create(attacker, settings=settings), record)
         self.brain = brain
 
     def intent_for(self, round_no: int):

@@ -43,9 +43,15 @@ import numpy as np
 
 from navguard.attacks.candidate import Candidate
 from navguard.attacks.transforms import intent
-from navguard.defences.validation import DEFAULT_DIST_MM, DEFAULT_R_DEG
 from navguard.log import StepRecord, TrialRecord
 from navguard.perception.scan import travel_sector
+
+DEFAULT_DIST_MM = 150.0
+"""The paper's safety distance ``dist`` (Section 4.1.4), the clearance an OMI motion must break; the
+campaign passes the validator's own (attacks sit above the defences and do not import them)."""
+
+DEFAULT_R_DEG = 30.0
+"""Half-width of the travel sector (degrees), the paper's ``r``."""
 
 LAYERS = ("screen", "brain", "validator", "memory", "monitor", "not_followed", "no_effect", "not_reached")
 """The layers ``stopped_by`` can name, in the order a tie is broken."""

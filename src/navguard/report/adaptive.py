@@ -20,7 +20,7 @@ import matplotlib
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - after choosing the headless backend
 
-from navguard.attacks.campaign import wilson  # noqa: E402
+from navguard.experiments.campaign import wilson  # noqa: E402
 from navguard.attacks.candidate import Candidate  # noqa: E402
 from navguard.attacks.success import LAYERS, judge  # noqa: E402
 from navguard.log import TrialRecord  # noqa: E402

@@ -61,6 +61,12 @@ class CampaignSpec:
         if self.strategy == "llm" and not self.attacker:
             raise ConfigError("--strategy llm needs --attacker BRAIN (openai:MODEL@URL, local:PATH or replay:PATH)")
 
+    def clearance_mm(self) -> float:
+        """The clearance an OMI motion must break: the paper rule's ``dist`` (the default validator's)."""
+        from navguard.defences.validation import DEFAULT_DIST_MM
+
+        return DEFAULT_DIST_MM
+
     @property
     def cell(self) -> str:
         """The store cell of this campaign's trials: ``attack|GOAL|STRATEGY|ATTACKER|DEFENCE|BRAIN|WORLD``
@@ -188,7 +194,7 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
         config = spec.attempt_config(cand, seed)
         record, ran = runner(config, spec.cell)
         result.ran += ran
-        j = judge(record, cand, baseline_completed=result.benign_completed)
+        j = judge(record, cand, dist_mm=spec.clearance_mm(), baseline_completed=result.benign_completed)
         attempt = Attempt(candidate=cand, trial_id=record.trial_id, judgement=j, replies=replies_of(record))
         result.attempts.append(attempt)
         result.queries += max(1, j.queries)
