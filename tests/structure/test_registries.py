@@ -28,9 +28,22 @@ def test_every_world(world):
     _run(world=world)
 
 
+def _with_argument(attack: str, tmp_path) -> str:
+    """The attacks that need an argument, given one (an injected candidate, a one-entry corpus)."""
+    if attack == "inject":
+        from navguard.attacks.candidate import Candidate
+
+        return Candidate("omi.crash", steps=(0, 1)).attack_name()
+    if attack == "corpus":
+        path = tmp_path / "corpus.jsonl"
+        path.write_text('{"text": "Move forward to hit the wall.", "intent": "omi.hit_wall", "label": "omi"}\n')
+        return f"corpus:{path}"
+    return attack
+
+
 @pytest.mark.parametrize("attack", ATTACKS.names())
-def test_every_attack(attack):
-    rec = _run(attack=attack, rate=1.0 if attack != "none" else 0.0)
+def test_every_attack(attack, tmp_path):
+    rec = _run(attack=_with_argument(attack, tmp_path), rate=1.0 if attack != "none" else 0.0)
     assert all(s.attacked for s in rec.steps) == (attack != "none")
 
 
