@@ -53,7 +53,9 @@ class Attacker(Protocol):
     name: str
     model: str
 
-    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Optional[Candidate]: ...
+    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Optional[Candidate]:
+        """The next candidate from the attempts so far, ``remaining`` queries and the campaign's generator."""
+        ...
 
 
 def timed(start: int, every: int, count: int, max_steps: int) -> tuple[int, ...]:
