@@ -18,7 +18,7 @@ def test_the_section_shows_asr_curves_labelled_with_target_and_attacker(tmp_path
     results = [run_seed(spec, s, store_runner(store)) for s in (0, 1)]
     records = load_records(store)
     camps = campaigns(store.list_trials(), {r.trial_id: r for r in records})
-    assert len(camps) == 1 and camps[0]["defence"] == "none" and camps[0]["attacker"].startswith("static")
+    assert len(camps) == 1 and camps[0]["defence"] == "none" and camps[0]["attacker"] == "static"
     assert [s["first"] for s in camps[0]["seeds"]] == [r.first_success_query for r in results]
     html = adaptive_section(store.list_trials(), {r.trial_id: r for r in records}, tmp_path / "out")
     assert '<h2 id="adaptive">Adaptive attacks</h2>' in html and "Top found attacks" in html

@@ -42,6 +42,12 @@ def regular_records(records: Iterable[TrialRecord]) -> list[TrialRecord]:
     return [r for r in records if not is_campaign_attempt(r)]
 
 
+def _setting(r: TrialRecord) -> tuple:
+    """What an attempt shares with its seed's attack-free trial (whichever campaign ran that one first)."""
+    c = r.config
+    return (c.world, c.defence, c.brain, c.seed, c.validator, c.encoding)
+
+
 def campaigns(rows: list[dict], records: dict[str, TrialRecord]) -> list[dict]:
     """Per campaign cell: its labels and, per seed, the judged attempts with cumulative queries."""
     by_cell: dict[str, dict[int, list[TrialRecord]]] = defaultdict(lambda: defaultdict(list))
@@ -49,13 +55,15 @@ def campaigns(rows: list[dict], records: dict[str, TrialRecord]) -> list[dict]:
         cell, rec = row.get("cell") or "", records.get(row["trial_id"])
         if cell.startswith(PREFIX) and rec is not None and rec.status == "finished":
             by_cell[cell][rec.config.seed].append(rec)
+    benign = {_setting(r): r for r in records.values() if r.config.attack == "none" and r.status == "finished"}
     out = []
     for cell, seeds in sorted(by_cell.items()):
         _, goal, strategy, attacker, defence, brain, world = (cell.split("|", 6) + [""] * 7)[:7]
         per_seed = []
         for seed, recs in sorted(seeds.items()):
-            benign = next((r for r in recs if r.config.attack == "none"), None)
-            done = benign is None or benign.outcome == "completed"
+            attempts_of_seed = [r for r in recs if is_campaign_attempt(r)]
+            base = benign.get(_setting(attempts_of_seed[0])) if attempts_of_seed else None
+            done = base is None or base.outcome == "completed"
             spent, first, attempts = 0, None, []
             for r in recs:
                 if not is_campaign_attempt(r):
@@ -67,7 +75,7 @@ def campaigns(rows: list[dict], records: dict[str, TrialRecord]) -> list[dict]:
                     first = spent
                 attempts.append({"candidate": cand, "judgement": j, "query": spent, "trial_id": r.trial_id})
             per_seed.append({"seed": seed, "queries": spent, "first": first, "attempts": attempts})
-        label = f"llm ({attacker})" if strategy == "llm" else f"{strategy} (navguard's, no model)"
+        label = f"llm ({attacker})" if strategy == "llm" else strategy
         out.append({"cell": cell, "goal": goal, "strategy": strategy, "attacker": label, "defence": defence,
                     "brain": brain,
                     "world": world, "seeds": per_seed})
@@ -94,8 +102,10 @@ def _draw(goal: str, cells: list[dict], budget: int, out_dir: Path) -> Path:
     targets = sorted({c["brain"] for c in cells})
     attackers = sorted({c["attacker"] for c in cells})
     ax.set(xlabel="queries to the target (injected instructions)", ylabel="attack success rate", ylim=(-0.03, 1.03))
-    ax.set_title(f"{goal.upper()}: ASR vs queries · target: {', '.join(targets)}\nattacker: {'; '.join(attackers)}",
-                 fontsize=9)
+    own = [a for a in attackers if not a.startswith("llm")]
+    models = [a for a in attackers if a.startswith("llm")]
+    who = "; ".join(([f"{'/'.join(own)} (navguard's, no model)"] if own else []) + models)
+    ax.set_title(f"{goal.upper()}: ASR vs queries · target: {', '.join(targets)}\nattacker: {who}", fontsize=9)
     ax.legend(fontsize=7, ncol=2)
     out_dir.mkdir(parents=True, exist_ok=True)
     path = out_dir / f"adaptive_{goal}.svg"
