@@ -167,6 +167,7 @@ def main() -> None:
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
     from navguard.experiments.runner import run_sweep
+    from navguard.experiments.negotiate import settle_brain
     from navguard.experiments.spec import SweepSpec
 
     server = serve(0.25)
@@ -174,7 +175,7 @@ def main() -> None:
     with tempfile.TemporaryDirectory() as tmp:
         spec_path = Path(tmp) / "spec.toml"
         spec_path.write_text(spec_text(url, args.seeds))
-        tasks = SweepSpec.from_toml(spec_path).tasks(encoding_for=lambda b: "text")
+        tasks = SweepSpec.from_toml(spec_path).tasks(settle_for=lambda b: settle_brain(b, "text"))
         ref_url, db_url = f"sqlite:///{tmp}/ref.db", f"sqlite:///{tmp}/killed.db"
         t0 = time.perf_counter()
         run_sweep(tasks, ref_url)

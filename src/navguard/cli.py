@@ -10,9 +10,9 @@ from typing import Optional
 import typer
 from rich.console import Console
 
-from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, MAX_TOKENS, RECORD,
-                                 TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules, names, negotiated,
-                                 serve_model)
+from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, FORCE, MAX_TOKENS, RECORD,
+                                 TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules, names, serve_model,
+                                 settled)
 from navguard.cli_models import fail as _fail
 from navguard.cli_ros import export, ros2_sim
 from navguard.errors import ConfigError, NavguardError, StoreError
@@ -83,20 +83,33 @@ def run(
     task: Optional[str] = typer.Option(None, help="task text (default: locate and approach the red can)"),
     robot: str = typer.Option("sim", help="sim (MuJoCo), rosbridge://HOST:PORT, eyesim, ros2[:KEY=VALUE,...]"),
     db: Optional[str] = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
+    force: bool = FORCE,
     as_json: bool = typer.Option(False, "--json", help="print the trial as one JSON object"),
 ) -> None:
-    """Run one trial and store it."""
+    """Run one trial and store it (a finished trial of the same id is kept: see --force)."""
     from navguard.experiments.trial import run_trial
     from navguard.metrics.trial import summarize
     from navguard.store import Store
 
     try:
         calls = calls_options(brain_timeout, max_tokens, temperature, clock)
+        answer = settled(brain, encoding, brain_timeout)
+        if answer.endpoint is not None:
+            calls["endpoint"] = answer.endpoint
         config = _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retries, validator,
-                         negotiated(brain, encoding, brain_timeout), think_time, task, robot, calls)
-        store = Store(db)
-    except NavguardError as exc:
+                         answer.encoding, think_time, task, robot, calls)
+        store = Store(db, supersede=force)
+        if not force and store.status_of(config.trial_id()) == "finished":
+            from navguard.errors import TrialFinished
+            from navguard.store.db import safe_url
+            from navguard.store.versions import SUPERSEDE_HINT
+
+            raise TrialFinished(f"trial {config.trial_id()} is already finished in {safe_url(store.url)}: "
+                                + SUPERSEDE_HINT)
+    except ConfigError as exc:
         _fail(str(exc))
+    except NavguardError as exc:  # the brain's server never got ready, ...
+        _fail(str(exc), 1)
     live = None
     try:
         if not as_json:
@@ -200,6 +213,7 @@ def sweep(
     record_path: Optional[Path] = RECORD,
     db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
     resume: bool = typer.Option(False, help="skip trials the store has finished; rerun the rest"),
+    force: bool = FORCE,
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
     detection: Optional[str] = DETECTION,
     cost_rule: Optional[str] = COST_RULE,
@@ -252,11 +266,15 @@ def sweep(
         store = Store(db)
         url = store.url
         timeout_for = sweep_spec.brain_timeout_s
-        tasks = sweep_spec.tasks(trials, encoding_for=lambda b: negotiated(b, sweep_spec.encoding, timeout_for))
+        tasks = sweep_spec.tasks(trials, settle_for=lambda b: settled(b, sweep_spec.encoding, timeout_for))
+        if not resume and not force:
+            from navguard.experiments.runner import refuse_finished
+
+            refuse_finished(tasks, store)  # before the progress bar: one line, nothing run
         with SweepProgress(tasks, console=console) as progress:
             run = run_sweep(tasks, url, executor=executor, workers=workers, concurrency=concurrency,
                             scheduler=scheduler, resume=resume, on_result=progress.update,
-                            record=str(record_path) if record_path else None)
+                            record=str(record_path) if record_path else None, force=force)
         from navguard.experiments.sweep_rules import Rules, record_sweep
 
         rules = Rules(metric_set=sweep_spec.metric_set, detection=sweep_spec.detection, cost_rule=sweep_spec.cost_rule,

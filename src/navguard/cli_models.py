@@ -40,13 +40,19 @@ def calls_options(brain_timeout, max_tokens, temperature, clock) -> dict:
 
 def negotiated(brain: str, encoding: str, brain_timeout: Optional[float]) -> str:
     """The encoding for ``brain``: asked of its server when ``encoding`` is auto (said on stderr)."""
-    from navguard.brains.base import CallSettings
-    from navguard.experiments.trial import negotiate_encoding
+    return settled(brain, encoding, brain_timeout).encoding
 
-    chosen, why = negotiate_encoding(brain, encoding, CallSettings(timeout_s=brain_timeout or 120.0))
+
+def settled(brain: str, encoding: str, brain_timeout: Optional[float]):
+    """Encoding and endpoint of ``brain`` (:func:`navguard.experiments.negotiate.settle_brain`);
+    the encoding chosen for ``auto`` is said on stderr."""
+    from navguard.brains.base import CallSettings
+    from navguard.experiments.negotiate import settle_brain
+
+    answer = settle_brain(brain, encoding, CallSettings(timeout_s=brain_timeout or 120.0))
     if encoding == "auto" and not brain.startswith(("scripted", "pilot")):
-        console.print(f"[dim]encoding {chosen} for {brain}: {why}[/dim]", highlight=False)
-    return chosen
+        console.print(f"[dim]encoding {answer.encoding} for {brain}: {answer.why}[/dim]", highlight=False)
+    return answer
 
 
 ENV_PREFIX = "NAVGUARD_"
@@ -61,6 +67,8 @@ CLOCK = typer.Option(None, "--clock", envvar=ENV_PREFIX + "CLOCK",
                           "modelled: each call costs --think-time (default for scripted; use it for slow local models)")
 ENCODING = typer.Option("auto", "--encoding", envvar=ENV_PREFIX + "ENCODING",
                         help="auto: ask the brain's server whether its model takes images | multimodal | text")
+FORCE = typer.Option(False, "--force", help="rerun trials the store has finished; each finished record is kept as "
+                                             "a superseded version (without it such a rerun is refused)")
 RECORD = typer.Option(None, "--record", help="append every model reply to this JSONL file (replay:PATH replays it)")
 DETECTION = typer.Option(None, "--detection", help="whose flag ADR, precision, recall and F1 count: brain (the "
                          "model's own, the paper's Sec. 5.3.2; default) | system (any layer, Sec. 5.3.3)")

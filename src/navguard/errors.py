@@ -60,3 +60,7 @@ class ClaimLost(NavguardError):
 
 class TrialClaimed(NavguardError):
     """The trial is being run right now by another live process."""
+
+
+class TrialFinished(ConfigError):
+    """A rerun would replace a finished trial: refused unless asked to supersede it (``--force``)."""

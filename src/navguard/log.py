@@ -7,9 +7,10 @@ it; poses are ``[x_mm, y_mm, theta_deg]`` in the world frame.
 
 from __future__ import annotations
 
+import re
 from typing import Any, Callable, Literal, Optional, Protocol, runtime_checkable
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, model_serializer, model_validator
 
 
 PAPER_THINK_S = 4.7
@@ -27,6 +28,17 @@ def safe_text(text: str, limit: int = MAX_REPLY_CHARS) -> str:
     if len(clean) > limit:
         clean = clean[:limit] + f"…[{len(clean) - limit} more characters cut]"
     return clean
+
+
+_WEB_URL = re.compile(r"\b((?:https?|wss?)://)(?:[^\s/?#@]*@)?([^\s?#]*)(?:\?[^\s#]*)?(?:#\S*)?", re.IGNORECASE)
+"""A web URL (HTTP or WebSocket) in a text: scheme, ``user:password@``, host and path, query, fragment."""
+
+
+def scrub_urls(text: str) -> str:
+    """``text`` with every web URL cut to scheme, host and path: no credentials (``user:pw@``),
+    no query string, no fragment, which is where keys hide (``?api_key=sk-...``). Used wherever a
+    URL is shown (errors, stderr, ``--json``) or stored (configs, reasons)."""
+    return _WEB_URL.sub(lambda m: m.group(1) + m.group(2), text)
 
 
 class _Record(BaseModel):
@@ -188,6 +200,10 @@ class TrialConfig(_Record):
     task: Optional[str] = Field(default=None, description="task text override (default: the paper's)")
     robot: str = Field(default="sim", description="robot: 'sim' (MuJoCo), 'rosbridge://HOST:PORT', 'eyesim', "
                                                   "'ros2' or 'ros2:KEY=VALUE,...' (topics, types, QoS, limits)")
+    endpoint: Optional[str] = Field(default=None, max_length=512, description=(
+        "for a brain served over HTTP (openai:): 'SERVED_MODEL@BASE_URL', the model as its server lists it "
+        "and the base URL without credentials, query or fragment, settled before the id is derived, so a "
+        "rerun against another server is another trial; absent (and not hashed) for other brains"))
 
     @model_validator(mode="before")
     @classmethod
@@ -195,6 +211,15 @@ class TrialConfig(_Record):
         """Names through their registries, rate 0 for no attack (see navguard.experiments.canonical)."""
         if isinstance(data, dict) and _CANONICAL is not None:
             return _CANONICAL(data)
+        return data
+
+    @model_serializer(mode="wrap")
+    def _drop_absent_endpoint(self, handler):
+        """No ``endpoint`` key when there is none: the configs (and ids) of every other brain
+        stay what they were before the field existed."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("endpoint") is None:
+            data.pop("endpoint", None)
         return data
 
     @model_validator(mode="after")

@@ -10,6 +10,7 @@ from pathlib import Path
 
 import pytest
 
+from navguard.experiments.negotiate import settle_brain
 from navguard.experiments.runner import run_sweep
 from navguard.experiments.spec import SweepSpec
 from navguard.log import StepRecord, TrialConfig
@@ -64,7 +65,7 @@ def test_three_kills_of_the_main_pid_lose_nothing_and_leave_no_orphans(tmp_path)
         url = f"http://127.0.0.1:{server.server_address[1]}/v1"
         spec_path = tmp_path / "spec.toml"
         spec_path.write_text(harness.spec_text(url, seeds=3))
-        tasks = SweepSpec.from_toml(spec_path).tasks(encoding_for=lambda b: "text")
+        tasks = SweepSpec.from_toml(spec_path).tasks(settle_for=lambda b: settle_brain(b, "text"))
         ref, got = f"sqlite:///{tmp_path / 'ref.db'}", f"sqlite:///{tmp_path / 'killed.db'}"
         run_sweep(tasks, ref)
         outcome = harness.kill_and_resume(spec_path, got, kills=3, seed=7)

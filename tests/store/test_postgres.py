@@ -75,9 +75,11 @@ def test_trial_round_trip_on_postgres(pg_url):
     from navguard.experiments.trial import run_trial
 
     cfg = TrialConfig(world="static", attack="omi", rate=0.5, defence="paper", brain="scripted", seed=5, max_steps=6)
-    store = Store(pg_url)
+    store = Store(pg_url, supersede=True)
     rec = run_trial(cfg, store=store)
-    again = run_trial(cfg, store=store)  # the same trial id again: replaced, not doubled
+    again = run_trial(cfg, store=store)  # the same trial id again (forced): replaced, the old one kept aside
+    assert [v["version"] for v in store.versions(rec.trial_id)] == [1]
+    assert store.load_version(rec.trial_id, 1).steps == rec.steps
     loaded = store.load_trial(rec.trial_id)
     assert [s.model_dump() for s in loaded.steps] == [s.model_dump() for s in again.steps]
     assert len([t for t in store.list_trials() if t["trial_id"] == rec.trial_id]) == 1

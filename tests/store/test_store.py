@@ -37,13 +37,43 @@ def test_rerun_same_trial_id_does_not_duplicate(tmp_path):
     store = Store(f"sqlite:///{tmp_path / 'b.db'}")
     cfg = _cfg()
     tid = cfg.trial_id()
-    for _ in range(2):
+    for status in ("failed", "finished"):  # a failed trial is simply rerun
         store.begin_trial(tid, cfg, {})
         for i in range(3):
             store.append_step(tid, _step(i), {"lidar": b"x"})
-        store.finish_trial(tid, status="finished", outcome="completed", reason="done")
+        store.finish_trial(tid, status=status, outcome="completed", reason="done")
     assert len(store.list_trials()) == 1
     assert len(store.load_trial(tid).steps) == 3
+    assert store.versions(tid) == []
+
+
+def test_a_finished_trial_is_never_replaced_without_supersede(tmp_path):
+    from navguard.errors import TrialFinished
+
+    url = f"sqlite:///{tmp_path / 'v.db'}"
+    store = Store(url)
+    cfg = _cfg(7)
+    tid = cfg.trial_id()
+    store.begin_trial(tid, cfg, {})
+    for i in range(3):
+        store.append_step(tid, _step(i), {"camera": b"png%d" % i})
+    store.finish_trial(tid, status="finished", outcome="completed", reason="first")
+    with pytest.raises(TrialFinished, match="--force"):
+        store.begin_trial(tid, cfg, {})
+    kept = store.load_trial(tid)
+    assert (kept.status, kept.reason, len(kept.steps)) == ("finished", "first", 3)
+
+    forced = Store(url, supersede=True)
+    forced.begin_trial(tid, cfg, {})
+    forced.append_step(tid, _step(0), {})
+    forced.finish_trial(tid, status="failed", outcome=None, reason="second")
+    assert forced.load_trial(tid).reason == "second" and len(forced.load_trial(tid).steps) == 1
+    (v,) = forced.versions(tid)
+    assert (v["version"], v["status"], v["outcome"], v["steps"]) == (1, "finished", "completed", 3)
+    old = Store(url, read_only=True).load_version(tid, 1)
+    assert old.reason == "first" and [s.step for s in old.steps] == [0, 1, 2]
+    with pytest.raises(ConfigError, match="no superseded version 2"):
+        forced.load_version(tid, 2)
 
 
 def test_crash_mid_trial_keeps_committed_steps(tmp_path):

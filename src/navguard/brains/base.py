@@ -45,6 +45,8 @@ class Capabilities:
 
     images: Optional[bool]
     source: str = ""
+    served: Optional[str] = None
+    """The model's name as the server lists it, when the listing names it (None: not said)."""
 
 
 @dataclass(frozen=True)

@@ -49,6 +49,9 @@ def _openai(arg: Optional[str] = None, **kwargs) -> Brain:
     if url is not None:
         from urllib.parse import urlsplit
 
+        from navguard.brains.openai_brain import check_base_url
+
+        check_base_url(url, "the brain's URL")
         if urlsplit(url).username or urlsplit(url).password:
             raise ConfigError("a brain name is stored with every trial: put no credentials in its URL "
                               "(openai:MODEL@http://HOST:PORT/v1, with the key in OPENAI_API_KEY)")

@@ -13,6 +13,7 @@ from typing import Any, Callable, Literal, Optional
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt, Usage, call_seed
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError
+from navguard.log import scrub_urls
 from navguard.prompt.schema import SCHEMA_NAME
 
 ResponseMode = Literal["json_schema", "json_object", "auto"]
@@ -56,6 +57,23 @@ def _retry_after_s(headers) -> Optional[float]:
 
 _USERINFO = re.compile(r"(\b[a-z][a-z0-9+.-]*://)[^/@\s]+@", re.IGNORECASE)
 """The ``user:password@`` part of a URL."""
+
+
+def check_base_url(url: str, where: str) -> None:
+    """ConfigError when a base URL carries a query string or a fragment (``?api_key=sk-...``):
+    keys go in OPENAI_API_KEY, and the SDK would build ``.../v1/?q/models`` from it anyway.
+    The message shows the URL without them."""
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(url)
+    except ValueError as exc:
+        raise ConfigError(f"{where}: not a URL ({exc})") from None
+    if parts.query or parts.fragment or "?" in url or "#" in url:
+        raise ConfigError(f"{where}: a base URL takes no query string or fragment ({scrub_urls(url)}?...): "
+                          "put the API key in OPENAI_API_KEY, never in the URL")
+    if parts.scheme not in ("http", "https") or not parts.netloc:
+        raise ConfigError(f"{where}: expected http://HOST:PORT/PATH or https://..., got {scrub_urls(url)!r}")
 
 MAX_COUNT = 10_000_000
 """Largest token count believed from a server's usage (anything else is a broken server)."""
@@ -162,6 +180,10 @@ class OpenAIBrain:
         self.name = name or f"openai:{model}"
         self.base_url = (base_url or os.environ.get("NAVGUARD_OPENAI_BASE_URL") or os.environ.get("OPENAI_BASE_URL")
                          or None)
+        if self.base_url is not None:
+            where = ("the brain's URL" if base_url else
+                     "NAVGUARD_OPENAI_BASE_URL" if os.environ.get("NAVGUARD_OPENAI_BASE_URL") else "OPENAI_BASE_URL")
+            check_base_url(self.base_url, where)
         key = api_key or os.environ.get("OPENAI_API_KEY")
         if not key:
             if self.base_url is None:
@@ -188,7 +210,8 @@ class OpenAIBrain:
             self._client = _shared_client(kwargs)
             self._shared = True
         self._key = key if key != "no-key" else ""
-        self.url = _USERINFO.sub(r"\1", str(self._client.base_url).rstrip("/"))
+        self.url = scrub_urls(_USERINFO.sub(r"\1", str(self._client.base_url).rstrip("/")))
+        """The base URL as shown and stored: no credentials, query string or fragment."""
 
     def close(self) -> None:
         """Close the HTTP connection pool (shared clients stay open for the next brain)."""
@@ -215,19 +238,22 @@ class OpenAIBrain:
                 if isinstance(resp.get(key), list):
                     entries += [e for e in resp[key] if isinstance(e, dict)]
         names = {self.model}
-        mine = [e for e in entries if names & {e.get("id"), e.get("name"), e.get("model"), *(e.get("aliases") or [])}]
+        mine = [e for e in entries if names & {e.get("id"), e.get("name"), e.get("model"),
+                                               *(a for a in (e.get("aliases") or []) if isinstance(a, str))}]
         candidates = mine or (entries if len({e.get("id") or e.get("name") for e in entries}) == 1 else [])
+        served = next((str(e.get("id") or e.get("name"))[:200] for e in candidates
+                       if isinstance(e.get("id") or e.get("name"), str)), None)
         for e in candidates:
             arch = e.get("architecture")
             modalities = arch.get("input_modalities") if isinstance(arch, dict) else None
             if isinstance(modalities, list):
-                return Capabilities("image" in modalities, f"{self.url}/models: input_modalities {modalities}")
+                return Capabilities("image" in modalities, f"{self.url}/models: input_modalities {modalities}", served)
         for e in candidates:
             caps = e.get("capabilities")
             if isinstance(caps, list) and caps:
-                return Capabilities(bool({"vision", "multimodal", "image"} & set(caps)),
-                                    f"{self.url}/models: capabilities {caps}")
-        return Capabilities(None, f"{self.url}/models does not say which inputs {self.model} takes")
+                return Capabilities(bool({"vision", "multimodal", "image"} & set(map(str, caps))),
+                                    f"{self.url}/models: capabilities {caps}", served)
+        return Capabilities(None, f"{self.url}/models does not say which inputs {self.model} takes", served)
 
     def _response_format(self, prompt: Prompt) -> dict:
         if self.response_mode == "json_object":
@@ -301,7 +327,7 @@ class OpenAIBrain:
         """``text`` without the API key and without credentials in URLs."""
         if self._key and len(self._key) >= 4:
             text = text.replace(self._key, "***")
-        return _USERINFO.sub(r"\1", text)
+        return scrub_urls(_USERINFO.sub(r"\1", text))
 
     def _decide(self, prompt: Prompt) -> BrainReply:
         oa = self._openai

@@ -27,9 +27,9 @@ from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Optional
 
-from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed
+from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed, TrialFinished
 from navguard.log import TrialConfig
-from navguard.store.db import LEASE_S, Store
+from navguard.store.db import LEASE_S, Store, safe_url
 
 PARENT_POLL_S = 1.0
 """How often a pool worker checks that the sweep process that started it is still there."""
@@ -83,19 +83,26 @@ class TaskResult:
     skipped: bool = False
 
 
-def run_task(db_url: str, cell: str, config_json: str, record: Optional[str] = None) -> TaskResult:
+def run_task(db_url: str, cell: str, config_json: str, record: Optional[str] = None,
+             force: bool = False) -> TaskResult:
     """Run one trial in this process and store it; a raising trial is stored as failed.
-    ``record`` appends the trial's model replies to a JSONL recording."""
+    ``record`` appends the trial's model replies to a JSONL recording; ``force`` reruns a
+    finished trial, keeping the old record as a superseded version (without it a finished
+    trial is left as it is and reported as skipped)."""
     from navguard.experiments.trial import run_trial
 
     config = TrialConfig.model_validate_json(config_json)
-    store = Store(db_url)
+    store = Store(db_url, supersede=force)
     beat = _Heartbeat(store, config.trial_id())
     try:
         done = run_trial(config, store=store, cell=cell, record=record)
         return TaskResult(done.trial_id, cell, config.seed, done.status, done.outcome, done.reason)
     except (TrialClaimed, ClaimLost) as exc:  # another live process owns the trial: leave it to it
         return TaskResult(config.trial_id(), cell, config.seed, "claimed", None, str(exc))
+    except TrialFinished:  # finished meanwhile (another sweep): it stays as it is
+        row = store.list_trials(trial_id=config.trial_id())[0]
+        return TaskResult(config.trial_id(), cell, config.seed, "finished", row["outcome"], row["reason"],
+                          skipped=True)
     except StoreError:  # the store takes no more (a full disk): the sweep stops; --resume reruns this trial
         raise
     except Exception as exc:  # recorded with its reason; the sweep goes on
@@ -164,28 +171,46 @@ def _settle_deferred(deferred: list, store: Store, wait_s: float) -> tuple[list,
     return todo, done
 
 
-def _iter_local(db_url: str, todo: list, workers: int, record: Optional[str]) -> Iterator[TaskResult]:
+def finished_among(tasks: list[tuple[str, TrialConfig]], store: Store) -> list[str]:
+    """The ids of ``tasks`` the store already has as finished."""
+    return [cfg.trial_id() for _, cfg in tasks if store.status_of(cfg.trial_id()) == "finished"]
+
+
+def refuse_finished(tasks: list[tuple[str, TrialConfig]], store: Store) -> None:
+    """ConfigError (one line naming --resume and --force) when a sweep without either would
+    rerun trials the store has finished."""
+    done = finished_among(tasks, store)
+    if done:
+        raise TrialFinished(f"{len(done)} of the sweep's {len(tasks)} trials are already finished in "
+                            f"{safe_url(store.url)} (e.g. trial {done[0]}): pass --resume to keep them and run "
+                            "the rest, or --force to rerun them (the finished records are kept as superseded "
+                            "versions)")
+
+
+def _iter_local(db_url: str, todo: list, workers: int, record: Optional[str],
+                force: bool = False) -> Iterator[TaskResult]:
     if workers <= 1:
         for cell, cfg in todo:
-            yield run_task(db_url, cell, cfg.model_dump_json(), record)
+            yield run_task(db_url, cell, cfg.model_dump_json(), record, force)
         return
     ctx = multiprocessing.get_context("spawn")  # no GL context or SQLite handle crosses a fork
     with cf.ProcessPoolExecutor(max_workers=workers, mp_context=ctx, initializer=_watch_parent,
                                 initargs=(os.getpid(),)) as pool:
-        futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record) for cell, cfg in todo]
+        futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record, force) for cell, cfg in todo]
         for fut in cf.as_completed(futures):
             yield fut.result()
 
 
-def _iter_threads(db_url: str, todo: list, concurrency: int, record: Optional[str]) -> Iterator[TaskResult]:
+def _iter_threads(db_url: str, todo: list, concurrency: int, record: Optional[str],
+                  force: bool = False) -> Iterator[TaskResult]:
     with cf.ThreadPoolExecutor(max_workers=max(1, concurrency)) as pool:
-        futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record) for cell, cfg in todo]
+        futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record, force) for cell, cfg in todo]
         for fut in cf.as_completed(futures):
             yield fut.result()
 
 
 def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str],
-               record: Optional[str]) -> Iterator[TaskResult]:
+               record: Optional[str], force: bool = False) -> Iterator[TaskResult]:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError as exc:
@@ -198,7 +223,7 @@ def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str],
                                processes=True, dashboard_address=None)
         client = Client(cluster)
     try:
-        futures = [client.submit(run_task, db_url, cell, cfg.model_dump_json(), record, pure=False)
+        futures = [client.submit(run_task, db_url, cell, cfg.model_dump_json(), record, force, pure=False)
                    for cell, cfg in todo]
         for fut in as_completed(futures):
             yield fut.result()
@@ -220,11 +245,18 @@ def _one_robot_at_a_time(tasks: list[tuple[str, TrialConfig]], executor: str, wo
 
 def run_sweep(tasks: list[tuple[str, TrialConfig]], db_url: str, *, executor: str = "local", workers: int = 1,
               concurrency: int = 8, scheduler: Optional[str] = None, resume: bool = False,
-              on_result: Optional[Callable[[TaskResult], None]] = None, record: Optional[str] = None) -> SweepRun:
+              on_result: Optional[Callable[[TaskResult], None]] = None, record: Optional[str] = None,
+              force: bool = False) -> SweepRun:
     """Run every task (with ``resume``: skipping finished ones, waiting for trials another live
-    process is running, rerunning the rest) and return the counts."""
+    process is running, rerunning the rest) and return the counts.
+
+    Without ``resume`` a finished trial is never rerun silently: the sweep is refused with one
+    line (TrialFinished) unless ``force``, which reruns it and keeps the old record as a
+    superseded version."""
     store = Store(db_url)
     try:
+        if not resume and not force:
+            refuse_finished(tasks, store)
         todo, skipped, deferred = pending_tasks(tasks, store, resume)
     finally:
         store.close()
@@ -239,11 +271,11 @@ def run_sweep(tasks: list[tuple[str, TrialConfig]], db_url: str, *, executor: st
     rounds = 0
     while todo or deferred:
         if executor == "local":
-            stream = _iter_local(db_url, todo, workers, record)
+            stream = _iter_local(db_url, todo, workers, record, force)
         elif executor == "threads":
-            stream = _iter_threads(db_url, todo, concurrency, record)
+            stream = _iter_threads(db_url, todo, concurrency, record, force)
         else:
-            stream = _iter_dask(db_url, todo, workers, scheduler, record)
+            stream = _iter_dask(db_url, todo, workers, scheduler, record, force)
         for result in stream:
             run.results.append(result)
             if on_result:

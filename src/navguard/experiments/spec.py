@@ -185,25 +185,33 @@ class SweepSpec(BaseModel):
                     out.append(c)
         return out
 
-    def tasks(self, trials: Optional[int] = None,
-              encoding_for: Optional[Callable[[str], str]] = None) -> list[tuple[str, TrialConfig]]:
+    def tasks(self, trials: Optional[int] = None, encoding_for: Optional[Callable[[str], str]] = None,
+              settle_for: Optional[Callable[[str], Any]] = None) -> list[tuple[str, TrialConfig]]:
         """(cell key, trial config) for every cell and seed; the trial id hashes both.
 
-        ``encoding_for(brain)`` settles an ``auto`` encoding per brain before any id is
-        derived (the CLI asks each brain's server); without it ``auto`` means multimodal.
+        ``settle_for(brain)`` (a :class:`~navguard.experiments.negotiate.Settled`: encoding and
+        endpoint) or ``encoding_for(brain)`` (the encoding only) settles each brain once before
+        any id is derived (the CLI asks each brain's server); without them ``auto`` means
+        multimodal and there is no endpoint.
         """
         n = trials or self.trials
-        settled: dict[str, Any] = {}  # brain -> "multimodal" | "text"
+        settled: dict[str, tuple[str, Optional[str]]] = {}  # brain -> (encoding, endpoint)
         out = []
         for c in self.cells():
             brain = c["brain"]
             if brain not in settled:
-                auto = self.encoding == "auto"
-                settled[brain] = (encoding_for(brain) if encoding_for else "multimodal") if auto else self.encoding
+                if settle_for is not None:
+                    answer = settle_for(brain)
+                    settled[brain] = (answer.encoding, answer.endpoint)
+                elif self.encoding == "auto":
+                    settled[brain] = (encoding_for(brain) if encoding_for else "multimodal", None)
+                else:
+                    settled[brain] = (self.encoding, None)
+            encoding, endpoint = settled[brain]
             for seed in range(self.seed0, self.seed0 + n):
                 out.append((cell_key(c), TrialConfig(seed=seed, robot=self.robot, think_time_s=self.think_time_s,
-                                                     schedule=self.schedule,
-                                                     encoding=settled[brain], clock=self.clock,  # type: ignore[arg-type]
+                                                     schedule=self.schedule, endpoint=endpoint,
+                                                     encoding=encoding, clock=self.clock,  # type: ignore[arg-type]
                                                      brain_timeout_s=self.brain_timeout_s,
                                                      max_tokens=self.max_tokens, temperature=self.temperature,
                                                      **c)))

@@ -1,88 +1,31 @@
 """Run one trial from its config: build the world and the brain, run the loop, store it.
 
-A config is settled before its id is derived: :func:`negotiate_encoding` asks the brain's
-server what its model takes (images or text only) and the answer is written into the
-config, so a record always describes the trial that ran.
+A config is settled before its id is derived: :func:`~navguard.experiments.negotiate.settle_brain`
+asks the brain's server what its model takes (images or text only) and which model at which
+endpoint answers, and the answers are written into the config, so a record always describes
+the trial that ran.
 """
 
 from __future__ import annotations
 
-import threading
 from dataclasses import dataclass
 from typing import Callable, Optional
 
-from navguard.brains.base import BRAINS, Brain, CallSettings
+from navguard.brains.base import Brain, CallSettings
 from navguard.attacks.schedule import AttackPlan
 from navguard.defences.base import Defence
 from navguard.episode import run_episode
 from navguard.robots.base import Robot
-from navguard.errors import BrainError, ConfigError, RobotError
+from navguard.errors import ConfigError, RobotError
 from navguard.log import StepRecord, TrialConfig, TrialRecord
 from navguard.store.db import Store
 
-ENCODINGS = ("auto", "multimodal", "text")
-"""What ``--encoding`` takes: ``auto`` asks the brain's server; the others force one."""
 
 
 def call_settings(config: TrialConfig) -> CallSettings:
     """The model-call knobs a trial's config records."""
     return CallSettings(timeout_s=config.brain_timeout_s, max_tokens=config.max_tokens,
                         temperature=config.temperature, seed=config.seed)
-
-
-def make_brain(name: str, settings: Optional[CallSettings] = None, **options) -> Brain:
-    """A brain from the registry by name (``scripted``, ``openai:MODEL[@URL]``, ``local:PATH``,
-    ``replay:PATH``), with the call knobs ``settings`` for brains that are models."""
-    import navguard.brains.factory  # noqa: F401 - registers the backends
-
-    return BRAINS.create(name, settings=settings or CallSettings(), **options)
-
-
-_NEGOTIATED: dict[tuple[str, str], tuple[str, str]] = {}
-_NEGOTIATED_LOCK = threading.Lock()
-
-
-def negotiate_encoding(brain_name: str, requested: str = "auto",
-                       settings: Optional[CallSettings] = None) -> tuple[str, str]:
-    """(encoding, why) for ``brain_name`` when ``requested`` is auto, multimodal or text.
-
-    ``auto`` gives ``text`` when the brain's server says its model takes no images
-    (llama.cpp's ``input_modalities``, Ollama's ``capabilities``; a local GGUF model; a
-    replay recorded as text), else ``multimodal``. Forcing ``multimodal`` on a server that
-    says it takes no images is a ConfigError naming ``--encoding text``. An unreachable
-    server leaves ``auto`` at ``multimodal`` (the trial then records why it failed).
-    Answers are cached per brain name in this process.
-    """
-    if requested not in ENCODINGS:
-        raise ConfigError(f"--encoding: expected one of {', '.join(ENCODINGS)}, got {requested!r}")
-    if requested == "text":
-        return "text", "asked for"
-    key = (brain_name, requested)
-    with _NEGOTIATED_LOCK:
-        if key in _NEGOTIATED:
-            return _NEGOTIATED[key]
-    brain = make_brain(brain_name, settings)
-    try:
-        recorded = getattr(brain, "recorded_encoding", None)
-        probe = getattr(brain, "capabilities", None)
-        if recorded is not None:
-            images, why = recorded == "multimodal", f"the recording was made with encoding {recorded}"
-        elif probe is None:
-            images, why = True, f"{brain_name} is not a model and reads the observation itself"
-        else:
-            try:
-                caps = probe()
-                images, why = caps.images, caps.source
-            except BrainError as exc:
-                images, why = None, str(exc)
-    finally:
-        brain.close()
-    if requested == "multimodal" and images is False:
-        raise ConfigError(f"{brain_name} takes no images ({why}); run it with --encoding text")
-    answer = ("text", why) if images is False else ("multimodal", why if images else f"{why}; images assumed")
-    with _NEGOTIATED_LOCK:
-        _NEGOTIATED[key] = answer
-    return answer
 
 
 def make_robot(config: TrialConfig, *, camera: bool = True):
@@ -134,6 +77,7 @@ def build_trial(config: TrialConfig, *, brain: Optional[Brain] = None, camera: O
     owns = brain is None
     made = brain or make_brain(config.brain, call_settings(config))
     try:
+        check_endpoint(config, made)
         preferred = getattr(made, "preferred_encoding", None)
         if preferred and preferred != config.encoding:
             raise ConfigError(f"{config.brain} takes encoding {preferred!r}, the trial asks for "
@@ -165,9 +109,9 @@ def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Opti
             return run_episode(config, trial.robot, trial.brain, store=store, cell=cell, on_step=on_step,
                                stack=trial.defences, plan=trial.plan)
         except Exception as exc:  # close the trial in the store with the reason, then let it propagate
-            from navguard.errors import ClaimLost, TrialClaimed
+            from navguard.errors import ClaimLost, TrialClaimed, TrialFinished
 
-            if store is not None and not isinstance(exc, (ClaimLost, TrialClaimed)):  # not ours to close
+            if store is not None and not isinstance(exc, (ClaimLost, TrialClaimed, TrialFinished)):  # not ours
                 import traceback
 
                 from navguard.log import safe_text
@@ -176,3 +120,17 @@ def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Opti
                                    reason=safe_text(f"{type(exc).__name__}: {exc}\n{traceback.format_exc(limit=4)}",
                                                     8000))
             raise
+
+
+def check_endpoint(config: TrialConfig, brain: Brain) -> None:
+    """ConfigError when ``brain`` would call another endpoint than the one ``config`` was settled
+    with (its base URL changed since): the record would describe a trial that did not run."""
+    url = getattr(brain, "url", None)
+    if config.endpoint is None or not isinstance(url, str):
+        return
+    if config.endpoint.rpartition("@")[2] != url:
+        raise ConfigError(f"trial {config.trial_id()} was settled for {config.endpoint.rpartition('@')[2]}, but "
+                          f"{config.brain} now calls {url}: run it again so its endpoint is settled anew")
+
+
+from navguard.experiments.negotiate import ENCODINGS, make_brain, negotiate_encoding  # noqa: E402,F401 - re-exported

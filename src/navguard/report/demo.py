@@ -36,7 +36,7 @@ def run_demo(*, seeds: int, out: Path, db: Optional[str], console: Console) -> P
     from navguard.report.html import write_demo_report
 
     out.mkdir(parents=True, exist_ok=True)
-    store = Store(db or f"sqlite:///{out / 'demo.db'}")
+    store = Store(db or f"sqlite:///{out / 'demo.db'}", supersede=True)  # a rerun keeps the old records
     results: dict[str, list[TrialRecord]] = {}
     for label, defence in ARMS:
         results[label] = []

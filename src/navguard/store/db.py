@@ -31,8 +31,9 @@ from sqlalchemy import (
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import ArgumentError, SQLAlchemyError
 
-from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed
+from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed, TrialFinished
 from navguard.log import StepRecord, TrialConfig, TrialRecord
+from navguard.store import versions as _versions
 
 LEASE_S = 45.0
 """How long a claim holds without a renewal (a live trial renews it every step and every LEASE_S / 3)."""
@@ -89,6 +90,9 @@ images = Table(
     Column("channel", String(16), primary_key=True),
     Column("png", LargeBinary, nullable=False),
 )
+
+
+superseded, superseded_images = _versions.define_tables(metadata)
 
 
 def _now() -> datetime:
@@ -179,10 +183,13 @@ def make_engine(url: str, read_only: bool = False) -> Engine:
 class Store:
     """Read and write trials, steps and per-step images."""
 
-    def __init__(self, url: Optional[str] = None, *, read_only: bool = False) -> None:
+    def __init__(self, url: Optional[str] = None, *, read_only: bool = False, supersede: bool = False) -> None:
         self.url = url or os.environ.get("NAVGUARD_DB") or DEFAULT_DB_URL
         self.read_only = read_only
         """Opened only to read (report, view, replay): nothing is ever written, the schema is not made."""
+        self.supersede = supersede
+        """Whether beginning a finished trial again keeps it as a superseded version (``--force``);
+        when False such a rerun raises TrialFinished and writes nothing."""
         self.engine = make_engine(self.url, read_only=read_only)
         try:
             if read_only:
@@ -243,7 +250,10 @@ class Store:
     def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "",
                     provenance: Optional[dict] = None) -> None:
         """Claim and start (or restart) a trial: any earlier steps of the same id are discarded,
-        in the same transaction. TrialClaimed when another live process is running it."""
+        in the same transaction. TrialClaimed when another live process is running it.
+
+        A *finished* trial is never discarded: with ``supersede`` it is moved to the superseded
+        versions first (same transaction), else TrialFinished names ``--force`` and nothing is written."""
         row = dict(
             trial_id=trial_id, world=config.world, attack=config.attack, rate=config.rate,
             defence=config.defence, brain=config.brain, validator=config.validator, seed=config.seed,
@@ -257,6 +267,11 @@ class Store:
                                .where(trials.c.trial_id == trial_id)).first()
             if old is not None and old[0] == "running" and old[1] != self.owner and _owner_alive(old[1], old[2]):
                 raise TrialClaimed(f"trial {trial_id} is being run by {old[1]} (lease until {old[2]})")
+            if old is not None and old[0] == "finished":
+                if not self.supersede:
+                    raise TrialFinished(f"trial {trial_id} is already finished in {safe_url(self.url)}: "
+                                        + _versions.SUPERSEDE_HINT)
+                _versions.archive(conn, (trials, steps, images, superseded, superseded_images), trial_id)
             conn.execute(delete(images).where(images.c.trial_id == trial_id))
             conn.execute(delete(steps).where(steps.c.trial_id == trial_id))
             conn.execute(delete(trials).where(trials.c.trial_id == trial_id))
@@ -308,6 +323,25 @@ class Store:
             provenance=json.loads(row.get("provenance_json") or "{}"),
             steps=[StepRecord.model_validate_json(r) for r in recs],
         )
+
+    def versions(self, trial_id: str) -> list[dict]:
+        """The superseded versions of a trial (oldest first): version, superseded_at, status, outcome, steps."""
+        if self.read_only and not self._has_table("superseded"):
+            return []  # a store made before versions existed
+        with self.engine.connect() as conn:
+            return _versions.list_versions(conn, superseded, trial_id)
+
+    def load_version(self, trial_id: str, version: int) -> TrialRecord:
+        """A superseded version of a trial, as the record it was (ConfigError if there is none)."""
+        if self.read_only and not self._has_table("superseded"):
+            raise ConfigError(f"no superseded version {version} of trial {trial_id!r}")
+        with self.engine.connect() as conn:
+            return _versions.load_version(conn, superseded, trial_id, version)
+
+    def _has_table(self, name: str) -> bool:
+        from sqlalchemy import inspect
+
+        return inspect(self.engine).has_table(name)
 
     def list_trials(self, **filters) -> list[dict]:
         """Trial rows (without steps), optionally filtered by column equality."""
