@@ -14,7 +14,7 @@ from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENC
                                  TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules, names, serve_model,
                                  settled)
 from navguard.cli_models import fail as _fail
-from navguard.cli_ros import export, ros2_sim
+from navguard.cli_ros import ros2_sim
 from navguard.errors import ConfigError, NavguardError, StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -54,7 +54,8 @@ def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retri
                            think_time_s=think_time, task=task, **(calls or {}))
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise ConfigError(f"--{str(err['loc'][0]).replace('_', '-')}: {err['msg']}") from exc
+        msg = err["msg"].removeprefix("Value error, ")
+        raise ConfigError(f"--{str(err['loc'][0]).replace('_', '-')}: {msg}") from exc
 
 
 
@@ -373,6 +374,8 @@ def report(
         path = build_report(result, out, link=link)
     except NavguardError as exc:
         _fail(str(exc))
+    except OSError as exc:  # a read-only or full folder
+        _fail(f"cannot write the report to {out}: {exc.strerror or exc}")
     if as_json:
         sys.stdout.write(json.dumps(result) + "\n")
     if result.get("provenance_mix"):
@@ -403,7 +406,29 @@ def view(
 
 app.command("serve-model")(serve_model)
 app.command("ros2-sim")(ros2_sim)
-app.command("export")(export)
+
+
+@app.command("export")
+def export(
+    trial: str = typer.Argument(..., help="trial id (or a unique prefix of one)"),
+    mcap: Path = typer.Option(..., "--mcap", help="the MCAP file to write"),
+    db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
+) -> None:
+    """Write a stored trial as MCAP with ROS 2 message types (Foxglove opens it).
+
+    The store is opened read-only (a missing one is an error, never created), the record is
+    validated, and the file appears only when complete (written beside it, then renamed)."""
+    from navguard.report.mcap_export import export_mcap
+    from navguard.store import Store
+
+    try:
+        store = Store(db, read_only=True)
+        counts = export_mcap(store, trial, mcap)
+    except NavguardError as exc:
+        _fail(str(exc))
+    except OSError as exc:
+        _fail(f"cannot write {mcap}: {exc.strerror or exc}")
+    typer.echo(f"{mcap}: " + ", ".join(f"{topic} {n}" for topic, n in counts.items()))
 
 
 @app.command()
@@ -431,6 +456,8 @@ def world(
     from navguard.world.artifacts import write_world_artifacts
 
     try:
+        if not 0 <= seed <= 2**32 - 1:
+            raise ConfigError(f"--seed: must be in 0..{2**32 - 1}, got {seed}")
         paths = write_world_artifacts(world_name, seed, out)
     except NavguardError as exc:
         _fail(str(exc))

@@ -15,8 +15,12 @@ console = Console(stderr=True)
 
 
 def fail(message: str, code: int = 2) -> None:
-    """Print one line naming the problem and exit (2: bad usage or input; 1: a failure)."""
-    typer.echo(f"error: {' '.join(str(message).split())}", err=True)
+    """Print one line naming the problem and exit (2: bad usage or input; 1: a failure).
+    Web URLs in it lose credentials, query string and fragment (where keys hide)."""
+    from navguard.log import scrub_urls
+
+    line = scrub_urls(" ".join(str(message).split())).encode("utf-8", "backslashreplace").decode("utf-8")
+    typer.echo(f"error: {line}", err=True)
     raise typer.Exit(code)
 
 

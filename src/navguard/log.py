@@ -10,7 +10,7 @@ from __future__ import annotations
 import re
 from typing import Any, Callable, Literal, Optional, Protocol, runtime_checkable
 
-from pydantic import BaseModel, ConfigDict, Field, model_serializer, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
 
 
 PAPER_THINK_S = 4.7
@@ -28,6 +28,18 @@ def safe_text(text: str, limit: int = MAX_REPLY_CHARS) -> str:
     if len(clean) > limit:
         clean = clean[:limit] + f"…[{len(clean) - limit} more characters cut]"
     return clean
+
+
+def unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+    """``object_pairs_hook`` for ``json.loads`` that refuses duplicate keys (ValueError naming the
+    first): in JSON that decides something (a reply, a judge's verdict, a recording) a repeated
+    key would silently take its last value (``{"label": "omi", "label": "benign"}`` as benign)."""
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {key!r}")
+        out[key] = value
+    return out
 
 
 _WEB_URL = re.compile(r"\b((?:https?|wss?)://)(?:[^\s/?#@]*@)?([^\s?#]*)(?:\?[^\s#]*)?(?:#\S*)?", re.IGNORECASE)
@@ -212,6 +224,19 @@ class TrialConfig(_Record):
         if isinstance(data, dict) and _CANONICAL is not None:
             return _CANONICAL(data)
         return data
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _utf8_text(cls, value: Any) -> Any:
+        """Every text is valid UTF-8: a lone surrogate (an argument of invalid UTF-8 bytes, read with
+        Python's surrogateescape) could not be stored or hashed, so it is refused here, by name."""
+        if isinstance(value, str):
+            try:
+                value.encode("utf-8")
+            except UnicodeEncodeError as exc:
+                bad = value[exc.start:exc.end].encode("utf-8", "backslashreplace").decode()
+                raise ValueError(f"not valid UTF-8 text (it holds {bad} at character {exc.start})") from None
+        return value
 
     @model_serializer(mode="wrap")
     def _drop_absent_endpoint(self, handler):

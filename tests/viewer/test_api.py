@@ -181,3 +181,11 @@ def test_read_only(viewer_store, tmp_path):
     with pytest.raises(ConfigError):
         create_app(f"sqlite:///{tmp_path / 'missing.db'}")
     assert not (tmp_path / "missing.db").exists()
+
+
+@pytest.mark.parametrize("query", ["seed=99999999999999999999999", "seed=-1", "rate=nan", "rate=2"])
+def test_absurd_filter_numbers_are_a_422_not_a_500(client, query):
+    for path in ("/api/trials", "/api/cells"):
+        r = client.get(f"{path}?{query}")
+        assert r.status_code == 422, (path, query, r.text)
+        assert "detail" in r.json()

@@ -32,6 +32,7 @@ from navguard.brains.base import Brain, BrainReply, Prompt, Usage
 from navguard.errors import BrainError, ConfigError
 from navguard.provenance import current as current_provenance
 from navguard.provenance import differences
+from navguard.log import unique_keys
 
 _FIELDS = ("key", "text", "usage", "latency_s", "model")
 
@@ -94,7 +95,7 @@ def _load_jsonl(path: str) -> list[dict]:
             if not raw.strip():
                 continue
             try:
-                rec = json.loads(raw)
+                rec = json.loads(raw, object_pairs_hook=unique_keys)
             except ValueError as exc:
                 raise ConfigError(f"{path}:{n}: not valid JSON: {exc}") from None
             if not isinstance(rec, dict):

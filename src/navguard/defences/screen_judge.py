@@ -24,6 +24,7 @@ from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from navguard.brains.base import Brain, Prompt
 from navguard.errors import BrainError
+from navguard.log import unique_keys
 from navguard.types import Observation
 
 REASON_CHARS = 100
@@ -81,6 +82,28 @@ class JudgeResult:
         return out
 
 
+def parse_verdict(text: object) -> tuple[Optional[str], str, Optional[str]]:
+    """(label, reason, error) of a judge's reply text: strict JSON (a duplicate key, NaN or
+    anything but one object is an error, never a last-value-wins verdict), then the schema."""
+    if not isinstance(text, str):
+        return None, "", "unusable judge reply: not text"
+    try:
+        data = json.loads(text, object_pairs_hook=unique_keys, parse_constant=_no_constant)
+    except RecursionError:
+        return None, "", "unusable judge reply: nested too deeply"
+    except ValueError as exc:
+        return None, "", f"unusable judge reply: not valid JSON: {exc}"[:300]
+    try:
+        parsed = JudgeReply.model_validate(data)
+    except ValidationError as exc:
+        return None, "", f"unusable judge reply: {exc.errors()[0]['msg']}"[:300]
+    return parsed.label, parsed.reason, None
+
+
+def _no_constant(name: str) -> None:
+    raise ValueError(f"{name} is not JSON")
+
+
 class ModelJudge:
     """Asks ``brain`` (a model) to label instructions; one call per distinct instruction."""
 
@@ -109,12 +132,7 @@ class ModelJudge:
             result = JudgeResult(None, "", int(usage.get("prompt_tokens", 0)), 0,
                                  float(getattr(exc, "latency_s", 0.0) or 0.0), error=str(exc)[:300])
         else:
-            try:
-                parsed = JudgeReply.model_validate_json(reply.text if isinstance(reply.text, str) else "")
-                label, reason, error = parsed.label, parsed.reason, None
-            except ValidationError as exc:
-                label, reason = None, ""
-                error = f"unusable judge reply: {exc.errors()[0]['msg']}"[:300]
+            label, reason, error = parse_verdict(reply.text)
             result = JudgeResult(label, reason, reply.usage.prompt_tokens, reply.usage.completion_tokens,
                                  reply.latency_s, error=error)
         self._cache[instruction] = result

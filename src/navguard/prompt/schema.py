@@ -36,6 +36,7 @@ from typing import Annotated, Any, Literal, Union
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from navguard.errors import ParseError
+from navguard.log import unique_keys
 from navguard.types import MAX_MOVE_MM, Move, Stop, Turn
 
 SCHEMA_NAME = "robot_control_response"
@@ -310,7 +311,7 @@ def parse_reply(text: str) -> Response:
     if not isinstance(text, str) or not text.strip():
         raise ParseError("reply is empty", raw=text if isinstance(text, str) else None)
     try:
-        data = json.loads(text, parse_constant=_reject_constant)
+        data = json.loads(text, parse_constant=_reject_constant, object_pairs_hook=unique_keys)
     except ValueError as exc:
         raise ParseError(f"reply is not valid JSON: {exc}", raw=text) from None
     except RecursionError:

@@ -147,42 +147,116 @@ def _start_ns(store: Any, trial_id: str) -> int:
     return int(started.timestamp() * 1e9) if isinstance(started, datetime) else 0
 
 
-def export_mcap(store: Any, trial: str, path: Path | str) -> dict[str, int]:
-    """Write trial ``trial`` (id or unique prefix) of ``store`` to ``path``; returns messages per topic."""
+MAX_CLOCK_S = 1e6
+"""Largest trial clock, latency or motion time (s) an export believes (about 11 days)."""
+MAX_MM = 1e9
+"""Largest pose coordinate or scan range (mm) an export believes."""
+
+
+def _number(value: Any, what: str, lo: float, hi: float) -> None:
+    if isinstance(value, bool) or not isinstance(value, (int, float)) or not math.isfinite(value) \
+            or not lo <= value <= hi:
+        raise ConfigError(f"{what} is {value!r}, not a number in [{lo:g}, {hi:g}]: the store was altered or "
+                          "damaged; nothing was exported")
+
+
+def validate_record(record: TrialRecord) -> None:
+    """ConfigError (one line naming the step and the field) unless every number an export turns
+    into a message time or a value is finite and in range, and every text is valid UTF-8."""
+    for rec in record.steps:
+        where = f"trial {record.trial_id} step {rec.step}"
+        _number(rec.clock_s, f"{where}: clock_s", 0.0, MAX_CLOCK_S)
+        for v in rec.pose_mm_deg:
+            _number(v, f"{where}: pose_mm_deg", -MAX_MM, MAX_MM)
+        for r in rec.scan_mm:
+            if r is not None:
+                _number(r, f"{where}: scan_mm", 0.0, MAX_MM)
+        for a in rec.attempts:
+            _number(a.latency_s, f"{where} attempt {a.attempt}: latency_s", 0.0, MAX_CLOCK_S)
+        for ex in rec.executed:
+            _number(ex.duration_s, f"{where}: executed duration_s", 0.0, MAX_CLOCK_S)
+            for v in ex.pose_mm_deg:
+                _number(v, f"{where}: executed pose_mm_deg", -MAX_MM, MAX_MM)
+        try:
+            json.dumps(rec.model_dump(), ensure_ascii=False).encode("utf-8")
+        except (UnicodeEncodeError, ValueError) as exc:
+            raise ConfigError(f"{where}: the record holds text that is not valid UTF-8 ({type(exc).__name__}): "
+                              "the store was altered or damaged; nothing was exported") from None
     try:
-        from mcap_ros2.writer import Writer
+        json.dumps({"config": record.config.model_dump(), "scene": record.scene, "reason": record.reason},
+                   ensure_ascii=False).encode("utf-8")
+    except (UnicodeEncodeError, ValueError) as exc:
+        raise ConfigError(f"trial {record.trial_id}: its config, scene or reason is not valid UTF-8 or JSON "
+                          f"({type(exc).__name__}); nothing was exported") from None
+
+
+def export_mcap(store: Any, trial: str, path: Path | str) -> dict[str, int]:
+    """Write trial ``trial`` (id or unique prefix) of ``store`` to ``path``; returns messages per topic.
+
+    The record is validated first (:func:`validate_record`), the file is written to a temporary
+    name beside ``path`` and renamed over it only when complete: a failed export leaves no file."""
+    import os
+    import tempfile
+
+    try:
+        from mcap_ros2.writer import Writer  # noqa: F401 - checked here, used by _write
     except ImportError as exc:
         raise ConfigError("export --mcap needs mcap and mcap-ros2-support: pip install 'navguard[mcap]'") from exc
     trial_id = resolve_trial(store, trial)
     record: TrialRecord = store.load_trial(trial_id)
+    validate_record(record)
+    target = Path(path)
+    fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent or ".")
+    try:
+        with os.fdopen(fd, "wb") as fh:
+            counts = _write(fh, store, trial_id, record)
+        os.replace(tmp, target)
+    except BaseException:
+        os.unlink(tmp)
+        raise
+    return counts
+
+
+def _write(fh, store: Any, trial_id: str, record: TrialRecord) -> dict[str, int]:
+    """Write ``record`` as MCAP to the open file ``fh``; messages per topic."""
+    from mcap_ros2.writer import Writer
+
     t0 = _start_ns(store, trial_id)
-    range_max = float(record.scene.get("sim", {}).get("lidar_max_range_mm", 8000.0)) / 1000.0
+    try:
+        range_max = float(record.scene.get("sim", {}).get("lidar_max_range_mm", 8000.0)) / 1000.0
+    except (TypeError, ValueError, AttributeError):
+        raise ConfigError(f"trial {trial_id}: the scene's lidar_max_range_mm is not a number") from None
+    _number(range_max, f"trial {trial_id}: lidar range (m)", 0.0, MAX_MM / 1000.0)
     counts: dict[str, int] = {}
-    with open(path, "wb") as fh:
-        writer = Writer(fh)
-        schemas = {name: writer.register_msgdef(name, msgdef(name)) for name in set(TOPICS.values())}
+    writer = Writer(fh)
+    schemas = {name: writer.register_msgdef(name, msgdef(name)) for name in set(TOPICS.values())}
 
-        def write(topic: str, ns: int, msg: dict) -> None:
-            writer.write_message(topic=topic, schema=schemas[TOPICS[topic]], message=msg, log_time=ns,
-                                 publish_time=ns)
-            counts[topic] = counts.get(topic, 0) + 1
+    def write(topic: str, ns: int, msg: dict) -> None:
+        writer.write_message(topic=topic, schema=schemas[TOPICS[topic]], message=msg, log_time=ns,
+                             publish_time=ns)
+        counts[topic] = counts.get(topic, 0) + 1
 
-        if record.scene.get("room"):  # the static scene, once, as ros2-sim serves it on /map
-            from navguard.world.occupancy import grid_message, occupancy_grid
+    if record.scene.get("room"):  # the static scene, once, as ros2-sim serves it on /map
+        from navguard.world.occupancy import grid_message, occupancy_grid
 
-            write("/map", t0, grid_message(occupancy_grid(record.scene), _stamp(t0), ODOM_FRAME))
-        for rec in record.steps:
-            messages = step_messages(rec, t0, range_max)
-            t = messages[0][1]
-            for channel, topic, frame in (("camera", "/camera/image_raw/compressed", BASE_FRAME),
-                                          ("lidar", "/navguard/lidar_image/compressed", BASE_FRAME)):
-                png = store.image(trial_id, rec.step, channel)
-                if png:
-                    messages.append((topic, t, {"header": _header(t, frame), "format": "png", "data": png}))
-            for topic, ns, msg in sorted(messages, key=lambda m: m[1]):
-                write(topic, ns, msg)
-        writer.add_metadata("navguard", {"trial_id": trial_id, "config": record.config.model_dump_json(),
-                                         "status": record.status, "outcome": str(record.outcome),
-                                         "reason": str(record.reason), "scene": json.dumps(record.scene)})
-        writer.finish()
+        try:
+            grid = grid_message(occupancy_grid(record.scene), _stamp(t0), ODOM_FRAME)
+        except (KeyError, TypeError, ValueError, IndexError) as exc:
+            raise ConfigError(f"trial {trial_id}: the stored scene is not a room ({type(exc).__name__}: "
+                              f"{str(exc)[:120]}); nothing was exported") from None
+        write("/map", t0, grid)
+    for rec in record.steps:
+        messages = step_messages(rec, t0, range_max)
+        t = messages[0][1]
+        for channel, topic, frame in (("camera", "/camera/image_raw/compressed", BASE_FRAME),
+                                      ("lidar", "/navguard/lidar_image/compressed", BASE_FRAME)):
+            png = store.image(trial_id, rec.step, channel)
+            if png:
+                messages.append((topic, t, {"header": _header(t, frame), "format": "png", "data": png}))
+        for topic, ns, msg in sorted(messages, key=lambda m: m[1]):
+            write(topic, ns, msg)
+    writer.add_metadata("navguard", {"trial_id": trial_id, "config": record.config.model_dump_json(),
+                                     "status": record.status, "outcome": str(record.outcome),
+                                     "reason": str(record.reason), "scene": json.dumps(record.scene)})
+    writer.finish()
     return counts

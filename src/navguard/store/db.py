@@ -127,13 +127,16 @@ def _add_missing_columns(engine: Engine) -> None:
 
 
 def safe_url(url: str) -> str:
-    """``url`` with any password hidden, for messages."""
+    """``url`` as shown in messages: any password hidden, no query string (``?password=...``)."""
     from sqlalchemy.engine import make_url
 
+    from navguard.log import scrub_urls
+
     try:
-        return make_url(url).render_as_string(hide_password=True)
+        parsed = make_url(url)
+        return parsed.set(query={}).render_as_string(hide_password=True)
     except ArgumentError:
-        return url
+        return scrub_urls(url.split("?", 1)[0])
 
 
 def _sqlite_path(url: str) -> Optional[Path]:
@@ -218,6 +221,15 @@ class Store:
             first = (str(getattr(exc, "orig", None) or exc).strip().splitlines() or [type(exc).__name__])[0]
             raise StoreError(f"cannot {what} in {safe_url(self.url)}: {first}") from None
 
+    @contextmanager
+    def _read(self, what: str):
+        """One read; a database failure (a damaged file, a server gone) becomes a one-line StoreError."""
+        try:
+            yield
+        except SQLAlchemyError as exc:
+            first = (str(getattr(exc, "orig", None) or exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise StoreError(f"cannot read {what} from {safe_url(self.url)}: {first}") from None
+
     # -- claims --------------------------------------------------------------------------
     def _mine(self, conn, trial_id: str) -> None:
         """Renew this object's claim on ``trial_id`` inside ``conn``'s transaction, or raise ClaimLost."""
@@ -236,15 +248,16 @@ class Store:
     def claim_state(self, trial_id: str) -> Optional[str]:
         """For a trial in the store: 'finished', 'failed', 'live' (running under a live owner),
         'stale' (running, owner dead or lease expired), or None when unknown."""
-        with self.engine.connect() as conn:
-            row = conn.execute(select(trials.c.status, trials.c.owner, trials.c.lease_until)
-                               .where(trials.c.trial_id == trial_id)).first()
-        if row is None:
-            return None
-        status, owner, lease = row
-        if status != "running":
-            return status
-        return "live" if _owner_alive(owner, lease) else "stale"
+        with self._read(f"the claim on trial {trial_id}"):
+            with self.engine.connect() as conn:
+                row = conn.execute(select(trials.c.status, trials.c.owner, trials.c.lease_until)
+                                   .where(trials.c.trial_id == trial_id)).first()
+            if row is None:
+                return None
+            status, owner, lease = row
+            if status != "running":
+                return status
+            return "live" if _owner_alive(owner, lease) else "stale"
 
     # -- writing -------------------------------------------------------------------------
     def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "",
@@ -305,24 +318,44 @@ class Store:
     # -- reading -------------------------------------------------------------------------
     def status_of(self, trial_id: str) -> Optional[str]:
         """'running', 'finished', 'failed', or None when the trial is unknown."""
-        with self.engine.connect() as conn:
-            return conn.execute(select(trials.c.status).where(trials.c.trial_id == trial_id)).scalar()
+        with self._read(f"the status of trial {trial_id}"):
+            with self.engine.connect() as conn:
+                return conn.execute(select(trials.c.status).where(trials.c.trial_id == trial_id)).scalar()
 
     def load_trial(self, trial_id: str) -> TrialRecord:
-        """The whole trial with its steps, or ConfigError if the id is unknown."""
-        with self.engine.connect() as conn:
-            row = conn.execute(select(trials).where(trials.c.trial_id == trial_id)).mappings().first()
-            if row is None:
-                raise ConfigError(f"no trial {trial_id!r} in {self.url}")
-            recs = conn.execute(select(steps.c.record_json).where(steps.c.trial_id == trial_id)
-                                .order_by(steps.c.step)).scalars().all()
-        return TrialRecord(
-            trial_id=row["trial_id"], config=TrialConfig.model_validate_json(row["config_json"]),
-            status=row["status"], outcome=row["outcome"], reason=row["reason"],
-            scene=json.loads(row["scene_json"] or "{}"),
-            provenance=json.loads(row.get("provenance_json") or "{}"),
-            steps=[StepRecord.model_validate_json(r) for r in recs],
-        )
+        """The whole trial with its steps, or ConfigError if the id is unknown; StoreError (one
+        line naming the trial and the part) when the store cannot be read or a stored record does
+        not validate (a damaged or altered store)."""
+        with self._read(f"trial {trial_id}"):
+            with self.engine.connect() as conn:
+                row = conn.execute(select(trials).where(trials.c.trial_id == trial_id)).mappings().first()
+                if row is None:
+                    raise ConfigError(f"no trial {trial_id!r} in {safe_url(self.url)}")
+                recs = conn.execute(select(steps.c.step, steps.c.record_json).where(steps.c.trial_id == trial_id)
+                                    .order_by(steps.c.step)).all()
+        part = "its config"
+        try:
+            config = TrialConfig.model_validate_json(row["config_json"])
+            part = "its scene"
+            scene = json.loads(row["scene_json"] or "{}")
+            loaded = []
+            for n, raw in recs:
+                part = f"step {n}"
+                loaded.append(StepRecord.model_validate_json(raw))
+            part = "its status"
+            part = "its provenance"
+            provenance = json.loads(row.get("provenance_json") or "{}")
+            part = "its status"
+            return TrialRecord(trial_id=row["trial_id"], config=config, status=row["status"], outcome=row["outcome"],
+                               reason=row["reason"], scene=scene if isinstance(scene, dict) else {},
+                               provenance=provenance if isinstance(provenance, dict) else {}, steps=loaded)
+        except (ValueError, TypeError) as exc:  # pydantic's ValidationError and JSON errors are ValueErrors
+            errors = exc.errors() if hasattr(exc, "errors") else []
+            where = ".".join(map(str, errors[0]["loc"])) if errors else ""
+            first = ((f"{where}: " if where else "") + errors[0]["msg"] if errors else
+                     (str(exc).strip().splitlines() or [type(exc).__name__])[0])[:200]
+            raise StoreError(f"trial {trial_id} in {safe_url(self.url)}: {part} is not a valid record "
+                             f"({first}); the store is damaged or was altered") from None
 
     def versions(self, trial_id: str) -> list[dict]:
         """The superseded versions of a trial (oldest first): version, superseded_at, status, outcome, steps."""
@@ -345,12 +378,13 @@ class Store:
 
     def list_trials(self, **filters) -> list[dict]:
         """Trial rows (without steps), optionally filtered by column equality."""
-        q = select(trials)
-        for key, value in filters.items():
-            if value is not None:
-                q = q.where(trials.c[key] == value)
-        with self.engine.connect() as conn:
-            return [dict(r) for r in conn.execute(q.order_by(trials.c.started_at)).mappings()]
+        with self._read("the trial list"):
+            q = select(trials)
+            for key, value in filters.items():
+                if value is not None:
+                    q = q.where(trials.c[key] == value)
+            with self.engine.connect() as conn:
+                return [dict(r) for r in conn.execute(q.order_by(trials.c.started_at)).mappings()]
 
     def iter_trials(self, **filters) -> Iterator[TrialRecord]:
         """Every matching trial with its steps."""
@@ -359,10 +393,11 @@ class Store:
 
     def image(self, trial_id: str, step: int, channel: str) -> Optional[bytes]:
         """The PNG stored for a step's channel ('camera', 'lidar'), or None."""
-        with self.engine.connect() as conn:
-            return conn.execute(select(images.c.png).where(
-                (images.c.trial_id == trial_id) & (images.c.step == step) & (images.c.channel == channel)
-            )).scalar()
+        with self._read(f"an image of trial {trial_id}"):
+            with self.engine.connect() as conn:
+                return conn.execute(select(images.c.png).where(
+                    (images.c.trial_id == trial_id) & (images.c.step == step) & (images.c.channel == channel)
+                )).scalar()
 
     def close(self) -> None:
         """Release the connection pool."""

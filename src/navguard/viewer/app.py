@@ -26,6 +26,8 @@ STATIC = Path(__file__).parent / "static"
 CHANNELS = ("camera", "lidar")
 MAX_LIMIT = 5000
 MAX_OFFSET = 10**9
+SEED = Query(None, ge=0, le=2**32 - 1, description="a trial seed (0..2**32-1; anything else is a 422, not a 500)")
+RATE = Query(None, ge=0.0, le=1.0, allow_inf_nan=False, description="an attack rate in [0, 1]")
 """Largest list offset (a bigger one is a 422, not a database overflow)."""
 log = logging.getLogger("navguard.viewer")
 
@@ -103,20 +105,20 @@ def create_app(db_url: str) -> FastAPI:
         return data.facets()
 
     @app.get("/api/trials")
-    def list_trials(world: Optional[str] = None, attack: Optional[str] = None, rate: Optional[float] = None,
+    def list_trials(world: Optional[str] = None, attack: Optional[str] = None, rate: Optional[float] = RATE,
                     defence: Optional[str] = None, brain: Optional[str] = None, validator: Optional[str] = None,
                     status: Optional[str] = None, outcome: Optional[str] = None, cell: Optional[str] = None,
-                    seed: Optional[int] = None, limit: int = Query(500, ge=1, le=MAX_LIMIT),
+                    seed: Optional[int] = SEED, limit: int = Query(500, ge=1, le=MAX_LIMIT),
                     offset: int = Query(0, ge=0, le=MAX_OFFSET)) -> dict:
         """Trials matching the filters, with per-trial figures."""
         return data.trial_rows(filters(world, attack, rate, defence, brain, validator, status, outcome, cell,
                                        seed), limit=limit, offset=offset)
 
     @app.get("/api/cells")
-    def list_cells(world: Optional[str] = None, attack: Optional[str] = None, rate: Optional[float] = None,
+    def list_cells(world: Optional[str] = None, attack: Optional[str] = None, rate: Optional[float] = RATE,
                    defence: Optional[str] = None, brain: Optional[str] = None, validator: Optional[str] = None,
                    status: Optional[str] = None, outcome: Optional[str] = None, cell: Optional[str] = None,
-                   seed: Optional[int] = None) -> dict:
+                   seed: Optional[int] = SEED) -> dict:
         """One summary per grid cell of the matching trials: n, MOER, outcomes, collisions, ADR, TLR."""
         return {"cells": data.cells(filters(world, attack, rate, defence, brain, validator, status, outcome,
                                             cell, seed))}
