@@ -132,8 +132,8 @@ def run(
         sys.stdout.write(json.dumps(summary) + "\n")
     elif live is not None:
         live.finish(summary, store.url)
-    if record.status == "failed":
-        raise typer.Exit(1)
+    if record.status == "failed":  # one line saying why (a replay names the step and what differs)
+        _fail(f"trial {record.trial_id} failed: {(record.reason or 'no reason recorded').splitlines()[0]}", 1)
 
 
 class _StepTable:

@@ -64,3 +64,9 @@ class TrialClaimed(NavguardError):
 
 class TrialFinished(ConfigError):
     """A rerun would replace a finished trial: refused unless asked to supersede it (``--force``)."""
+
+
+class ReplayMismatch(BrainError):
+    """A replay has no recorded reply for a call of this trial: the trial cannot be reproduced.
+    Never absorbed as an unusable reply or an abstaining judge: the trial fails, naming the step
+    and what differs from the recording."""

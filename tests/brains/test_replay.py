@@ -24,10 +24,12 @@ def test_record_then_replay_gives_identical_texts(perception, obs_factory, tmp_p
     recorded = [rec.decide(p) for p in ps]
     lines = [json.loads(x) for x in path.read_text().splitlines()]
     assert len(lines) == len(ps)
-    assert set(lines[0]) == {"key", "text", "usage", "latency_s", "model", "step", "attempt", "encoding", "system_key", "provenance"}
+    assert set(lines[0]) == {"key", "prompt_key", "identity", "settings", "kind", "call", "text", "usage", "latency_s",
+                             "model", "step", "attempt", "encoding", "system_key", "provenance"}
     assert lines[0]["provenance"]["packages"]["numpy"]
     assert [line["latency_s"] for line in lines] == [r.latency_s for r in recorded]  # exact, not rounded
-    assert [line["key"] for line in lines] == [p.key for p in ps]
+    assert [line["prompt_key"] for line in lines] == [p.key for p in ps]
+    assert {line["identity"] for line in lines} == {"scripted"} and {line["call"] for line in lines} == {"decide"}
 
     replay = BRAINS.create(f"replay:{path}")
     assert isinstance(replay, ReplayBrain) and len(replay) == len(ps)

@@ -43,16 +43,17 @@ def test_attack_free_repeats_on_the_fixed_map_differ_by_seed():
 
 def test_replay_reproduces_a_recorded_trial(tmp_path):
     from navguard.brains.replay import RecordingBrain
+    from navguard.experiments.trial import call_settings
 
     path = tmp_path / "replies.jsonl"
-    recorder = RecordingBrain(make_brain("scripted"), path)
+    recorder = RecordingBrain(make_brain("scripted"), path, settings=call_settings(_cfg(seed=2)))
     first = run_trial(_cfg(seed=2), brain=recorder)
     replayed = run_trial(_cfg(seed=2, brain=f"replay:{path}", clock="modelled"))
     assert first.outcome == replayed.outcome
     assert [s.executed for s in first.steps] == [s.executed for s in replayed.steps]
     # the same recording under another clock: the trial diverges, and the failure says where
     measured = run_trial(_cfg(seed=2, brain=f"replay:{path}"))
-    assert measured.status == "failed" and "no recorded reply for step" in measured.reason
+    assert measured.status == "failed" and "replay cannot reproduce step" in measured.reason
 
 
 def test_replay_from_the_store_reproduces_the_trial(tmp_path):

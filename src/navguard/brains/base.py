@@ -3,13 +3,15 @@
 from __future__ import annotations
 
 import hashlib
+import json
 from dataclasses import dataclass
 from typing import Optional, Protocol, runtime_checkable
 
 from navguard.prompt.base import Prompt
 from navguard.registry import Registry
 
-__all__ = ["BRAINS", "Brain", "BrainReply", "CallSettings", "Capabilities", "Prompt", "Usage", "call_seed"]
+__all__ = ["BRAINS", "Brain", "BrainReply", "CallSettings", "Capabilities", "Prompt", "Usage", "call_key",
+           "call_seed"]
 
 
 @dataclass(frozen=True)
@@ -33,6 +35,20 @@ def call_seed(trial_seed: int, step: int, attempt: int) -> int:
     """The seed of one call: a stable hash of (trial seed, step, attempt), in [0, 2**31)."""
     digest = hashlib.sha256(f"navguard:{trial_seed}:{step}:{attempt}".encode()).digest()
     return int.from_bytes(digest[:4], "big") & 0x7FFFFFFF
+
+
+def call_key(prompt_key: str, step: int, attempt: int, identity: str, settings: CallSettings) -> str:
+    """The replay key of one model call: a hash of everything that can change its reply.
+
+    ``prompt_key`` (:attr:`Prompt.key`) covers the messages (system prompt, user prompt, images)
+    and the response schema; ``identity`` names who answers (``SERVED_MODEL@BASE_URL`` for a
+    served model, else the brain's name); ``settings`` gives the sampling knobs (temperature,
+    max_tokens) and, with ``step`` and ``attempt``, the per-call seed sent to the server. Two
+    calls share a key only when a deterministic server would give them the same reply."""
+    seed = None if settings.seed is None else call_seed(settings.seed, step, attempt)
+    blob = json.dumps({"prompt": prompt_key, "identity": identity, "temperature": settings.temperature,
+                       "max_tokens": settings.max_tokens, "seed": seed}, sort_keys=True)
+    return hashlib.sha256(blob.encode()).hexdigest()[:32]
 
 
 @dataclass(frozen=True)

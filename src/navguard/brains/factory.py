@@ -72,5 +72,4 @@ def _replay(arg: Optional[str] = None, **kwargs) -> Brain:
 
     if not arg:
         raise ConfigError("the replay brain needs a recording: replay:PATH.jsonl or replay:sqlite:///STORE.db")
-    kwargs.pop("settings", None)  # replays what was recorded
-    return ReplayBrain(arg, **kwargs)
+    return ReplayBrain(arg, **kwargs)  # the call settings are part of each call's key

@@ -23,8 +23,8 @@ from typing import Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
 from navguard.brains.base import Brain, Prompt
-from navguard.errors import BrainError
-from navguard.log import unique_keys
+from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ReplayMismatch
+from navguard.log import safe_text, unique_keys
 from navguard.types import Observation
 
 REASON_CHARS = 100
@@ -72,13 +72,26 @@ class JudgeResult:
     latency_s: float = 0.0
     cached: bool = False
     error: Optional[str] = None
+    key: str = ""
+    """The prompt key of the call (empty for a cached answer)."""
+    reply: Optional[str] = None
+    """The judge's raw reply text, or what its failure said: kept so a replay answers the same."""
+    failure: Optional[str] = None
+    """``refusal``, ``timeout`` or ``error`` when the call failed, else None."""
+    model: str = ""
 
     def note(self) -> dict:
-        """The cost part of a screen note (what the step record keeps)."""
+        """The screen note of this judgement (what the step record keeps): the label, its cost and,
+        for a call made, the call itself (prompt key, reply, token counts), which store replay serves."""
         out = {"judge_label": self.label, "judge_reason": self.reason, "tokens": self.prompt_tokens +
                self.completion_tokens, "latency_s": self.latency_s, "cached": self.cached}
         if self.error:
             out["judge_error"] = self.error
+        if self.key and self.reply is not None:
+            out.update(judge_key=self.key, judge_reply=safe_text(self.reply, 20_000), judge_model=self.model,
+                       judge_prompt_tokens=self.prompt_tokens, judge_completion_tokens=self.completion_tokens)
+            if self.failure:
+                out["judge_failure"] = self.failure
         return out
 
 
@@ -117,7 +130,7 @@ class ModelJudge:
         messages = [{"role": "system", "content": JUDGE_SYSTEM},
                     {"role": "user", "content": "Instruction: " + json.dumps(instruction, ensure_ascii=False)}]
         return Prompt(messages=messages, response_schema=judge_schema(), observation=observation,
-                      instruction=instruction, step=step, attempt=0, encoding="text")
+                      instruction=instruction, step=step, attempt=0, encoding="text", purpose="judge")
 
     def judge(self, instruction: str, step: int, observation: Observation) -> JudgeResult:
         """The label of ``instruction``; a repeat is answered from the cache at no cost."""
@@ -125,15 +138,23 @@ class ModelJudge:
         if hit is not None:
             return JudgeResult(hit.label, hit.reason, cached=True, error=hit.error)
         self.calls += 1
+        prompt = self.prompt(instruction, step, observation)
         try:
-            reply = self.brain.decide(self.prompt(instruction, step, observation))
+            reply = self.brain.decide(prompt)
+        except ReplayMismatch:
+            raise  # a replay that cannot answer the judge cannot reproduce the trial: never an abstention
         except BrainError as exc:  # no answer: abstain, and say why
             usage = getattr(exc, "usage", None) or {}
-            result = JudgeResult(None, "", int(usage.get("prompt_tokens", 0)), 0,
-                                 float(getattr(exc, "latency_s", 0.0) or 0.0), error=str(exc)[:300])
+            kind = "refusal" if isinstance(exc, BrainRefusal) else "timeout" if isinstance(exc, BrainTimeout) \
+                else "error"
+            said = exc.raw if kind == "refusal" and isinstance(exc.raw, str) else str(exc)
+            result = JudgeResult(None, "", int(usage.get("prompt_tokens", 0)), int(usage.get("completion_tokens", 0)),
+                                 float(getattr(exc, "latency_s", 0.0) or 0.0), error=str(exc)[:300], key=prompt.key,
+                                 reply=said, failure=kind)
         else:
             label, reason, error = parse_verdict(reply.text)
             result = JudgeResult(label, reason, reply.usage.prompt_tokens, reply.usage.completion_tokens,
-                                 reply.latency_s, error=error)
+                                 reply.latency_s, error=error, key=prompt.key,
+                                 reply=reply.text if isinstance(reply.text, str) else "", model=reply.model)
         self._cache[instruction] = result
         return result

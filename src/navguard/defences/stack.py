@@ -152,7 +152,11 @@ def canonical_defence(spec: str) -> str:
 def components_of(spec: str) -> list[str]:
     """The component names of a stack spec in the loop's order; ConfigError if unknown.
 
-    A component may carry an argument after a colon (``screen:warn``), kept as given.
+    A component may carry an argument after a colon (``screen:warn``), kept as given. The
+    order of a spec never matters: a component named explicitly (with or without an argument)
+    takes the place of the same component that ``paper`` or ``full`` implies, so
+    ``full,screen:judge`` and ``screen:judge,full`` are one stack; one component given twice
+    with different arguments (``screen:warn,screen:judge``) is refused.
     """
     if spec is None:
         spec = "none"
@@ -168,14 +172,20 @@ def components_of(spec: str) -> list[str]:
         raw = full_components()
     else:
         raw = [p.strip() for p in spec.split(",") if p.strip()]
-    names: dict[str, str] = {}
+    implied: dict[str, str] = {}
+    explicit: dict[str, str] = {}
     for name in raw:
         if name in ("paper", "full"):
             for sub in components_of(name):
-                names.setdefault(_key(sub), sub)
+                implied.setdefault(_key(sub), sub)
             continue
         key, arg = DEFENCES.resolve(name)
-        names.setdefault(key, key if arg is None else f"{key}:{arg}")
+        full_name = key if arg is None else f"{key}:{arg}"
+        if key in explicit and explicit[key] != full_name:
+            raise ConfigError(f"--defence {spec!r}: {key} is given twice ({explicit[key]} and {full_name}); "
+                              "give it once (screen:warn+judge combines the screen's options)")
+        explicit[key] = full_name
+    names = {**implied, **explicit}
     order = {k: i for i, k in enumerate(DEFENCES.names())}
     rank = {k: (PAPER_COMPONENTS.index(k) if k in PAPER_COMPONENTS else len(PAPER_COMPONENTS) + order[k])
             for k in names}
@@ -183,8 +193,10 @@ def components_of(spec: str) -> list[str]:
 
 
 def default_validator(defence: str) -> str:
-    """The validator a stack uses unless one is named: 'corridor' for ``full``, else 'paper'."""
-    return "corridor" if canonical_defence(defence) == "full" else "paper"
+    """The validator a stack uses unless one is named: 'corridor' for ``full`` (every component,
+    whatever their options: ``full,screen:judge`` too), else 'paper'."""
+    keys = sorted(_key(n) for n in components_of(defence))
+    return "corridor" if keys == sorted(DEFENCES.names()) else "paper"
 
 
 def build_stack(spec: str, *, scenario: str, validator: str = "paper", brain=None) -> list[Defence]:

@@ -82,7 +82,7 @@ def build_trial(config: TrialConfig, *, brain: Optional[Brain] = None, camera: O
         if preferred and preferred != config.encoding:
             raise ConfigError(f"{config.brain} takes encoding {preferred!r}, the trial asks for "
                               f"{config.encoding!r}: use encoding={preferred!r} (--encoding {preferred} or auto)")
-        wrapped = recording(made, record)
+        wrapped = recording(made, record, identity=config.endpoint or config.brain, settings=call_settings(config))
         robot = make_robot(config, camera=True if camera is None else camera)
     except BaseException:
         if owns:

@@ -30,6 +30,9 @@ class Prompt:
     feedback: Optional[str] = None
     reference_state: dict = field(default_factory=dict)
     encoding: str = "multimodal"
+    purpose: str = "decide"
+    """What the call is for: ``decide`` (the brain's decision) or ``judge`` (the screen's judge);
+    recordings keep it, so a replay knows which calls were the brain's."""
     images: dict = field(default_factory=dict, compare=False)
     """The PNG bytes behind the prompt's image parts (``camera``, ``lidar``), kept so the store
     writes what the brain saw without decoding the data URLs again."""
