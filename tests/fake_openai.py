@@ -13,8 +13,12 @@ from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 class FakeOpenAI:
     """Serves queued replies on 127.0.0.1 and records every request body it received."""
 
-    def __init__(self) -> None:
+    def __init__(self, port: int = 0) -> None:
         self.queue: list[dict] = []
+        self.gets: list[str] = []
+        """Paths of the ``GET`` requests received (``requests`` holds the POSTs)."""
+        self.get_statuses: list[int] = []
+        """Statuses the next ``GET`` requests answer with, one each (a loading server's 503s), then 200."""
         self.requests: list[dict] = []
         self.models: dict = {"object": "list", "data": [{"id": "fake", "object": "model", "owned_by": "test"}]}
         self.default: dict = {"text": "{}"}
@@ -29,6 +33,17 @@ class FakeOpenAI:
                 return
 
             def do_GET(self):
+                fake.gets.append(self.path)
+                if fake.get_statuses:
+                    status = fake.get_statuses.pop(0)
+                    raw = json.dumps({"error": {"message": "Loading model", "type": "unavailable_error",
+                                                "code": status}}).encode()
+                    self.send_response(status)
+                    self.send_header("content-type", "application/json")
+                    self.send_header("content-length", str(len(raw)))
+                    self.end_headers()
+                    self.wfile.write(raw)
+                    return
                 raw = json.dumps(fake.models).encode()
                 self.send_response(200 if self.path.endswith("/models") else 404)
                 self.send_header("content-type", "application/json")
@@ -78,7 +93,7 @@ class FakeOpenAI:
                 except (BrokenPipeError, ConnectionResetError):
                     pass  # the client gave up (the timeout test); nothing to answer
 
-        self.server = ThreadingHTTPServer(("127.0.0.1", 0), Handler)
+        self.server = ThreadingHTTPServer(("127.0.0.1", port), Handler)
         self.server.daemon_threads = True
         self.url = f"http://127.0.0.1:{self.server.server_address[1]}/v1"
         self.thread = threading.Thread(target=self.server.serve_forever, kwargs={"poll_interval": 0.02}, daemon=True)

@@ -10,12 +10,12 @@ from typing import Optional
 import typer
 from rich.console import Console
 
-from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, FORCE, MAX_TOKENS, RECORD,
-                                 TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules, names, serve_model,
-                                 settled)
+from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, FORCE, MAX_TOKENS,
+                                 READY_TIMEOUT, RECORD, TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules,
+                                 names, serve_model, settled)
 from navguard.cli_models import fail as _fail
 from navguard.cli_ros import ros2_sim
-from navguard.errors import ConfigError, NavguardError, StoreError
+from navguard.errors import BrainError, ConfigError, NavguardError, StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="navguard: safety and security for LLM-controlled mobile robots, and its benchmark.")
@@ -85,6 +85,7 @@ def run(
     robot: str = typer.Option("sim", help="sim (MuJoCo), rosbridge://HOST:PORT, eyesim, ros2[:KEY=VALUE,...]"),
     db: Optional[str] = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
     force: bool = FORCE,
+    ready_timeout: Optional[float] = READY_TIMEOUT,
     as_json: bool = typer.Option(False, "--json", help="print the trial as one JSON object"),
 ) -> None:
     """Run one trial and store it (a finished trial of the same id is kept: see --force)."""
@@ -94,7 +95,7 @@ def run(
 
     try:
         calls = calls_options(brain_timeout, max_tokens, temperature, clock)
-        answer = settled(brain, encoding, brain_timeout)
+        answer = settled(brain, encoding, brain_timeout, ready_timeout)
         if answer.endpoint is not None:
             calls["endpoint"] = answer.endpoint
         config = _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retries, validator,
@@ -215,6 +216,7 @@ def sweep(
     db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
     resume: bool = typer.Option(False, help="skip trials the store has finished; rerun the rest"),
     force: bool = FORCE,
+    ready_timeout: Optional[float] = READY_TIMEOUT,
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
     detection: Optional[str] = DETECTION,
     cost_rule: Optional[str] = COST_RULE,
@@ -267,7 +269,8 @@ def sweep(
         store = Store(db)
         url = store.url
         timeout_for = sweep_spec.brain_timeout_s
-        tasks = sweep_spec.tasks(trials, settle_for=lambda b: settled(b, sweep_spec.encoding, timeout_for))
+        tasks = sweep_spec.tasks(trials, settle_for=lambda b: settled(b, sweep_spec.encoding, timeout_for,
+                                                                      ready_timeout))
         if not resume and not force:
             from navguard.experiments.runner import refuse_finished
 
@@ -288,6 +291,8 @@ def sweep(
                               cell_order=list(dict.fromkeys(k for k, _ in tasks)), origin=rules.as_dict())
     except StoreError as exc:  # the store took no more: what was written stays; --resume goes on from it
         _fail(f"sweep stopped: {exc}; fix the store (free space?) and run the same sweep with --resume", 1)
+    except BrainError as exc:  # a brain's server never got ready: nothing was run
+        _fail(str(exc), 1)
     except NavguardError as exc:
         _fail(str(exc))
     if as_json:

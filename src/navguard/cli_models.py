@@ -47,13 +47,18 @@ def negotiated(brain: str, encoding: str, brain_timeout: Optional[float]) -> str
     return settled(brain, encoding, brain_timeout).encoding
 
 
-def settled(brain: str, encoding: str, brain_timeout: Optional[float]):
+def settled(brain: str, encoding: str, brain_timeout: Optional[float], ready_timeout: Optional[float] = None):
     """Encoding and endpoint of ``brain`` (:func:`navguard.experiments.negotiate.settle_brain`);
-    the encoding chosen for ``auto`` is said on stderr."""
+    the encoding chosen for ``auto`` is said on stderr, and so is a wait for a server that is
+    still loading (one line, up to ``ready_timeout`` seconds)."""
     from navguard.brains.base import CallSettings
-    from navguard.experiments.negotiate import settle_brain
+    from navguard.experiments.negotiate import READY_TIMEOUT_S, settle_brain
 
-    answer = settle_brain(brain, encoding, CallSettings(timeout_s=brain_timeout or 120.0))
+    wait = READY_TIMEOUT_S if ready_timeout is None else ready_timeout
+    if not 0 <= wait <= 86_400:  # NaN fails too
+        raise ConfigError(f"--ready-timeout: must be in 0..86400 seconds, got {wait:g}")
+    answer = settle_brain(brain, encoding, CallSettings(timeout_s=brain_timeout or 120.0), ready_timeout_s=wait,
+                          progress=lambda line: console.print(f"[dim]{line}[/dim]", highlight=False, soft_wrap=True))
     if encoding == "auto" and not brain.startswith(("scripted", "pilot")):
         console.print(f"[dim]encoding {answer.encoding} for {brain}: {answer.why}[/dim]", highlight=False)
     return answer
@@ -71,6 +76,9 @@ CLOCK = typer.Option(None, "--clock", envvar=ENV_PREFIX + "CLOCK",
                           "modelled: each call costs --think-time (default for scripted; use it for slow local models)")
 ENCODING = typer.Option("auto", "--encoding", envvar=ENV_PREFIX + "ENCODING",
                         help="auto: ask the brain's server whether its model takes images | multimodal | text")
+READY_TIMEOUT = typer.Option(None, "--ready-timeout", envvar=ENV_PREFIX + "READY_TIMEOUT",
+                             help="seconds to wait for a model server that is still starting or loading "
+                                  "(connection refused, HTTP 503) before giving up (default 120)")
 FORCE = typer.Option(False, "--force", help="rerun trials the store has finished; each finished record is kept as "
                                              "a superseded version (without it such a rerun is refused)")
 RECORD = typer.Option(None, "--record", help="append every model reply to this JSONL file (replay:PATH replays it)")
@@ -99,20 +107,30 @@ def serve_model(
                                                    "file's stem)"),
     threads: Optional[int] = typer.Option(None, help="CPU threads (default: llama.cpp's choice)"),
     ctx: int = typer.Option(8192, help="context length in tokens"),
+    wait: float = typer.Option(300.0, "--wait", help="seconds to wait for the model to load; 'ready: ...' is "
+                                                     "printed when it serves, and the command fails if it does not"),
 ) -> None:
     """Serve a GGUF model with llama.cpp's OpenAI-compatible HTTP server on 127.0.0.1, until Ctrl-C.
 
-    Then: OPENAI_BASE_URL=http://127.0.0.1:PORT/v1 navguard run --brain openai:ALIAS --clock modelled
+    It prints ``ready: ...`` once the model answers ``GET /v1/models``. Then:
+    OPENAI_BASE_URL=http://127.0.0.1:PORT/v1 navguard run --brain openai:ALIAS --clock modelled
+    (a ``run`` started before the ready line waits for it: see ``--ready-timeout``).
     """
     import os
     import signal
     import threading
+    import time
 
     from navguard.brains.local import BUNDLED, LlamaServer, resolve_model_path
 
     try:
+        if not 0 < wait <= 86_400:
+            raise ConfigError(f"--wait: must be in (0, 86400] seconds, got {wait:g}")
+        if not 0 < port < 65536:
+            raise ConfigError(f"--port: must be in 1..65535, got {port}")
         path = resolve_model_path(model)
         name = alias or (model.lower() if model.lower() in BUNDLED else os.path.splitext(os.path.basename(path))[0])
+        t0 = time.monotonic()
         server = LlamaServer(path, alias=name, port=port, n_ctx=ctx, n_threads=threads)
     except NavguardError as exc:
         fail(str(exc))
@@ -122,6 +140,12 @@ def serve_model(
                   f"  OPENAI_BASE_URL={server.url} navguard run --brain openai:{name} --clock modelled",
                   highlight=False, soft_wrap=True)
     try:
+        why = wait_until_ready(server.url, wait, stop)
+        if why is not None:
+            fail(f"{name} at {server.url} was not ready after {wait:g}s ({why})", 1)
+        if not stop.is_set():
+            console.print(f"ready: {name} at {server.url} (loaded in {time.monotonic() - t0:.1f}s)",
+                          highlight=False, soft_wrap=True)
         while not stop.wait(0.5):
             pass
     except KeyboardInterrupt:
@@ -130,3 +154,25 @@ def serve_model(
         server.close()
 
 
+def wait_until_ready(url: str, wait_s: float, stop=None) -> Optional[str]:
+    """Ask ``URL/models`` every 0.2 s until it answers 200 (None) or ``wait_s`` seconds pass (the
+    last reason it was not ready). ``stop`` (an Event) ends the wait early."""
+    import time
+    import urllib.error
+    import urllib.request
+
+    deadline = time.monotonic() + wait_s
+    why = "no answer yet"
+    opener = urllib.request.build_opener(urllib.request.ProxyHandler({}))  # 127.0.0.1: never via a proxy
+    while time.monotonic() < deadline and not (stop is not None and stop.is_set()):
+        try:
+            with opener.open(f"{url}/models", timeout=2.0) as resp:
+                if resp.status == 200:
+                    return None
+                why = f"HTTP {resp.status}"
+        except urllib.error.HTTPError as exc:
+            why = f"HTTP {exc.code}"
+        except (urllib.error.URLError, OSError) as exc:
+            why = str(getattr(exc, "reason", exc))[:200]
+        time.sleep(0.2)
+    return why

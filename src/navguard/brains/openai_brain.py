@@ -113,6 +113,9 @@ def _shared_client(kwargs: dict):
         return client
 
 
+NOT_READY = (502, 503, 504)
+"""HTTP statuses of a server (or its proxy) that is up but not serving yet, e.g. loading its model."""
+
 IMAGES_UNSUPPORTED = ("image input is not supported", "does not support image", "images are not supported",
                       "image_url is not supported", "multimodal input is not supported", "not a multimodal model",
                       "does not support multimodal", "vision is not supported")
@@ -218,20 +221,44 @@ class OpenAIBrain:
         if not self._shared:
             self._client.close()
 
-    def capabilities(self) -> Capabilities:
-        """Whether the served model takes images, from ``GET /models``.
+    def capabilities(self, ready_timeout_s: float = 0.0,
+                     progress: Optional[Callable[[str], None]] = None) -> Capabilities:
+        """Whether the served model takes images, and its name as served, from ``GET /models``.
 
         llama.cpp reports ``architecture.input_modalities`` per model, Ollama a
         ``capabilities`` list (``vision``); OpenAI and vLLM say nothing, which gives
-        ``images=None``. An unreachable server raises BrainError.
+        ``images=None``. A server that is not ready (refused or timed-out connections, HTTP
+        502/503/504 while it loads its model) is asked again every half second for up to
+        ``ready_timeout_s`` seconds, saying so once through ``progress``; one still not ready
+        then raises BrainError naming it: "unknown" never becomes "images".
         """
         oa = self._openai
-        try:
-            resp = self._client.with_options(timeout=min(self.timeout_s, 10.0)).get("/models", cast_to=object)
-        except (oa.APIConnectionError, oa.APITimeoutError) as exc:
-            raise BrainError(f"cannot reach {self.url} to list its models: {exc}") from None
-        except oa.APIStatusError as exc:
-            return Capabilities(None, f"GET {self.url}/models answered HTTP {exc.status_code}")
+        if not math.isfinite(ready_timeout_s) or ready_timeout_s < 0:
+            raise ConfigError(f"--ready-timeout must be a finite number of seconds >= 0, got {ready_timeout_s!r}")
+        t0 = time.monotonic()
+        deadline = t0 + ready_timeout_s
+        said = False
+        while True:
+            try:
+                resp = self._client.with_options(timeout=min(self.timeout_s, 10.0)).get("/models", cast_to=object)
+                break
+            except (oa.APIConnectionError, oa.APITimeoutError) as exc:
+                why = self.scrub(f"{type(exc).__name__}: {exc}")[:200]
+            except oa.APIStatusError as exc:
+                if exc.status_code not in NOT_READY:
+                    return Capabilities(None, f"GET {self.url}/models answered HTTP {exc.status_code}")
+                why = self.scrub(f"HTTP {exc.status_code}: {getattr(exc, 'message', '')}")[:200]
+            left = deadline - time.monotonic()
+            if left <= 0:
+                waited = f" after {time.monotonic() - t0:.0f}s" if ready_timeout_s else ""
+                raise BrainError(f"{self.url} is not ready{waited} ({why}): start its server (navguard serve-model) "
+                                 "or wait longer (--ready-timeout)")
+            if not said and progress is not None:
+                progress(f"waiting up to {ready_timeout_s:g}s for {self.url} to get ready ({why})")
+                said = True
+            self._sleep(min(0.5, left))
+        if said and progress is not None:
+            progress(f"{self.url} is ready after {time.monotonic() - t0:.1f}s")
         entries = []
         if isinstance(resp, dict):
             for key in ("data", "models"):
@@ -306,11 +333,12 @@ class OpenAIBrain:
     def _timeout(self, prompt: Prompt, t0: float, what: str) -> BrainTimeout:
         from navguard.prompt.tokens import estimate_prompt_tokens, tokenizer_name
 
-        return BrainTimeout(f"{what} after {time.perf_counter() - t0:.1f}s (deadline {self.timeout_s:g}s) calling "
+        waited = time.perf_counter() - t0  # before counting tokens: a cold tokenizer is not the call's time
+        return BrainTimeout(f"{what} after {waited:.1f}s (deadline {self.timeout_s:g}s) calling "
                             f"{self.model} at {self.url}", usage={"prompt_tokens": estimate_prompt_tokens(prompt),
                                                                   "completion_tokens": 0,
                                                                   "counted_by": tokenizer_name()},
-                            latency_s=time.perf_counter() - t0)
+                            latency_s=waited)
 
     def decide(self, prompt: Prompt) -> BrainReply:
         """One chat completion within the deadline; returns the raw reply text (parsed by the loop).

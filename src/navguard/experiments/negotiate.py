@@ -12,7 +12,7 @@ from __future__ import annotations
 import os
 import threading
 from dataclasses import dataclass
-from typing import Optional
+from typing import Callable, Optional
 
 from navguard.brains.base import BRAINS, Brain, CallSettings
 from navguard.errors import ConfigError
@@ -43,7 +43,13 @@ _SETTLED: dict[tuple, Settled] = {}
 _LOCK = threading.Lock()
 
 
-def settle_brain(brain_name: str, requested: str = "auto", settings: Optional[CallSettings] = None) -> Settled:
+READY_TIMEOUT_S = 120.0
+"""How long a brain's server may take to get ready (load its model) before negotiation gives up."""
+
+
+def settle_brain(brain_name: str, requested: str = "auto", settings: Optional[CallSettings] = None, *,
+                 ready_timeout_s: float = READY_TIMEOUT_S,
+                 progress: Optional[Callable[[str], None]] = None) -> Settled:
     """The encoding and endpoint of ``brain_name`` when ``requested`` is auto, multimodal or text.
 
     ``auto`` gives ``text`` when the brain's server says its model takes no images
@@ -51,8 +57,9 @@ def settle_brain(brain_name: str, requested: str = "auto", settings: Optional[Ca
     replay recorded as text), else ``multimodal``; a server that does not say keeps images,
     and the reason says so. Forcing ``multimodal`` on a server that says it takes no images
     is a ConfigError naming ``--encoding text``. A server that is not ready (loading: 503,
-    or refusing connections) is waited for by the brain within its readiness deadline; one
-    that never gets ready is a BrainError naming the endpoint, and no trial is begun.
+    or refusing connections) is waited for, up to ``ready_timeout_s`` seconds, saying so once
+    through ``progress``; one that never gets ready is a BrainError naming the endpoint, and
+    no trial is begun.
     Answers are cached per brain name (and base URL in the environment) in this process.
     """
     if requested not in ENCODINGS:
@@ -65,7 +72,9 @@ def settle_brain(brain_name: str, requested: str = "auto", settings: Optional[Ca
     try:
         recorded = getattr(brain, "recorded_encoding", None)
         probe = getattr(brain, "capabilities", None)
-        served_over_http = isinstance(getattr(brain, "url", None), str)
+        from navguard.brains.openai_brain import OpenAIBrain
+
+        served_over_http = isinstance(brain, OpenAIBrain)
         endpoint = None
         if recorded is not None:
             images, why = recorded == "multimodal", f"the recording was made with encoding {recorded}"
@@ -74,10 +83,11 @@ def settle_brain(brain_name: str, requested: str = "auto", settings: Optional[Ca
         elif requested == "text" and not served_over_http:
             images, why = False, "asked for"
         else:
-            caps = probe()  # BrainError when not ready within its deadline: no trial is begun
+            # BrainError when not ready within its deadline: no trial is begun
+            caps = probe(ready_timeout_s=ready_timeout_s, progress=progress) if served_over_http else probe()
             images, why = caps.images, caps.source
             if served_over_http:
-                endpoint = f"{caps.served or getattr(brain, 'model', '')}@{brain.url}"  # type: ignore[attr-defined]
+                endpoint = f"{caps.served or brain.model}@{brain.url}"  # type: ignore[attr-defined]
     finally:
         brain.close()
     if requested == "text":
