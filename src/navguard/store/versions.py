@@ -53,7 +53,7 @@ def archive(conn, tables, trial_id: str) -> int:
                         .order_by(steps.c.step)).scalars().all()
     record = {"trial_id": trial_id, "config": json.loads(row["config_json"]), "status": row["status"],
               "outcome": row["outcome"], "reason": row["reason"], "scene": json.loads(row["scene_json"] or "{}"),
-              "steps": [json.loads(r) for r in recs]}
+              "provenance": json.loads(row.get("provenance_json") or "{}"), "steps": [json.loads(r) for r in recs]}
     last = conn.execute(select(func.max(versions.c.version)).where(versions.c.trial_id == trial_id)).scalar()
     version = int(last or 0) + 1
     conn.execute(insert(versions).values(trial_id=trial_id, version=version, superseded_at=datetime.now(timezone.utc),
@@ -85,4 +85,5 @@ def load_version(conn, versions, trial_id: str, version: int) -> TrialRecord:
     data = json.loads(raw)
     return TrialRecord(trial_id=data["trial_id"], config=TrialConfig.model_validate(data["config"]),
                        status=data["status"], outcome=data["outcome"], reason=data["reason"], scene=data["scene"],
+                       provenance=data.get("provenance") or {},
                        steps=[StepRecord.model_validate(s) for s in data["steps"]])
