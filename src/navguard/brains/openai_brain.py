@@ -70,8 +70,8 @@ def check_base_url(url: str, where: str) -> None:
     except ValueError as exc:
         raise ConfigError(f"{where}: not a URL ({exc})") from None
     if parts.query or parts.fragment or "?" in url or "#" in url:
-        raise ConfigError(f"{where}: a base URL takes no query string or fragment ({scrub_urls(url)}?...): "
-                          "put the API key in OPENAI_API_KEY, never in the URL")
+        raise ConfigError(f"{where}: a base URL takes no query string or fragment ('?' or '#' after "
+                          f"{scrub_urls(url)} ): put the API key in OPENAI_API_KEY, never in the URL")
     if parts.scheme not in ("http", "https") or not parts.netloc:
         raise ConfigError(f"{where}: expected http://HOST:PORT/PATH or https://..., got {scrub_urls(url)!r}")
 
