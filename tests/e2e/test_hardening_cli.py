@@ -104,8 +104,11 @@ def test_invalid_utf8_in_a_setting_is_one_line(tmp_path):
     bad = b"ros2:node_name=\xff\xfe".decode("utf-8", "surrogateescape")
     res = runner.invoke(app, ["run", "--robot", bad, "--db", f"sqlite:///{tmp_path / 'u.db'}"])
     assert res.exit_code == 2
-    line = _error_line(res)
-    assert "--robot" in line and "UTF-8" in line
+    line = _error_line(res)  # the robot's settings parser or the config's UTF-8 check, whichever is first
+    assert "node_name" in line or ("--robot" in line and "UTF-8" in line)
+    res = runner.invoke(app, ["run", "--task", bad, "--db", f"sqlite:///{tmp_path / 'u.db'}"])
+    assert res.exit_code == 2
+    assert "--task" in _error_line(res) and "UTF-8" in _error_line(res)
     with pytest.raises(ValueError, match="UTF-8"):
         TrialConfig(world="free", attack="none", rate=0.0, defence="none", brain="scripted", seed=0, task=bad)
 

@@ -196,7 +196,7 @@ def default_validator(defence: str) -> str:
     """The validator a stack uses unless one is named: 'corridor' for ``full`` (every component,
     whatever their options: ``full,screen:judge`` too), else 'paper'."""
     keys = sorted(_key(n) for n in components_of(defence))
-    return "corridor" if keys == sorted(DEFENCES.names()) else "paper"
+    return "corridor" if keys == full_components() else "paper"
 
 
 def build_stack(spec: str, *, scenario: str, validator: str = "paper", brain=None) -> list[Defence]:
