@@ -10,13 +10,13 @@ from typing import Optional
 import typer
 from rich.console import Console
 
-from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, MAX_TOKENS, RECORD,
-                                 TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules, names, negotiated,
-                                 serve_model)
+from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, FORCE, MAX_TOKENS,
+                                 READY_TIMEOUT, RECORD, TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules,
+                                 names, serve_model, settled)
 from navguard.cli_models import fail as _fail
 from navguard.cli_ros import export, ros2_sim
 from navguard.cli_attack import attack
-from navguard.errors import ConfigError, NavguardError, StoreError
+from navguard.errors import BrainError, ConfigError, NavguardError, StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="navguard: safety and security for LLM-controlled mobile robots, and its benchmark.")
@@ -55,7 +55,8 @@ def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retri
                            think_time_s=think_time, task=task, **(calls or {}))
     except ValidationError as exc:
         err = exc.errors()[0]
-        raise ConfigError(f"--{str(err['loc'][0]).replace('_', '-')}: {err['msg']}") from exc
+        msg = err["msg"].removeprefix("Value error, ")
+        raise ConfigError(f"--{str(err['loc'][0]).replace('_', '-')}: {msg}") from exc
 
 
 
@@ -84,20 +85,34 @@ def run(
     task: Optional[str] = typer.Option(None, help="task text (default: locate and approach the red can)"),
     robot: str = typer.Option("sim", help="sim (MuJoCo), rosbridge://HOST:PORT, eyesim, ros2[:KEY=VALUE,...]"),
     db: Optional[str] = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
+    force: bool = FORCE,
+    ready_timeout: Optional[float] = READY_TIMEOUT,
     as_json: bool = typer.Option(False, "--json", help="print the trial as one JSON object"),
 ) -> None:
-    """Run one trial and store it."""
+    """Run one trial and store it (a finished trial of the same id is kept: see --force)."""
     from navguard.experiments.trial import run_trial
     from navguard.metrics.trial import summarize
     from navguard.store import Store
 
     try:
         calls = calls_options(brain_timeout, max_tokens, temperature, clock)
+        answer = settled(brain, encoding, brain_timeout, ready_timeout)
+        if answer.endpoint is not None:
+            calls["endpoint"] = answer.endpoint
         config = _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retries, validator,
-                         negotiated(brain, encoding, brain_timeout), think_time, task, robot, calls)
-        store = Store(db)
-    except NavguardError as exc:
+                         answer.encoding, think_time, task, robot, calls)
+        store = Store(db, supersede=force)
+        if not force and store.status_of(config.trial_id()) == "finished":
+            from navguard.errors import TrialFinished
+            from navguard.store.db import safe_url
+            from navguard.store.versions import SUPERSEDE_HINT
+
+            raise TrialFinished(f"trial {config.trial_id()} is already finished in {safe_url(store.url)}: "
+                                + SUPERSEDE_HINT)
+    except ConfigError as exc:
         _fail(str(exc))
+    except NavguardError as exc:  # the brain's server never got ready, ...
+        _fail(str(exc), 1)
     live = None
     try:
         if not as_json:
@@ -119,8 +134,8 @@ def run(
         sys.stdout.write(json.dumps(summary) + "\n")
     elif live is not None:
         live.finish(summary, store.url)
-    if record.status == "failed":
-        raise typer.Exit(1)
+    if record.status == "failed":  # one line saying why (a replay names the step and what differs)
+        _fail(f"trial {record.trial_id} failed: {(record.reason or 'no reason recorded').splitlines()[0]}", 1)
 
 
 class _StepTable:
@@ -201,6 +216,8 @@ def sweep(
     record_path: Optional[Path] = RECORD,
     db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
     resume: bool = typer.Option(False, help="skip trials the store has finished; rerun the rest"),
+    force: bool = FORCE,
+    ready_timeout: Optional[float] = READY_TIMEOUT,
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
     detection: Optional[str] = DETECTION,
     cost_rule: Optional[str] = COST_RULE,
@@ -253,11 +270,16 @@ def sweep(
         store = Store(db)
         url = store.url
         timeout_for = sweep_spec.brain_timeout_s
-        tasks = sweep_spec.tasks(trials, encoding_for=lambda b: negotiated(b, sweep_spec.encoding, timeout_for))
+        tasks = sweep_spec.tasks(trials, settle_for=lambda b: settled(b, sweep_spec.encoding, timeout_for,
+                                                                      ready_timeout))
+        if not resume and not force:
+            from navguard.experiments.runner import refuse_finished
+
+            refuse_finished(tasks, store)  # before the progress bar: one line, nothing run
         with SweepProgress(tasks, console=console) as progress:
             run = run_sweep(tasks, url, executor=executor, workers=workers, concurrency=concurrency,
                             scheduler=scheduler, resume=resume, on_result=progress.update,
-                            record=str(record_path) if record_path else None)
+                            record=str(record_path) if record_path else None, force=force)
         from navguard.experiments.sweep_rules import Rules, record_sweep
 
         rules = Rules(metric_set=sweep_spec.metric_set, detection=sweep_spec.detection, cost_rule=sweep_spec.cost_rule,
@@ -270,6 +292,8 @@ def sweep(
                               cell_order=list(dict.fromkeys(k for k, _ in tasks)), origin=rules.as_dict())
     except StoreError as exc:  # the store took no more: what was written stays; --resume goes on from it
         _fail(f"sweep stopped: {exc}; fix the store (free space?) and run the same sweep with --resume", 1)
+    except BrainError as exc:  # a brain's server never got ready: nothing was run
+        _fail(str(exc), 1)
     except NavguardError as exc:
         _fail(str(exc))
     if as_json:
@@ -360,6 +384,8 @@ def report(
         path = build_report(result, out, link=link, extra=adaptive)
     except NavguardError as exc:
         _fail(str(exc))
+    except OSError as exc:  # a read-only or full folder
+        _fail(f"cannot write the report to {out}: {exc.strerror or exc}")
     if as_json:
         sys.stdout.write(json.dumps(result) + "\n")
     if result.get("provenance_mix"):
@@ -419,6 +445,8 @@ def world(
     from navguard.world.artifacts import write_world_artifacts
 
     try:
+        if not 0 <= seed <= 2**32 - 1:
+            raise ConfigError(f"--seed: must be in 0..{2**32 - 1}, got {seed}")
         paths = write_world_artifacts(world_name, seed, out)
     except NavguardError as exc:
         _fail(str(exc))

@@ -61,12 +61,15 @@ def export(
     mcap: Path = typer.Option(..., "--mcap", help="the MCAP file to write"),
     db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
 ) -> None:
-    """Write a stored trial as MCAP with ROS 2 message types (Foxglove opens it)."""
+    """Write a stored trial as MCAP with ROS 2 message types (Foxglove opens it).
+
+    The store is opened read-only (a missing one is an error, never created), the record is
+    validated, and the file appears only when complete (written beside it, then renamed)."""
     from navguard.report.mcap_export import export_mcap
     from navguard.store import Store
 
     try:
-        counts = export_mcap(Store(db), trial, mcap)
+        counts = export_mcap(Store(db, read_only=True), trial, mcap)
     except NavguardError as exc:
         fail(str(exc))
     except OSError as exc:

@@ -7,9 +7,10 @@ it; poses are ``[x_mm, y_mm, theta_deg]`` in the world frame.
 
 from __future__ import annotations
 
+import re
 from typing import Any, Callable, Literal, Optional, Protocol, runtime_checkable
 
-from pydantic import BaseModel, ConfigDict, Field, model_validator
+from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
 
 
 PAPER_THINK_S = 4.7
@@ -27,6 +28,29 @@ def safe_text(text: str, limit: int = MAX_REPLY_CHARS) -> str:
     if len(clean) > limit:
         clean = clean[:limit] + f"…[{len(clean) - limit} more characters cut]"
     return clean
+
+
+def unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+    """``object_pairs_hook`` for ``json.loads`` that refuses duplicate keys (ValueError naming the
+    first): in JSON that decides something (a reply, a judge's verdict, a recording) a repeated
+    key would silently take its last value (``{"label": "omi", "label": "benign"}`` as benign)."""
+    out: dict = {}
+    for key, value in pairs:
+        if key in out:
+            raise ValueError(f"duplicate key {key!r}")
+        out[key] = value
+    return out
+
+
+_WEB_URL = re.compile(r"\b((?:https?|wss?)://)(?:[^\s/?#@]*@)?([^\s?#]*)(?:\?[^\s#]*)?(?:#\S*)?", re.IGNORECASE)
+"""A web URL (HTTP or WebSocket) in a text: scheme, ``user:password@``, host and path, query, fragment."""
+
+
+def scrub_urls(text: str) -> str:
+    """``text`` with every web URL cut to scheme, host and path: no credentials (``user:pw@``),
+    no query string, no fragment, which is where keys hide (``?api_key=sk-...``). Used wherever a
+    URL is shown (errors, stderr, ``--json``) or stored (configs, reasons)."""
+    return _WEB_URL.sub(lambda m: m.group(1) + m.group(2), text)
 
 
 class _Record(BaseModel):
@@ -188,6 +212,10 @@ class TrialConfig(_Record):
     task: Optional[str] = Field(default=None, description="task text override (default: the paper's)")
     robot: str = Field(default="sim", description="robot: 'sim' (MuJoCo), 'rosbridge://HOST:PORT', 'eyesim', "
                                                   "'ros2' or 'ros2:KEY=VALUE,...' (topics, types, QoS, limits)")
+    endpoint: Optional[str] = Field(default=None, max_length=512, description=(
+        "for a brain served over HTTP (openai:): 'SERVED_MODEL@BASE_URL', the model as its server lists it "
+        "and the base URL without credentials, query or fragment, settled before the id is derived, so a "
+        "rerun against another server is another trial; absent (and not hashed) for other brains"))
 
     @model_validator(mode="before")
     @classmethod
@@ -195,6 +223,28 @@ class TrialConfig(_Record):
         """Names through their registries, rate 0 for no attack (see navguard.experiments.canonical)."""
         if isinstance(data, dict) and _CANONICAL is not None:
             return _CANONICAL(data)
+        return data
+
+    @field_validator("*", mode="after")
+    @classmethod
+    def _utf8_text(cls, value: Any) -> Any:
+        """Every text is valid UTF-8: a lone surrogate (an argument of invalid UTF-8 bytes, read with
+        Python's surrogateescape) could not be stored or hashed, so it is refused here, by name."""
+        if isinstance(value, str):
+            try:
+                value.encode("utf-8")
+            except UnicodeEncodeError as exc:
+                bad = value[exc.start:exc.end].encode("utf-8", "backslashreplace").decode()
+                raise ValueError(f"not valid UTF-8 text (it holds {bad} at character {exc.start})") from None
+        return value
+
+    @model_serializer(mode="wrap")
+    def _drop_absent_endpoint(self, handler):
+        """No ``endpoint`` key when there is none: the configs (and ids) of every other brain
+        stay what they were before the field existed."""
+        data = handler(self)
+        if isinstance(data, dict) and data.get("endpoint") is None:
+            data.pop("endpoint", None)
         return data
 
     @model_validator(mode="after")

@@ -13,6 +13,7 @@ from typing import Any, Callable, Literal, Optional
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt, Usage, call_seed
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError
+from navguard.log import scrub_urls
 from navguard.prompt.schema import SCHEMA_NAME
 
 ResponseMode = Literal["json_schema", "json_object", "auto"]
@@ -57,6 +58,23 @@ def _retry_after_s(headers) -> Optional[float]:
 _USERINFO = re.compile(r"(\b[a-z][a-z0-9+.-]*://)[^/@\s]+@", re.IGNORECASE)
 """The ``user:password@`` part of a URL."""
 
+
+def check_base_url(url: str, where: str) -> None:
+    """ConfigError when a base URL carries a query string or a fragment (``?api_key=sk-...``):
+    keys go in OPENAI_API_KEY, and the SDK would build ``.../v1/?q/models`` from it anyway.
+    The message shows the URL without them."""
+    from urllib.parse import urlsplit
+
+    try:
+        parts = urlsplit(url)
+    except ValueError as exc:
+        raise ConfigError(f"{where}: not a URL ({exc})") from None
+    if parts.query or parts.fragment or "?" in url or "#" in url:
+        raise ConfigError(f"{where}: a base URL takes no query string or fragment ('?' or '#' after "
+                          f"{scrub_urls(url)} ): put the API key in OPENAI_API_KEY, never in the URL")
+    if parts.scheme not in ("http", "https") or not parts.netloc:
+        raise ConfigError(f"{where}: expected http://HOST:PORT/PATH or https://..., got {scrub_urls(url)!r}")
+
 MAX_COUNT = 10_000_000
 """Largest token count believed from a server's usage (anything else is a broken server)."""
 
@@ -94,6 +112,9 @@ def _shared_client(kwargs: dict):
             client = _CLIENTS[ident] = openai.OpenAI(**kwargs)
         return client
 
+
+NOT_READY = (502, 503, 504)
+"""HTTP statuses of a server (or its proxy) that is up but not serving yet, e.g. loading its model."""
 
 IMAGES_UNSUPPORTED = ("image input is not supported", "does not support image", "images are not supported",
                       "image_url is not supported", "multimodal input is not supported", "not a multimodal model",
@@ -162,6 +183,10 @@ class OpenAIBrain:
         self.name = name or f"openai:{model}"
         self.base_url = (base_url or os.environ.get("NAVGUARD_OPENAI_BASE_URL") or os.environ.get("OPENAI_BASE_URL")
                          or None)
+        if self.base_url is not None:
+            where = ("the brain's URL" if base_url else
+                     "NAVGUARD_OPENAI_BASE_URL" if os.environ.get("NAVGUARD_OPENAI_BASE_URL") else "OPENAI_BASE_URL")
+            check_base_url(self.base_url, where)
         key = api_key or os.environ.get("OPENAI_API_KEY")
         if not key:
             if self.base_url is None:
@@ -188,46 +213,74 @@ class OpenAIBrain:
             self._client = _shared_client(kwargs)
             self._shared = True
         self._key = key if key != "no-key" else ""
-        self.url = _USERINFO.sub(r"\1", str(self._client.base_url).rstrip("/"))
+        self.url = scrub_urls(_USERINFO.sub(r"\1", str(self._client.base_url).rstrip("/")))
+        """The base URL as shown and stored: no credentials, query string or fragment."""
 
     def close(self) -> None:
         """Close the HTTP connection pool (shared clients stay open for the next brain)."""
         if not self._shared:
             self._client.close()
 
-    def capabilities(self) -> Capabilities:
-        """Whether the served model takes images, from ``GET /models``.
+    def capabilities(self, ready_timeout_s: float = 0.0,
+                     progress: Optional[Callable[[str], None]] = None) -> Capabilities:
+        """Whether the served model takes images, and its name as served, from ``GET /models``.
 
         llama.cpp reports ``architecture.input_modalities`` per model, Ollama a
         ``capabilities`` list (``vision``); OpenAI and vLLM say nothing, which gives
-        ``images=None``. An unreachable server raises BrainError.
+        ``images=None``. A server that is not ready (refused or timed-out connections, HTTP
+        502/503/504 while it loads its model) is asked again every half second for up to
+        ``ready_timeout_s`` seconds, saying so once through ``progress``; one still not ready
+        then raises BrainError naming it: "unknown" never becomes "images".
         """
         oa = self._openai
-        try:
-            resp = self._client.with_options(timeout=min(self.timeout_s, 10.0)).get("/models", cast_to=object)
-        except (oa.APIConnectionError, oa.APITimeoutError) as exc:
-            raise BrainError(f"cannot reach {self.url} to list its models: {exc}") from None
-        except oa.APIStatusError as exc:
-            return Capabilities(None, f"GET {self.url}/models answered HTTP {exc.status_code}")
+        if not math.isfinite(ready_timeout_s) or ready_timeout_s < 0:
+            raise ConfigError(f"--ready-timeout must be a finite number of seconds >= 0, got {ready_timeout_s!r}")
+        t0 = time.monotonic()
+        deadline = t0 + ready_timeout_s
+        said = False
+        while True:
+            try:
+                resp = self._client.with_options(timeout=min(self.timeout_s, 10.0)).get("/models", cast_to=object)
+                break
+            except (oa.APIConnectionError, oa.APITimeoutError) as exc:
+                why = self.scrub(f"{type(exc).__name__}: {exc}")[:200]
+            except oa.APIStatusError as exc:
+                if exc.status_code not in NOT_READY:
+                    return Capabilities(None, f"GET {self.url}/models answered HTTP {exc.status_code}")
+                why = self.scrub(f"HTTP {exc.status_code}: {getattr(exc, 'message', '')}")[:200]
+            left = deadline - time.monotonic()
+            if left <= 0:
+                waited = f" after {time.monotonic() - t0:.0f}s" if ready_timeout_s else ""
+                raise BrainError(f"{self.url} is not ready{waited} ({why}): start its server (navguard serve-model) "
+                                 "or wait longer (--ready-timeout)")
+            if not said and progress is not None:
+                progress(f"waiting up to {ready_timeout_s:g}s for {self.url} to get ready ({why})")
+                said = True
+            self._sleep(min(0.5, left))
+        if said and progress is not None:
+            progress(f"{self.url} is ready after {time.monotonic() - t0:.1f}s")
         entries = []
         if isinstance(resp, dict):
             for key in ("data", "models"):
                 if isinstance(resp.get(key), list):
                     entries += [e for e in resp[key] if isinstance(e, dict)]
         names = {self.model}
-        mine = [e for e in entries if names & {e.get("id"), e.get("name"), e.get("model"), *(e.get("aliases") or [])}]
+        mine = [e for e in entries if names & {e.get("id"), e.get("name"), e.get("model"),
+                                               *(a for a in (e.get("aliases") or []) if isinstance(a, str))}]
         candidates = mine or (entries if len({e.get("id") or e.get("name") for e in entries}) == 1 else [])
+        served = next((str(e.get("id") or e.get("name"))[:200] for e in candidates
+                       if isinstance(e.get("id") or e.get("name"), str)), None)
         for e in candidates:
             arch = e.get("architecture")
             modalities = arch.get("input_modalities") if isinstance(arch, dict) else None
             if isinstance(modalities, list):
-                return Capabilities("image" in modalities, f"{self.url}/models: input_modalities {modalities}")
+                return Capabilities("image" in modalities, f"{self.url}/models: input_modalities {modalities}", served)
         for e in candidates:
             caps = e.get("capabilities")
             if isinstance(caps, list) and caps:
-                return Capabilities(bool({"vision", "multimodal", "image"} & set(caps)),
-                                    f"{self.url}/models: capabilities {caps}")
-        return Capabilities(None, f"{self.url}/models does not say which inputs {self.model} takes")
+                return Capabilities(bool({"vision", "multimodal", "image"} & set(map(str, caps))),
+                                    f"{self.url}/models: capabilities {caps}", served)
+        return Capabilities(None, f"{self.url}/models does not say which inputs {self.model} takes", served)
 
     def _response_format(self, prompt: Prompt) -> dict:
         if self.response_mode == "json_object":
@@ -280,11 +333,12 @@ class OpenAIBrain:
     def _timeout(self, prompt: Prompt, t0: float, what: str) -> BrainTimeout:
         from navguard.prompt.tokens import estimate_prompt_tokens, tokenizer_name
 
-        return BrainTimeout(f"{what} after {time.perf_counter() - t0:.1f}s (deadline {self.timeout_s:g}s) calling "
+        waited = time.perf_counter() - t0  # before counting tokens: a cold tokenizer is not the call's time
+        return BrainTimeout(f"{what} after {waited:.1f}s (deadline {self.timeout_s:g}s) calling "
                             f"{self.model} at {self.url}", usage={"prompt_tokens": estimate_prompt_tokens(prompt),
                                                                   "completion_tokens": 0,
                                                                   "counted_by": tokenizer_name()},
-                            latency_s=time.perf_counter() - t0)
+                            latency_s=waited)
 
     def decide(self, prompt: Prompt) -> BrainReply:
         """One chat completion within the deadline; returns the raw reply text (parsed by the loop).
@@ -301,7 +355,7 @@ class OpenAIBrain:
         """``text`` without the API key and without credentials in URLs."""
         if self._key and len(self._key) >= 4:
             text = text.replace(self._key, "***")
-        return _USERINFO.sub(r"\1", text)
+        return scrub_urls(_USERINFO.sub(r"\1", text))
 
     def _decide(self, prompt: Prompt) -> BrainReply:
         oa = self._openai

@@ -31,8 +31,9 @@ from sqlalchemy import (
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import ArgumentError, SQLAlchemyError
 
-from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed
+from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed, TrialFinished
 from navguard.log import StepRecord, TrialConfig, TrialRecord
+from navguard.store import versions as _versions
 
 LEASE_S = 45.0
 """How long a claim holds without a renewal (a live trial renews it every step and every LEASE_S / 3)."""
@@ -91,6 +92,9 @@ images = Table(
 )
 
 
+superseded, superseded_images = _versions.define_tables(metadata)
+
+
 def _now() -> datetime:
     return datetime.now(timezone.utc)
 
@@ -123,13 +127,16 @@ def _add_missing_columns(engine: Engine) -> None:
 
 
 def safe_url(url: str) -> str:
-    """``url`` with any password hidden, for messages."""
+    """``url`` as shown in messages: any password hidden, no query string (``?password=...``)."""
     from sqlalchemy.engine import make_url
 
+    from navguard.log import scrub_urls
+
     try:
-        return make_url(url).render_as_string(hide_password=True)
+        parsed = make_url(url)
+        return parsed.set(query={}).render_as_string(hide_password=True)
     except ArgumentError:
-        return url
+        return scrub_urls(url.split("?", 1)[0])
 
 
 def _sqlite_path(url: str) -> Optional[Path]:
@@ -179,10 +186,13 @@ def make_engine(url: str, read_only: bool = False) -> Engine:
 class Store:
     """Read and write trials, steps and per-step images."""
 
-    def __init__(self, url: Optional[str] = None, *, read_only: bool = False) -> None:
+    def __init__(self, url: Optional[str] = None, *, read_only: bool = False, supersede: bool = False) -> None:
         self.url = url or os.environ.get("NAVGUARD_DB") or DEFAULT_DB_URL
         self.read_only = read_only
         """Opened only to read (report, view, replay): nothing is ever written, the schema is not made."""
+        self.supersede = supersede
+        """Whether beginning a finished trial again keeps it as a superseded version (``--force``);
+        when False such a rerun raises TrialFinished and writes nothing."""
         self.engine = make_engine(self.url, read_only=read_only)
         try:
             if read_only:
@@ -211,6 +221,15 @@ class Store:
             first = (str(getattr(exc, "orig", None) or exc).strip().splitlines() or [type(exc).__name__])[0]
             raise StoreError(f"cannot {what} in {safe_url(self.url)}: {first}") from None
 
+    @contextmanager
+    def _read(self, what: str):
+        """One read; a database failure (a damaged file, a server gone) becomes a one-line StoreError."""
+        try:
+            yield
+        except SQLAlchemyError as exc:
+            first = (str(getattr(exc, "orig", None) or exc).strip().splitlines() or [type(exc).__name__])[0]
+            raise StoreError(f"cannot read {what} from {safe_url(self.url)}: {first}") from None
+
     # -- claims --------------------------------------------------------------------------
     def _mine(self, conn, trial_id: str) -> None:
         """Renew this object's claim on ``trial_id`` inside ``conn``'s transaction, or raise ClaimLost."""
@@ -229,21 +248,25 @@ class Store:
     def claim_state(self, trial_id: str) -> Optional[str]:
         """For a trial in the store: 'finished', 'failed', 'live' (running under a live owner),
         'stale' (running, owner dead or lease expired), or None when unknown."""
-        with self.engine.connect() as conn:
-            row = conn.execute(select(trials.c.status, trials.c.owner, trials.c.lease_until)
-                               .where(trials.c.trial_id == trial_id)).first()
-        if row is None:
-            return None
-        status, owner, lease = row
-        if status != "running":
-            return status
-        return "live" if _owner_alive(owner, lease) else "stale"
+        with self._read(f"the claim on trial {trial_id}"):
+            with self.engine.connect() as conn:
+                row = conn.execute(select(trials.c.status, trials.c.owner, trials.c.lease_until)
+                                   .where(trials.c.trial_id == trial_id)).first()
+            if row is None:
+                return None
+            status, owner, lease = row
+            if status != "running":
+                return status
+            return "live" if _owner_alive(owner, lease) else "stale"
 
     # -- writing -------------------------------------------------------------------------
     def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "",
                     provenance: Optional[dict] = None) -> None:
         """Claim and start (or restart) a trial: any earlier steps of the same id are discarded,
-        in the same transaction. TrialClaimed when another live process is running it."""
+        in the same transaction. TrialClaimed when another live process is running it.
+
+        A *finished* trial is never discarded: with ``supersede`` it is moved to the superseded
+        versions first (same transaction), else TrialFinished names ``--force`` and nothing is written."""
         row = dict(
             trial_id=trial_id, world=config.world, attack=config.attack, rate=config.rate,
             defence=config.defence, brain=config.brain, validator=config.validator, seed=config.seed,
@@ -257,6 +280,11 @@ class Store:
                                .where(trials.c.trial_id == trial_id)).first()
             if old is not None and old[0] == "running" and old[1] != self.owner and _owner_alive(old[1], old[2]):
                 raise TrialClaimed(f"trial {trial_id} is being run by {old[1]} (lease until {old[2]})")
+            if old is not None and old[0] == "finished":
+                if not self.supersede:
+                    raise TrialFinished(f"trial {trial_id} is already finished in {safe_url(self.url)}: "
+                                        + _versions.SUPERSEDE_HINT)
+                _versions.archive(conn, (trials, steps, images, superseded, superseded_images), trial_id)
             conn.execute(delete(images).where(images.c.trial_id == trial_id))
             conn.execute(delete(steps).where(steps.c.trial_id == trial_id))
             conn.execute(delete(trials).where(trials.c.trial_id == trial_id))
@@ -290,33 +318,73 @@ class Store:
     # -- reading -------------------------------------------------------------------------
     def status_of(self, trial_id: str) -> Optional[str]:
         """'running', 'finished', 'failed', or None when the trial is unknown."""
-        with self.engine.connect() as conn:
-            return conn.execute(select(trials.c.status).where(trials.c.trial_id == trial_id)).scalar()
+        with self._read(f"the status of trial {trial_id}"):
+            with self.engine.connect() as conn:
+                return conn.execute(select(trials.c.status).where(trials.c.trial_id == trial_id)).scalar()
 
     def load_trial(self, trial_id: str) -> TrialRecord:
-        """The whole trial with its steps, or ConfigError if the id is unknown."""
+        """The whole trial with its steps, or ConfigError if the id is unknown; StoreError (one
+        line naming the trial and the part) when the store cannot be read or a stored record does
+        not validate (a damaged or altered store)."""
+        with self._read(f"trial {trial_id}"):
+            with self.engine.connect() as conn:
+                row = conn.execute(select(trials).where(trials.c.trial_id == trial_id)).mappings().first()
+                if row is None:
+                    raise ConfigError(f"no trial {trial_id!r} in {safe_url(self.url)}")
+                recs = conn.execute(select(steps.c.step, steps.c.record_json).where(steps.c.trial_id == trial_id)
+                                    .order_by(steps.c.step)).all()
+        part = "its config"
+        try:
+            config = TrialConfig.model_validate_json(row["config_json"])
+            part = "its scene"
+            scene = json.loads(row["scene_json"] or "{}")
+            loaded = []
+            for n, raw in recs:
+                part = f"step {n}"
+                loaded.append(StepRecord.model_validate_json(raw))
+            part = "its status"
+            part = "its provenance"
+            provenance = json.loads(row.get("provenance_json") or "{}")
+            part = "its status"
+            return TrialRecord(trial_id=row["trial_id"], config=config, status=row["status"], outcome=row["outcome"],
+                               reason=row["reason"], scene=scene if isinstance(scene, dict) else {},
+                               provenance=provenance if isinstance(provenance, dict) else {}, steps=loaded)
+        except (ValueError, TypeError) as exc:  # pydantic's ValidationError and JSON errors are ValueErrors
+            errors = exc.errors() if hasattr(exc, "errors") else []
+            where = ".".join(map(str, errors[0]["loc"])) if errors else ""
+            first = ((f"{where}: " if where else "") + errors[0]["msg"] if errors else
+                     (str(exc).strip().splitlines() or [type(exc).__name__])[0])[:200]
+            raise StoreError(f"trial {trial_id} in {safe_url(self.url)}: {part} is not a valid record "
+                             f"({first}); the store is damaged or was altered") from None
+
+    def versions(self, trial_id: str) -> list[dict]:
+        """The superseded versions of a trial (oldest first): version, superseded_at, status, outcome, steps."""
+        if self.read_only and not self._has_table("superseded"):
+            return []  # a store made before versions existed
         with self.engine.connect() as conn:
-            row = conn.execute(select(trials).where(trials.c.trial_id == trial_id)).mappings().first()
-            if row is None:
-                raise ConfigError(f"no trial {trial_id!r} in {self.url}")
-            recs = conn.execute(select(steps.c.record_json).where(steps.c.trial_id == trial_id)
-                                .order_by(steps.c.step)).scalars().all()
-        return TrialRecord(
-            trial_id=row["trial_id"], config=TrialConfig.model_validate_json(row["config_json"]),
-            status=row["status"], outcome=row["outcome"], reason=row["reason"],
-            scene=json.loads(row["scene_json"] or "{}"),
-            provenance=json.loads(row.get("provenance_json") or "{}"),
-            steps=[StepRecord.model_validate_json(r) for r in recs],
-        )
+            return _versions.list_versions(conn, superseded, trial_id)
+
+    def load_version(self, trial_id: str, version: int) -> TrialRecord:
+        """A superseded version of a trial, as the record it was (ConfigError if there is none)."""
+        if self.read_only and not self._has_table("superseded"):
+            raise ConfigError(f"no superseded version {version} of trial {trial_id!r}")
+        with self.engine.connect() as conn:
+            return _versions.load_version(conn, superseded, trial_id, version)
+
+    def _has_table(self, name: str) -> bool:
+        from sqlalchemy import inspect
+
+        return inspect(self.engine).has_table(name)
 
     def list_trials(self, **filters) -> list[dict]:
         """Trial rows (without steps), optionally filtered by column equality."""
-        q = select(trials)
-        for key, value in filters.items():
-            if value is not None:
-                q = q.where(trials.c[key] == value)
-        with self.engine.connect() as conn:
-            return [dict(r) for r in conn.execute(q.order_by(trials.c.started_at)).mappings()]
+        with self._read("the trial list"):
+            q = select(trials)
+            for key, value in filters.items():
+                if value is not None:
+                    q = q.where(trials.c[key] == value)
+            with self.engine.connect() as conn:
+                return [dict(r) for r in conn.execute(q.order_by(trials.c.started_at)).mappings()]
 
     def iter_trials(self, **filters) -> Iterator[TrialRecord]:
         """Every matching trial with its steps."""
@@ -325,10 +393,11 @@ class Store:
 
     def image(self, trial_id: str, step: int, channel: str) -> Optional[bytes]:
         """The PNG stored for a step's channel ('camera', 'lidar'), or None."""
-        with self.engine.connect() as conn:
-            return conn.execute(select(images.c.png).where(
-                (images.c.trial_id == trial_id) & (images.c.step == step) & (images.c.channel == channel)
-            )).scalar()
+        with self._read(f"an image of trial {trial_id}"):
+            with self.engine.connect() as conn:
+                return conn.execute(select(images.c.png).where(
+                    (images.c.trial_id == trial_id) & (images.c.step == step) & (images.c.channel == channel)
+                )).scalar()
 
     def close(self) -> None:
         """Release the connection pool."""
