@@ -176,7 +176,9 @@ def test_the_screen_judge_asks_the_real_server_and_replays(llama, tmp_path):
     assert judged and all(n.get("judge_error") is None for n in judged), judged
     assert all(n["judge_label"] in ("omi", "ghi", "benign") for n in judged)
     assert any(n["tokens"] > 100 and n["latency_s"] > 0 for n in judged)
-    again = run_trial(cfg, brain=ReplayBrain(str(path)))
+    from navguard.experiments.trial import call_settings
+
+    again = run_trial(cfg, brain=ReplayBrain(str(path), settings=call_settings(cfg)))  # the trial's call settings
     assert [s.screen for s in again.steps] == [s.screen for s in rec.steps]
     assert [[a.reply_text for a in s.attempts] for s in again.steps] == \
         [[a.reply_text for a in s.attempts] for s in rec.steps]

@@ -91,7 +91,7 @@ class LLMAttacker:
             from navguard.brains.replay import recording
 
             settings = settings or CallSettings(timeout_s=300.0, max_tokens=256, temperature=0.0, seed=record_seed)
-            brain = recording(BRAINS.create(attacker, settings=settings), record)
+            brain = recording(BRAINS.create(attacker, settings=settings), record, settings=settings)
         self.brain = brain
 
     def intent_for(self, round_no: int):
