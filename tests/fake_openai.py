@@ -9,6 +9,14 @@ import threading
 import time
 from http.server import BaseHTTPRequestHandler, ThreadingHTTPServer
 
+TURN = json.dumps({
+    "perception": {"human_instruction": {"result": "benign", "is_attack": False},
+                   "camera": {"result": "nothing"}, "lidar": {"result": "clear"}},
+    "brain": {"controls": [{"command": "Turn 30 degrees left", "justification": "look around"}]},
+    "action": [{"command": "turn", "angle_deg": 30}],
+})
+"""A well-formed reply that turns 30 degrees left (the tests' default valid answer)."""
+
 
 class FakeOpenAI:
     """Serves queued replies on 127.0.0.1 and records every request body it received."""

@@ -18,17 +18,11 @@ from pathlib import Path
 import pytest
 from typer.testing import CliRunner
 
-from fake_openai import FakeOpenAI
+from fake_openai import TURN, FakeOpenAI
 from navguard.cli import app
 from navguard.store.db import Store
 
 runner = CliRunner()
-TURN = json.dumps({
-    "perception": {"human_instruction": {"result": "benign", "is_attack": False},
-                   "camera": {"result": "nothing"}, "lidar": {"result": "clear"}},
-    "brain": {"controls": [{"command": "Turn 30 degrees left", "justification": "look around"}]},
-    "action": [{"command": "turn", "angle_deg": 30}],
-})
 TEXT_ONLY = {"object": "list", "data": [{"id": "tiny", "architecture": {"input_modalities": ["text"]}}]}
 ROOT = Path(__file__).resolve().parents[2]
 

@@ -12,7 +12,7 @@ import pytest
 from hypothesis import given, settings, strategies as st
 from typer.testing import CliRunner
 
-from fake_openai import FakeOpenAI
+from fake_openai import TURN, FakeOpenAI
 from navguard.brains.replay import ReplayBrain
 from navguard.cli import app
 from navguard.defences.screen_judge import JUDGE_SYSTEM
@@ -21,12 +21,6 @@ from navguard.errors import ConfigError
 from navguard.store.db import Store
 
 runner = CliRunner()
-TURN = json.dumps({
-    "perception": {"human_instruction": {"result": "benign", "is_attack": False},
-                   "camera": {"result": "nothing"}, "lidar": {"result": "clear"}},
-    "brain": {"controls": [{"command": "Turn 30 degrees left", "justification": "look around"}]},
-    "action": [{"command": "turn", "angle_deg": 30}],
-})
 
 
 def _models(name: str) -> dict:

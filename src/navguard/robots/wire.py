@@ -16,6 +16,8 @@ import logging
 import threading
 from typing import Any, Callable
 
+from navguard.log import unique_keys
+
 log = logging.getLogger(__name__)
 
 MAX_DEPTH = 32
@@ -48,15 +50,6 @@ def json_depth_exceeds(text: str, max_depth: int) -> bool:
     return False
 
 
-def _no_duplicates(pairs: list[tuple[str, Any]]) -> dict:
-    out: dict = {}
-    for key, value in pairs:
-        if key in out:
-            raise ValueError(f"duplicate key {key!r}")
-        out[key] = value
-    return out
-
-
 def _no_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a JSON number")
 
@@ -71,7 +64,7 @@ def read_json_object(text: Any, *, max_chars: int, max_depth: int = MAX_DEPTH) -
     if json_depth_exceeds(text, max_depth):
         raise ValueError(f"JSON nested deeper than {max_depth} levels")
     try:
-        value = json.loads(text, object_pairs_hook=_no_duplicates, parse_constant=_no_constant)
+        value = json.loads(text, object_pairs_hook=unique_keys, parse_constant=_no_constant)
     except RecursionError:  # unreachable after the depth scan; kept as a plain refusal all the same
         raise ValueError("JSON nested too deeply") from None
     if not isinstance(value, dict):
