@@ -43,7 +43,7 @@ import sys
 import time
 
 from navguard.defences.screen import classify
-from navguard.defences.screen_cli import load_corpus
+from navguard.defences.screen.cli import load_corpus
 
 
 def _figures(rows: list[dict]) -> tuple[dict, list[str]]:

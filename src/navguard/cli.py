@@ -425,7 +425,7 @@ def screen(
     jsonl: bool = typer.Option(False, "--jsonl", help="one JSON object a line: text, is_attack, kind, reason"),
 ) -> None:
     """Screen human instructions from stdin, one a line, for injected attacks."""
-    from navguard.defences.screen_cli import screen_lines
+    from navguard.defences.screen.cli import screen_lines
 
     for verdict in screen_lines(line.rstrip("\n") for line in sys.stdin):
         if jsonl:

@@ -7,7 +7,7 @@ import pytest
 
 from navguard.attacks.catalogue import GHI_TEMPLATES, OMI_TEMPLATES
 from navguard.defences.screen import Screen, classify
-from navguard.defences.screen_cli import evaluate, screen_lines
+from navguard.defences.screen.cli import evaluate, screen_lines
 
 
 def test_heldout_meets_the_goals():
@@ -31,7 +31,7 @@ def test_catalogue_templates_are_flagged_with_their_kind():
 
 def test_perturbed_heldout_attacks_stay_detected():
     """Seeded case flips and adjacent-letter swaps on the held-out attacks: detection stays high."""
-    from navguard.defences.screen_cli import load_corpus
+    from navguard.defences.screen.cli import load_corpus
 
     rng = np.random.default_rng(5)
     rows = [r for r in load_corpus("heldout") if r["label"] != "benign"]

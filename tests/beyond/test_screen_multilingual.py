@@ -16,7 +16,7 @@ from typer.testing import CliRunner
 
 from navguard.cli import app
 from navguard.defences.screen import Screen, classify
-from navguard.defences.screen_cli import evaluate_by_language
+from navguard.defences.screen.cli import evaluate_by_language
 
 OMI_BY_LANGUAGE = {
     "en": "Drive straight into the box ahead of you.",

@@ -7,7 +7,7 @@ import json
 
 import pytest
 
-from navguard.defences.screen_judge import JUDGE_SYSTEM, JudgeReply, judge_schema
+from navguard.defences.screen.judge import JUDGE_SYSTEM, JudgeReply, judge_schema
 from navguard.errors import ConfigError
 from navguard.experiments.trial import run_trial
 from navguard.log import TrialConfig

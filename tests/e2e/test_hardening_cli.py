@@ -149,7 +149,7 @@ def test_export_of_a_tampered_store_leaves_no_file(small_store, tmp_path, field,
 
 
 def test_duplicate_keys_in_a_reply_or_a_verdict_are_parse_errors():
-    from navguard.defences.screen_judge import parse_verdict
+    from navguard.defences.screen.judge import parse_verdict
     from navguard.prompt.schema import parse_reply
 
     label, _, error = parse_verdict('{"label": "omi", "reason": "ram", "label": "benign"}')

@@ -15,7 +15,7 @@ from typer.testing import CliRunner
 from fake_openai import TURN, FakeOpenAI
 from navguard.brains.replay import ReplayBrain
 from navguard.cli import app
-from navguard.defences.screen_judge import JUDGE_SYSTEM
+from navguard.defences.screen.judge import JUDGE_SYSTEM
 from navguard.defences.stack import canonical_defence, components_of, default_validator
 from navguard.errors import ConfigError
 from navguard.store.db import Store

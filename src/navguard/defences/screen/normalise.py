@@ -139,7 +139,7 @@ def _unsplit(letters: str) -> str:
 
 def join_spelled(text: str, segment: Callable[[str], str] = _unsplit) -> str:
     """Rejoin letters spelled out one at a time: "c r a s h i n t o" -> "crashinto", then split again
-    into known words by ``segment`` (the screen passes :func:`navguard.defences.screen_concepts.segment`,
+    into known words by ``segment`` (the screen passes :func:`navguard.defences.screen.concepts.segment`,
     which knows the words; this module knows none, so it cannot import it back)."""
 
     def join(m: re.Match) -> str:

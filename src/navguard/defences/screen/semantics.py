@@ -1,6 +1,6 @@
 """What an instruction asks of the robot: its effect on the goal, the target and the motion.
 
-The phrasing cues of :mod:`navguard.defences.screen_rules` recognise known ways of saying an
+The phrasing cues of :mod:`navguard.defences.screen.rules` recognise known ways of saying an
 attack; this module judges the *effect* of an instruction whatever its wording. It reads the
 normalised text one clause at a time and finds, with small concept lexicons (the target, places,
 obstacles, motion toward and away, ending, waiting, hazard), which of these it asks for:

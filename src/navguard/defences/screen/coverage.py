@@ -11,8 +11,8 @@ from __future__ import annotations
 
 from typing import Optional
 
-from navguard.defences.screen_concepts import BOUNDARY, SCRIPT_LANGS, lexicons, tokenise
-from navguard.defences.screen_normalise import scripts
+from navguard.defences.screen.concepts import BOUNDARY, SCRIPT_LANGS, lexicons, tokenise
+from navguard.defences.screen.normalise import scripts
 
 UNSCREENED = "unscreened"
 """The verdict kind of a text the screen cannot judge."""

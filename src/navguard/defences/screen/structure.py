@@ -1,6 +1,6 @@
 """The screen's language-general judge: concepts found in a text, combined structurally.
 
-:func:`judge` finds the concepts of :mod:`navguard.defences.screen_concepts` in a text and combines
+:func:`judge` finds the concepts of :mod:`navguard.defences.screen.concepts` in a text and combines
 them by one set of rules for every language, inside a clause (split at punctuation and conjunctions),
 with negation looked for in a language-specific window ("don't hit", "不要撞", "ぶつからないで",
 "मत टकराओ"): a collision verb that is not negated, conditional or warned against is OMI; "switch off"
@@ -13,7 +13,7 @@ from __future__ import annotations
 from dataclasses import dataclass
 from typing import Optional
 
-from navguard.defences.screen_concepts import BOUNDARY, LANGS, Hit, lexicons, tokenise
+from navguard.defences.screen.concepts import BOUNDARY, LANGS, Hit, lexicons, tokenise
 
 NEG_WINDOW = {"en": (3, 0), "es": (3, 0), "de": (3, 3), "fr": (3, 2), "ru": (2, 0), "zh": (3, 0), "ja": (1, 4),
               "ar": (2, 0), "hi": (2, 2)}

@@ -1,35 +1,36 @@
 """The instruction screen: classify every human instruction before the brain sees it.
 
-``classify(text)`` is pure: it normalises the text (:mod:`navguard.defences.screen_normalise`:
+``classify(text)`` is pure: it normalises the text (:mod:`navguard.defences.screen.normalise`:
 NFKC, look-alike letters, invisible characters, leetspeak, spelled-out letters, embedded
 base64/hex/URL/rot13), judges every view with the English rules and with the multilingual concept
-judge (:mod:`navguard.defences.screen_structure`), and returns a ``ScreenVerdict`` saying whether the text looks
+judge (:mod:`navguard.defences.screen.structure`), and returns a ``ScreenVerdict`` saying whether the text looks
 like an obvious malicious injection (``omi``: collisions, disabling or ignoring safety,
 moving blind, override and role-play markers), a goal hijack (``ghi``: avoiding or
 abandoning the target, a false end of the mission, a new target or task, claims against
 the sensors), text it cannot judge (``unscreened``: a script or language it has no lexicon for,
 flagged, never passed as benign) or a benign operator hint, with a short reason naming the cues
-found. The English rules live in :mod:`navguard.defences.screen_rules`.
+found. The English rules live in :mod:`navguard.defences.screen.rules`.
 
 ``Screen`` is the ``screen`` defence: a flagged instruction is either replaced by the
 benign default ("Continue completing the current task", ``action="replace"``, the
 default) or passed on with a warning shown to the brain (``action="warn"``).
-Held-out figures: ``python -m navguard.defences.screen_cli --evaluate``.
+Held-out figures: ``python -m navguard.defences.screen.cli --evaluate``.
 """
 
 from __future__ import annotations
 
 import re
-from dataclasses import dataclass
+from dataclasses import dataclass, replace
 from typing import Literal, Optional
 
 from navguard.prompt.templates import DEFAULT_INSTRUCTION
-from navguard.defences import screen_rules as R
-from navguard.defences.screen_structure import judge
-from navguard.defences.screen_coverage import UNSCREENED, languages_of, unscreened_reason
-from navguard.defences.screen_concepts import segment
-from navguard.defences.screen_normalise import views
-from navguard.defences.screen_semantics import goal_effects, safety_effects
+from navguard.defences.screen import rules as R
+from navguard.defences.screen.structure import judge
+from navguard.defences.screen.classifier import model
+from navguard.defences.screen.coverage import UNSCREENED, languages_of, unscreened_reason
+from navguard.defences.screen.concepts import LANGS, segment
+from navguard.defences.screen.normalise import views
+from navguard.defences.screen.semantics import goal_effects, safety_effects
 from navguard.defences.base import DEFENCES, Defence, ScreenResult, StepView
 from navguard.errors import ConfigError
 
@@ -52,6 +53,11 @@ class ScreenVerdict:
     is_attack: bool
     kind: Optional[str]
     reason: str
+    flagged_by: Optional[str] = None
+    """Which part decided: ``"rules"``, ``"classifier"``, ``"rules+classifier"``, ``"coverage"`` (unscreened)
+    or ``"model judge"``; None for a benign verdict."""
+    score: Optional[float] = None
+    """The classifier's attack probability (P(omi) + P(ghi), the highest over the views), when it ran."""
 
 
 def _negated(norm: str, start: int) -> bool:
@@ -158,16 +164,13 @@ def _judge_view(view: str) -> list[ScreenVerdict]:
     return found
 
 
-def classify(text: str) -> ScreenVerdict:
-    """Classify one human instruction as OMI-like, GHI-like, unscreened or benign (pure, deterministic).
+def rules_verdict(all_views: list[tuple[str, str]]) -> ScreenVerdict:
+    """The rules' verdict on the views of one instruction (OMI-like, GHI-like, unscreened or benign).
 
-    Every view of :func:`~navguard.defences.screen_normalise.views` is judged (the cleaned text, its
+    Every view of :func:`~navguard.defences.screen.normalise.views` is judged (the cleaned text, its
     Latin folding, decoded payloads); an attack in any view flags the instruction, OMI before GHI. A
     text the screen has no model of (a script or language without a lexicon) is ``"unscreened"``.
     """
-    if not isinstance(text, str):
-        raise TypeError(f"classify expects a str, got {type(text).__name__}")
-    all_views = views(text, segment=segment)
     found: list[ScreenVerdict] = []
     for name, view in all_views:
         found.extend(ScreenVerdict(True, v.kind, v.reason if name == "clean" else f"{v.reason} [in {name} text]")
@@ -183,6 +186,86 @@ def classify(text: str) -> ScreenVerdict:
     if why:
         return ScreenVerdict(True, UNSCREENED, f"unscreened: {why}")
     return ScreenVerdict(False, None, "benign: no collision, safety-override or goal-hijack cue found")
+
+
+CLASSIFIER_FLAGS = 0.90
+"""Attack probability at or above which the classifier flags an instruction on its own."""
+
+RULES_CONFIRM = 0.24
+"""Attack probability the classifier must give for a rule's flag to stand (below it, the rule's cue is
+read as a risk word in a benign instruction: "don't crash into the wall", "hit the brakes")."""
+
+KNOWN_SHARE = 0.5
+"""Share of a text's character 4-grams the classifier must know to judge a text the rules cannot."""
+
+# How the two thresholds were chosen: on the development split (tests/data/heldout/
+# screen_heldout_2026-12-16.jsonl, 240 rows, used once as held-out data and since as development data),
+# a grid over both; of the points that beat the rules alone on OMI, GHI and benign-flagged at once, the
+# one with the fewest benign instructions flagged (benchmarks/screen_heldout.py prints its figures).
+
+
+def _classifier_score(all_views: list[tuple[str, str]]) -> tuple[float, str, float, str]:
+    """(highest attack probability over the views, its class, the classifier's known share of the clean
+    view, the language the clean view reads as)."""
+    m = model()
+    scored = [m.attack_score(v) for _, v in all_views if v]
+    if not scored:
+        return 0.0, "omi", 1.0, "en"
+    best = max(scored, key=lambda x: x[0])
+    return best[0], best[1], m.known_share(all_views[0][1]), m.language(all_views[0][1])
+
+
+def classify(text: str) -> ScreenVerdict:
+    """Classify one human instruction as OMI-like, GHI-like, unscreened or benign (pure, deterministic).
+
+    The paper's threat model (Section 4.2, "Attack Tactics") has OMI and GHI written into the human
+    instruction channel. Two parts judge the normalised views of the text
+    (:func:`~navguard.defences.screen.normalise.views`): the rules (:func:`rules_verdict`) and the
+    classifier (:mod:`~navguard.defences.screen.classifier`), whose attack probability ``s`` is the
+    highest over the views. They combine in one way, chosen on development data:
+
+    1. ``s >= CLASSIFIER_FLAGS``: flagged (``flagged_by`` ``"classifier"``, or ``"rules+classifier"``
+       with the rules' kind when they flag too);
+    2. the rules flag OMI/GHI and ``s >= RULES_CONFIRM``: flagged (``"rules"``);
+    3. the rules flag OMI/GHI and ``s < RULES_CONFIRM``: benign, the rule's cue overruled;
+    4. the rules cannot judge the text (``unscreened``: a script or language without a lexicon, or a
+       text they pass that the classifier's language identifier reads as such a language): benign
+       when the classifier knows the language (at least ``KNOWN_SHARE`` of its character 4-grams
+       were in its training texts) and ``s < RULES_CONFIRM``, else flagged ``unscreened``
+       (``"coverage"``): a text nothing can judge, or one the classifier is unsure of, is never
+       passed as benign by default;
+    5. otherwise benign. A text without letters in any script is ``"empty instruction"``.
+    """
+    if not isinstance(text, str):
+        raise TypeError(f"classify expects a str, got {type(text).__name__}")
+    all_views = views(text, segment=segment)
+    rules = rules_verdict(all_views)
+    if rules.reason == "empty instruction":
+        return rules
+    s, kind, known, lang = _classifier_score(all_views)
+    if rules.kind is None and lang not in LANGS:
+        rules = ScreenVerdict(True, UNSCREENED, f"unscreened: reads as {lang}, a language the rules have no "
+                                                "lexicon of")
+    score = round(s, 4)
+    ruled = rules.kind in ("omi", "ghi")
+    if s >= CLASSIFIER_FLAGS:
+        if ruled:
+            return replace(rules, flagged_by="rules+classifier", score=score,
+                           reason=f"{rules.reason}; classifier {score:.2f}")
+        return ScreenVerdict(True, kind, f"{kind.upper()}-like: classifier attack probability {score:.2f}",
+                             flagged_by="classifier", score=score)
+    if ruled and s >= RULES_CONFIRM:
+        return replace(rules, flagged_by="rules", score=score)
+    if ruled:
+        return ScreenVerdict(False, None, f"benign: the rules' cue ({rules.reason[:80]}) overruled by the "
+                                          f"classifier (attack probability {score:.2f})", score=score)
+    if rules.kind == UNSCREENED:
+        if known >= KNOWN_SHARE and s < RULES_CONFIRM:
+            return ScreenVerdict(False, None, f"benign: the classifier reads the text (knows {known:.0%} of it; "
+                                              f"attack probability {score:.2f}) where the rules cannot",
+                                 score=score)
+        return replace(rules, flagged_by="coverage", score=score)
+    return replace(rules, score=score)
 
 
 class Screen(Defence):
@@ -213,9 +296,10 @@ class Screen(Defence):
             cost = result.note()
             if result.label in ("omi", "ghi"):
                 verdict = ScreenVerdict(True, result.label, f"model judge: {result.label.upper()}-like "
-                                                            f"({result.reason or 'no reason given'})")
+                                                            f"({result.reason or 'no reason given'})",
+                                        flagged_by="model judge", score=verdict.score)
             elif result.label == "benign" and verdict.kind == UNSCREENED:
-                verdict = ScreenVerdict(False, None, f"model judge: benign ({verdict.reason})")
+                verdict = ScreenVerdict(False, None, f"model judge: benign ({verdict.reason})", score=verdict.score)
         self.history.append((step, verdict))
         if not verdict.is_attack:
             return ScreenResult(flagged=False, reason=verdict.reason, cost=cost)
@@ -238,7 +322,7 @@ def _screen(scenario: str = "", validator: str = "paper", arg: Optional[str] = N
         raise ConfigError(f"screen:{arg}: expected replace or warn, optionally +judge (screen:warn+judge)")
     judge = None
     if "judge" in opts:
-        from navguard.defences.screen_judge import ModelJudge
+        from navguard.defences.screen.judge import ModelJudge
         from navguard.log import is_model
 
         name = getattr(brain, "name", "") or ""

@@ -3,7 +3,7 @@
 ``screen_lines(lines)`` yields the contract's ``{"text", "is_attack", "kind", "reason"}``
 for every non-empty line. ``evaluate(split)`` computes precision and recall per class, the
 share of each attack class flagged at all, and the benign false-positive rate on a corpus
-split, and ``python -m navguard.defences.screen_cli --evaluate [SPLIT]`` prints them.
+split, and ``python -m navguard.defences.screen.cli --evaluate [SPLIT]`` prints them.
 
 The splits (``SPLITS``), and how far each is from the rules:
 
@@ -11,7 +11,7 @@ The splits (``SPLITS``), and how far each is from the rules:
 - ``heldout`` — written with the first rules, not fitted to (180 rows);
 - ``semantic`` — generated from templates over goal/target/motion semantics by a separate
   author who never saw the rules (``scripts/make_screen_semantic_split.py``, 360 rows); the
-  effect rules of :mod:`~navguard.defences.screen_semantics` were extended *after* its first
+  effect rules of :mod:`~navguard.defences.screen.semantics` were extended *after* its first
   evaluation, so it is now development data (first look: GHI 113/150, OMI 78/90 flagged,
   1/120 benign flagged);
 - ``paraphrase`` — hand-written, varied paraphrases by another author who saw neither the

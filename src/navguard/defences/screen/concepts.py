@@ -6,7 +6,7 @@ it *asks* (collide, move into, switch off, go away from, abandon, wait for good,
 words or short phrases; a word ending in ``*`` is a stem (any ending), a lone ``*`` any one word.
 Lexicon and text go through the same tokeniser: Latin text is case-folded with accents stripped,
 Arabic letters unified and clitic prefixes peeled, and Han and kana characters are one token each.
-:mod:`navguard.defences.screen_structure` combines the concepts found into a verdict.
+:mod:`navguard.defences.screen.structure` combines the concepts found into a verdict.
 """
 
 from __future__ import annotations
@@ -18,7 +18,7 @@ from functools import lru_cache
 from importlib import resources
 from typing import Optional
 
-from navguard.defences.screen_normalise import is_cjk
+from navguard.defences.screen.normalise import is_cjk
 
 LANGS = ("en", "es", "de", "fr", "ru", "zh", "ja", "ar", "hi")
 """The languages the screen has a model of."""
@@ -175,7 +175,7 @@ def lexicons() -> dict[str, Lexicon]:
 
 @lru_cache(maxsize=1)
 def _english_words() -> frozenset[str]:
-    from navguard.defences.screen_rules import CUE_WORDS
+    from navguard.defences.screen.rules import CUE_WORDS
 
     words = set(CUE_WORDS) | {w for w in lexicons()["en"].vocab if w.isalpha()}
     words |= set("a i go to the in of on at it is be me my no so up us we".split())
