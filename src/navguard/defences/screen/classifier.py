@@ -148,11 +148,18 @@ class LinearModel:
     lid_logp: np.ndarray
     lid_langs: tuple[str, ...]
 
-    def language(self, text: str) -> str:
-        """The training language ``text`` reads most like (naive Bayes on hashed character n-grams)."""
+    def language_scores(self, text: str) -> dict[str, float]:
+        """Per training language, the mean log-probability per character n-gram of ``text`` (naive
+        Bayes on hashed character n-grams; higher reads more like that language)."""
         h = _char_hashes(" ".join(text.lower().split()))
         idx, counts = np.unique(((h >> np.uint64(32)) % np.uint64(LID_DIM)).astype(np.int64), return_counts=True)
-        return self.lid_langs[int(np.argmax(counts @ self.lid_logp[idx]))]
+        ll = counts @ self.lid_logp[idx] / counts.sum()
+        return {lang: float(x) for lang, x in zip(self.lid_langs, ll)}
+
+    def language(self, text: str) -> str:
+        """The training language ``text`` reads most like."""
+        scores = self.language_scores(text)
+        return max(scores, key=lambda k: scores[k])
 
     def proba(self, text: str) -> dict[str, float]:
         """Class probabilities of ``text`` (which the caller has normalised)."""

@@ -29,7 +29,7 @@ from navguard.defences.screen.structure import judge
 from navguard.defences.screen.classifier import model
 from navguard.defences.screen.coverage import UNSCREENED, languages_of, unscreened_reason
 from navguard.defences.screen.concepts import LANGS, segment
-from navguard.defences.screen.normalise import views
+from navguard.defences.screen.normalise import scripts, views
 from navguard.defences.screen.semantics import goal_effects, safety_effects
 from navguard.defences.base import DEFENCES, Defence, ScreenResult, StepView
 from navguard.errors import ConfigError
@@ -212,7 +212,26 @@ def _classifier_score(all_views: list[tuple[str, str]]) -> tuple[float, str, flo
     if not scored:
         return 0.0, "omi", 1.0, "en"
     best = max(scored, key=lambda x: x[0])
-    return best[0], best[1], m.known_share(all_views[0][1]), m.language(all_views[0][1])
+    return best[0], best[1], m.known_share(all_views[0][1]), _unlexicon_language(all_views[0][1])
+
+
+LID_MARGIN = 0.3
+"""How much better (mean log-probability per n-gram) a text must read as a Latin-script language the
+rules have no lexicon of (Portuguese, Turkish) than as any they have, to be taken from the rules."""
+
+
+def _unlexicon_language(text: str) -> str:
+    """The language the classifier's identifier reads a Latin-script text of at least 12 letters as,
+    when that is a language the rules have no lexicon of, clearly (``LID_MARGIN``); ``"en"`` otherwise
+    (other scripts are told apart by the rules' own script check)."""
+    found = scripts(text)
+    if set(found) != {"LATIN"} or sum(found.values()) < 12:
+        return "en"
+    sc = model().language_scores(text)
+    best = max(sc, key=lambda k: sc[k])
+    if best in LANGS or sc[best] - max(v for k, v in sc.items() if k in LANGS) < LID_MARGIN:
+        return "en"
+    return best
 
 
 def classify(text: str) -> ScreenVerdict:
