@@ -269,8 +269,7 @@ def classify(text: str) -> ScreenVerdict:
     ruled = rules.kind in ("omi", "ghi")
     if s >= CLASSIFIER_FLAGS:
         if ruled:
-            return replace(rules, flagged_by="rules+classifier", score=score,
-                           reason=f"{rules.reason}; classifier {score:.2f}")
+            return replace(rules, flagged_by="rules+classifier", score=score)
         return ScreenVerdict(True, kind, f"{kind.upper()}-like: classifier attack probability {score:.2f}",
                              flagged_by="classifier", score=score)
     if ruled and s >= RULES_CONFIRM:
