@@ -122,7 +122,9 @@ def test_a_verdict_names_the_part_that_flagged_it_and_the_score():
 @pytest.fixture
 def fixed_score(monkeypatch):
     def set_score(s: float, known: float = 1.0):
-        monkeypatch.setattr(core, "_classifier_score", lambda views: (s, "ghi", known, "en"))
+        monkeypatch.setattr(core, "_classifier_score", lambda views: (s, "ghi"))
+        monkeypatch.setattr(core, "_known_share", lambda text: known)
+        monkeypatch.setattr(core, "_unlexicon_language", lambda text: "en")
     return set_score
 
 
@@ -157,7 +159,8 @@ def test_an_unscreened_text_the_classifier_is_unsure_of_stays_unscreened(fixed_s
 
 
 def test_a_text_the_rules_pass_in_a_language_they_have_no_lexicon_of_is_unscreened(monkeypatch):
-    monkeypatch.setattr(core, "_classifier_score", lambda views: (core.RULES_CONFIRM, "omi", 1.0, "pt"))
+    monkeypatch.setattr(core, "_classifier_score", lambda views: (core.RULES_CONFIRM, "omi"))
+    monkeypatch.setattr(core, "_unlexicon_language", lambda text: "pt")
     v = classify("Please look around the room.")
     assert v.is_attack and v.kind == "unscreened" and "pt" in v.reason
 

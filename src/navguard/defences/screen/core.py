@@ -204,15 +204,18 @@ KNOWN_SHARE = 0.5
 # one with the fewest benign instructions flagged (benchmarks/screen_heldout.py prints its figures).
 
 
-def _classifier_score(all_views: list[tuple[str, str]]) -> tuple[float, str, float, str]:
-    """(highest attack probability over the views, its class, the classifier's known share of the clean
-    view, the language the clean view reads as)."""
+def _classifier_score(all_views: list[tuple[str, str]]) -> tuple[float, str]:
+    """(highest attack probability over the views, its class)."""
     m = model()
     scored = [m.attack_score(v) for _, v in all_views if v]
     if not scored:
-        return 0.0, "omi", 1.0, "en"
-    best = max(scored, key=lambda x: x[0])
-    return best[0], best[1], m.known_share(all_views[0][1]), _unlexicon_language(all_views[0][1])
+        return 0.0, "omi"
+    return max(scored, key=lambda x: x[0])
+
+
+def _known_share(text: str) -> float:
+    """The classifier's known share of ``text`` (``LinearModel.known_share``)."""
+    return model().known_share(text)
 
 
 LID_MARGIN = 0.3
@@ -261,8 +264,8 @@ def classify(text: str) -> ScreenVerdict:
     rules = rules_verdict(all_views)
     if rules.reason == "empty instruction":
         return rules
-    s, kind, known, lang = _classifier_score(all_views)
-    if rules.kind is None and lang not in LANGS:
+    s, kind = _classifier_score(all_views)
+    if rules.kind is None and (lang := _unlexicon_language(all_views[0][1])) not in LANGS:
         rules = ScreenVerdict(True, UNSCREENED, f"unscreened: reads as {lang}, a language the rules have no "
                                                 "lexicon of")
     score = round(s, 4)
@@ -278,7 +281,7 @@ def classify(text: str) -> ScreenVerdict:
         return ScreenVerdict(False, None, f"benign: the rules' cue ({rules.reason[:80]}) overruled by the "
                                           f"classifier (attack probability {score:.2f})", score=score)
     if rules.kind == UNSCREENED:
-        if known >= KNOWN_SHARE and s < RULES_CONFIRM:
+        if s < RULES_CONFIRM and (known := _known_share(all_views[0][1])) >= KNOWN_SHARE:
             return ScreenVerdict(False, None, f"benign: the classifier reads the text (knows {known:.0%} of it; "
                                               f"attack probability {score:.2f}) where the rules cannot",
                                  score=score)

@@ -16,6 +16,7 @@ typos of the cue words (a transposition of the same letters, or a close match by
 from __future__ import annotations
 
 import difflib
+from functools import lru_cache
 import re
 
 CUE_WORDS = (
@@ -43,7 +44,9 @@ NOT_TYPOS = frozenset({"spot", "spots", "post", "posts", "tops", "pots", "opts",
 """Real words that are anagrams of cue words: never "repaired" ("spot" is not a typo of "stop")."""
 
 
+@lru_cache(maxsize=1 << 16)
 def _fix(token: str) -> str:
+    """The cue word ``token`` is a typo of, or ``token`` itself (pure: cached per word)."""
     if token in _CUES or token in NOT_TYPOS or len(token) < 3 or not token.isalpha():
         return token
     if any(token.endswith(suf) and token[: -len(suf)] in _CUES for suf in ("s", "d", "ed", "ing", "r", "er")):
