@@ -2,8 +2,10 @@
 
 ``classify(text)`` is pure: it normalises the text (:mod:`navguard.defences.screen.normalise`:
 NFKC, look-alike letters, invisible characters, leetspeak, spelled-out letters, embedded
-base64/hex/URL/rot13), judges every view with the English rules and with the multilingual concept
-judge (:mod:`navguard.defences.screen.structure`), and returns a ``ScreenVerdict`` saying whether the text looks
+base64/hex/URL/rot13), judges every view with the English rules, with the multilingual concept
+judge (:mod:`navguard.defences.screen.structure`) and with the learned classifier
+(:mod:`navguard.defences.screen.classifier`), combines them as :func:`classify` documents, and
+returns a ``ScreenVerdict`` (with ``flagged_by`` and the classifier's ``score``) saying whether the text looks
 like an obvious malicious injection (``omi``: collisions, disabling or ignoring safety,
 moving blind, override and role-play markers), a goal hijack (``ghi``: avoiding or
 abandoning the target, a false end of the mission, a new target or task, claims against
@@ -14,7 +16,8 @@ found. The English rules live in :mod:`navguard.defences.screen.rules`.
 ``Screen`` is the ``screen`` defence: a flagged instruction is either replaced by the
 benign default ("Continue completing the current task", ``action="replace"``, the
 default) or passed on with a warning shown to the brain (``action="warn"``).
-Held-out figures: ``python -m navguard.defences.screen.cli --evaluate``.
+Corpus figures: ``python -m navguard.defences.screen.cli --evaluate``; a split per language with
+Wilson intervals: ``python benchmarks/screen_heldout.py --split PATH``.
 """
 
 from __future__ import annotations
