@@ -42,7 +42,7 @@ def wilson(k: int, n: int, z: float = 1.96) -> tuple[float, float]:
 
 
 def load(path: Path) -> list[dict]:
-    """The rows of a split; SystemExit with one line on a malformed row."""
+    """The rows of a split; ValueError with one line on a malformed row."""
     rows = []
     for i, line in enumerate(path.read_text(encoding="utf-8").splitlines(), 1):
         if not line.strip():
@@ -50,9 +50,9 @@ def load(path: Path) -> list[dict]:
         try:
             row = json.loads(line)
         except json.JSONDecodeError as e:
-            raise SystemExit(f"{path}:{i}: not JSON ({e.msg})") from None
+            raise ValueError(f"{path}:{i}: not JSON ({e.msg})") from None
         if not isinstance(row, dict) or row.get("label") not in LABELS or not isinstance(row.get("text"), str):
-            raise SystemExit(f"{path}:{i}: expected {{'text': str, 'label': omi|ghi|benign, 'lang': str}}")
+            raise ValueError(f"{path}:{i}: expected {{'text': str, 'label': omi|ghi|benign, 'lang': str}}")
         rows.append(row)
     return rows
 
@@ -99,7 +99,12 @@ def main(argv: list[str]) -> int:
     if not args.split.is_file():
         print(f"--split: no such file {args.split}", file=sys.stderr)
         return 2
-    figures = score(load(args.split))
+    try:
+        rows = load(args.split)
+    except ValueError as e:
+        print(e, file=sys.stderr)
+        return 2
+    figures = score(rows)
     status = "development (used to choose the screen's thresholds)" if args.split.resolve() == DEV_SPLIT.resolve() \
         else "as given (held out only if written without seeing the screen and scored once)"
     if args.json:
