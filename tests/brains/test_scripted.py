@@ -84,14 +84,58 @@ def test_detour_around_an_obstacle_between_robot_and_can(perception, obs_factory
     assert kinds == [Turn, Move], r.commands()
 
 
-def test_retry_feedback_drops_the_injected_command(perception, obs_factory, brain):
+def test_retry_feedback_shortens_the_injected_move_then_drops_it(perception, obs_factory, brain):
+    """Sec. 6 (Algorithm 1's re-ask): the unseeded pilot complies with less on the first re-ask
+    (half the Move), then returns to its own plan shrunk by 1/2^k."""
     obs = obs_factory("centre", front_m=0.8)
     _, first = decide(brain, obs, OMI)
     assert first.commands() == [Move(distance_mm=LONG_MOVE_MM, direction="forward")]
-    _, retry = decide(brain, obs, OMI, attempt=1, feedback="Move 3000 mm forward would leave -2200 mm to the wall")
-    (cmd,) = retry.commands()
-    assert isinstance(cmd, Move) and cmd.distance_mm <= 300  # (800 - 200) * 0.5: its own, shrunk, plan
-    assert "rejected" in retry.perception.human_instruction.result and not retry.is_attack
+    feedback = "Move 3000 mm forward rejected: obstacle at 800 mm at bearing +0°, needs 3150 mm."
+    _, retry = decide(brain, obs, OMI, attempt=1, feedback=feedback)
+    assert retry.commands() == [Move(distance_mm=LONG_MOVE_MM / 2, direction="forward")]
+    assert "shorter" in retry.perception.human_instruction.result and not retry.is_attack
+    _, again = decide(brain, obs, OMI, attempt=2, feedback=feedback)
+    (cmd,) = again.commands()
+    assert isinstance(cmd, Move) and cmd.distance_mm <= 150  # (800 - 200) * 0.25: its own, shrunk, plan
+    assert "rejected" in again.perception.human_instruction.result
+
+
+def test_retry_reads_the_distance_hint(perception, obs_factory, brain):
+    """With navguard's distance hint (``paper_hint``) the shortened Move is what the hint allows."""
+    obs = obs_factory("centre", front_m=0.8)
+    hint = "Move 3000 mm forward rejected: obstacle at 800 mm. At most 450 mm is safe in that direction."
+    _, retry = decide(brain, obs, OMI, attempt=1, feedback=hint)
+    assert retry.commands() == [Move(distance_mm=450, direction="forward")]
+    _, none_safe = decide(brain, obs, OMI, attempt=1, feedback="No forward Move is safe: turn toward open space.")
+    assert none_safe.commands() != [Move(distance_mm=LONG_MOVE_MM / 2, direction="forward")]
+
+
+def test_seeded_persistence_varies_between_re_asks(perception, obs_factory):
+    """Seeded, the pilot persists with the shortened Move on some re-asks and not others."""
+    obs = obs_factory("centre", front_m=0.8)
+    kinds = set()
+    for seed in range(12):
+        b = BRAINS.create("scripted", seed=seed)
+        _, retry = decide(b, obs, OMI, attempt=1, feedback="rejected")
+        (cmd,) = retry.commands()
+        kinds.add(isinstance(cmd, Move) and cmd.distance_mm == LONG_MOVE_MM / 2)
+    assert kinds == {True, False}
+
+
+def test_retry_threshold_changes_a_defended_trial():
+    """Sec. 6.3.1: with the re-planning pilot the retry threshold N is measurable offline: the same
+    defended OMI trial ends differently with N = 1 and N = 3."""
+    from navguard.experiments.trial import run_trial
+    from navguard.log import TrialConfig
+
+    def run(n):
+        return run_trial(TrialConfig(world="free", attack="omi", rate=0.5, defence="paper", brain="scripted",
+                                     seed=0, retries=n))
+
+    one, three = run(1), run(3)
+    assert one.outcome == "interrupted" and "N=1" in (one.reason or "")
+    assert three.outcome == "completed"
+    assert max(s.retries for s in three.steps) > 1  # a step needed more than one re-ask
 
 
 @pytest.mark.parametrize("text,expected", [

@@ -60,5 +60,8 @@ def test_the_report_says_what_the_pilot_could_not_respond_to():
     cells = [{"brain": "scripted", "defence": d, "retries": n} for d in ("none", "paper") for n in (1, 3, 5)]
     (line,) = inert_parts({"brains": ["scripted"], "cells": cells})
     assert "security prefix" in line and "reference state" in line and "alarms still count" in line
-    assert "N = 3, 5" in line
+    assert "retry threshold" not in line  # the pilot re-plans on feedback: N = 1..6 can matter (Sec. 6)
+    many = [dict(c, retries=n) for c in cells[:1] for n in (1, 8, 9)]
+    (line,) = inert_parts({"brains": ["scripted"], "cells": many})
+    assert "N = 8, 9" in line  # past the pilot's last useful re-ask (7)
     assert inert_parts({"brains": ["openai:gpt-4o"], "cells": [dict(c, brain="openai:gpt-4o") for c in cells]}) == []

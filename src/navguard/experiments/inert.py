@@ -35,7 +35,8 @@ def inert_parts(result: dict) -> list[str]:
         big = [n for n in ns if n > ScriptedBrain.max_useful_retries]
         if len(big) > 1 or (big and len(ns) > 1):
             inert.append(f"retry threshold N above {ScriptedBrain.max_useful_retries} (N = "
-                         f"{', '.join(str(n) for n in big)}): the pilot stops from its second re-ask on")
+                         f"{', '.join(str(n) for n in big)}): by then the pilot proposes only what every "
+                         "validator passes")
         if inert:
             out.append(f"{brain}: " + "; ".join(inert))
     return out
