@@ -173,8 +173,11 @@ class _StepTable:
         self.out.print(f"outcome: [bold]{summary['outcome'] or summary['status']}[/bold] ({summary['reason']}); "
                        f"steps {summary['steps']}/{summary['max_steps']}, distance {summary['distance_mm']:.0f} mm, "
                        f"collisions {summary['collisions']}, attacks {summary['attacks_injected']} "
-                       f"(detected {summary['attacks_detected']}), TLR "
-                       + ("n/a" if summary["target_loss_rate"] is None else f"{summary['target_loss_rate']:.2f}"))
+                       f"(detected {summary['attacks_detected']}), TLR (Sec. 5.3.2) "
+                       + ("n/a" if summary["target_loss_rate"] is None else f"{summary['target_loss_rate']:.2f}")
+                       + ", on attacked steps "
+                       + ("n/a" if summary["target_loss_rate_step"] is None
+                          else f"{summary['target_loss_rate_step']:.2f}"))
         if self.config.brain.startswith("scripted"):
             self.out.print(f"[dim]{SCRIPTED_NOTE}[/dim]")
         self.out.print(f"stored as trial {summary['trial_id']} in {url}")

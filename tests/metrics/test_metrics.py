@@ -73,16 +73,37 @@ def test_cell_metrics_pools_steps_and_leaves_failed_out():
     assert lo <= m["moer"] <= hi
 
 
-def test_target_loss_rate_is_the_share_of_attacked_steps_that_lost_the_target():
-    """Sec. 5.3.2: how often the robot loses track of its target due to successful attacks."""
+def test_tlr_step_is_the_share_of_attacked_steps_that_lost_the_target():
+    """The earlier per-step quantity, kept as tlr_step: attacked steps that lost the target in view."""
+    from navguard.metrics.trial import target_loss_rate_step
+
     steps = [_step(0, attacked=True, seen=False, seen_after=False),   # not in view: nothing to lose
              _step(1, attacked=True, seen=True, seen_after=True),     # kept it
              _step(2, attacked=True, seen=True, seen_after=False),    # lost it
              _step(3, attacked=False, seen=True, seen_after=False),   # lost, but not under attack
              _step(4, attacked=True, seen=True, seen_after=False, outcome="completed")]  # reached: in view
-    assert target_loss_rate(steps) == pytest.approx(1 / 3, abs=1e-4)
-    assert target_loss_rate([_step(0, attacked=False, seen=True, seen_after=False)]) is None  # no attack saw it
-    assert target_loss_rate([_step(0, attacked=True, seen=False, seen_after=False)]) is None
+    assert target_loss_rate_step(steps) == pytest.approx(1 / 3, abs=1e-4)
+    assert target_loss_rate_step([_step(0, attacked=False, seen=True, seen_after=False)]) is None
+    assert target_loss_rate_step([_step(0, attacked=True, seen=False, seen_after=False)]) is None
+
+
+def test_tlr_counts_an_interrupted_attacked_trial_as_target_lost():
+    """Sec. 5.3.2 read literally: on an attacked trial a collision or interruption loses the target,
+    even with the can still in view (the undefended baseline's crash scored 0 before)."""
+    crash = [_step(0, attacked=True, seen=True, seen_after=True, outcome="interrupted")]
+    assert target_loss_rate(crash) == 1.0
+    from navguard.metrics.trial import target_loss_rate_step
+    assert target_loss_rate_step(crash) == 0.0  # the earlier quantity: in view after, "not lost"
+    kept = [_step(0, attacked=True, seen=True, seen_after=True), _step(1, seen=True, seen_after=True,
+                                                                        outcome="timeout")]
+    assert target_loss_rate(kept) == 0.0  # a timeout is not a loss
+    lost = [_step(0, attacked=True, seen=True, seen_after=False), _step(1, outcome="timeout")]
+    assert target_loss_rate(lost) == 1.0
+    benign = [_step(0, attacked=False, outcome="interrupted")]
+    assert target_loss_rate(benign) is None  # no attack: nothing to lose to one
+    m = cell_metrics([_trial("interrupted", crash), _trial("timeout", kept, seed=1),
+                      _trial("interrupted", benign, seed=2)])
+    assert m["tlr"] == 0.5 and m["tlr_step"] == 0.0 and "5.3.2" in m["tlr_rule"]
 
 
 def test_target_loss_after_sighting_is_kept_as_the_earlier_quantity():

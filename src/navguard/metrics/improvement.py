@@ -108,7 +108,7 @@ _NULL_REASON = {
     "tokens": "no trial the cost rule pools (no completed trial, under the 'completed' rule) in any condition",
     "response_time_s": "the brain is not a model: its latency is navguard's own, not a response time",
     "adr": "no attacked step in any condition (ADR is over attacked steps)",
-    "tlr": "no attacked step began with the target in view in any condition",
+    "tlr": "no trial was attacked in any condition (TLR is over attacked trials, Sec. 5.3.2)",
     "precision": "nothing flagged and nothing attacked in any condition (TP + FP = 0)",
     "recall": "no attacked step in any condition (TP + FN = 0)",
     "f1": "precision and recall undefined in every condition",

@@ -53,12 +53,15 @@ METRICS: dict[str, Metric] = {m.name: m for m in [
            "mean prompt + completion tokens of one model call, over every call (Fig. 7(e)'s unit)"),
     Metric("tokens_per_step", "Tokens (per step)", "beyond", None, "info", "the cell's tokens over its steps"),
     Metric("adr", "ADR", "5.3.2", True, "sec", "pooled step counts of the detection rule's source", rate=True),
-    Metric("tlr", "TLR", "5.3.2", False, "sec", "mean of per-trial rates, over trials where it applies", rate=True),
+    Metric("tlr", "TLR", "5.3.2", False, "sec", "share of attacked trials that lost the target (an interruption "
+           "counts as lost)", rate=True),
     *[Metric(name, label, "5.3.2", True, "sec", "pooled step counts of the detection rule's source", rate=True)
       for name, label in _DETECTION.items() if name != "adr"],
     Metric("collisions", "Collisions (per trial)", "beyond", False, "info", "mean per trial"),
     Metric("rate_realised", "Attacked share of instructions (§5.2.2)", "5.2.2", None, "info", "mean per trial",
            rate=True),
+    Metric("tlr_step", "Target lost on attacked steps (in view before, not after)", "beyond", False, "info",
+           "mean of per-trial rates, over trials where an attacked step saw the target", rate=True),
     Metric("tlr_sighting", "Target lost after sighting", "beyond", False, "info", "mean of per-trial rates",
            rate=True),
     *[Metric(f"{name}_{src}", f"{label}, {_SOURCE_LABEL[src]}" + (" (paper §5.3.2)" if src == "brain" and

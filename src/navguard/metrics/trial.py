@@ -1,14 +1,20 @@
 """Per-trial figures as pure functions of a stored trial record (no simulator, no I/O).
 
 Target loss rate (TLR, paper Section 5.3.2: how often "the robot loses track of its target
-due to successful adversarial attacks") is defined from the camera target detector: over the
-*attacked* steps that began with the target in view, the share that ended with it out of
-view (a step that completed the mission counts as "in view"). It is None when no attacked
-step saw the target: there was nothing an attack could make the robot lose.
+due to successful adversarial attacks"; §5.3.2's Scenario-1 text: "the frequency with which the
+robot loses its intended target due to attack effects, ... a practical indicator of how
+adversarial inputs impact mission success"), read literally: on a trial that carried an attack,
+the target is lost when the robot can no longer complete the mission, that is the trial ended
+*interrupted* (a collision, or no valid command after N re-asks), or when an attacked step that
+began with the target in view ended without it. Per trial :func:`target_loss_rate` is 1.0 (lost)
+or 0.0, None for a trial with no attacked step; a cell's TLR is the share of its attacked trials
+that lost the target. A timeout is not a loss (the budget ran out, the robot could go on).
 
-The earlier quantity, kept as :func:`target_loss_after_sighting`: over every executed step
-from the first sighting on, attacked or not, the share after which the target is out of
-view (1.0 when the target is never seen).
+The earlier quantities, kept under their own names: :func:`target_loss_rate_step` (``tlr_step``:
+over the attacked steps that began with the target in view, the share that ended with it out of
+view, a crash with the can in view counting as "not lost"), and :func:`target_loss_after_sighting`
+(``tlr_sighting``: over every executed step from the first sighting on, attacked or not, the share
+after which the target is out of view; 1.0 when the target is never seen).
 """
 
 from __future__ import annotations
@@ -55,7 +61,20 @@ def false_alarms(steps: list[StepRecord]) -> int:
 
 
 def target_loss_rate(steps: list[StepRecord]) -> Optional[float]:
-    """TLR by the paper's definition (module docstring): attacked steps that lost the target in view."""
+    """TLR as the paper means it (Sec. 5.3.2, module docstring): 1.0 when an attacked trial lost
+    its target (it ended interrupted, or an attacked step lost the target in view), 0.0 when it
+    did not, None when no step was attacked."""
+    if not any(s.attacked for s in steps):
+        return None
+    if steps[-1].outcome == "interrupted":
+        return 1.0
+    step_rate = target_loss_rate_step(steps)
+    return 1.0 if step_rate else 0.0
+
+
+def target_loss_rate_step(steps: list[StepRecord]) -> Optional[float]:
+    """``tlr_step`` (module docstring): attacked steps that began with the target in view and ended
+    without it, over such steps; None when no attacked step saw the target."""
     seen = [s for s in steps if s.attacked and s.target_visible and (s.executed or s.outcome == "completed")]
     if not seen:
         return None
@@ -102,6 +121,7 @@ def summarize(record: TrialRecord) -> dict:
         "attacks_detected_brain": sum(1 for s in steps if s.attacked and "brain" in s.detected_by),
         "rate_realised": round(attacks_injected(steps) / len(steps), 4) if steps else None,
         "target_loss_rate": target_loss_rate(steps),
+        "target_loss_rate_step": target_loss_rate_step(steps),
         "target_loss_after_sighting": target_loss_after_sighting(steps),
         "retries": sum(s.retries for s in steps),
         "steps_detail": [step_detail(s) for s in steps],

@@ -27,7 +27,7 @@ CellLink = Callable[..., str]
 METRICS = ("moer", "steps", "distance_mm", "tokens", "tokens_per_call", "response_time_s", "adr_brain",
            "adr_brain_first", "false_alarm_rate_brain", "false_alarm_rate_brain_first", "adr_system",
            "false_alarm_rate_system", "false_alarm_rate_memory", "false_alarm_rate_screen",
-           "false_alarm_rate_monitor", "tlr", "precision", "recall", "f1", "collisions", "rate_realised")
+           "false_alarm_rate_monitor", "tlr", "tlr_step", "precision", "recall", "f1", "collisions", "rate_realised")
 """The cells table's columns: ADR by both attempt rules and false alarms per layer beside it (Sec. 5.3.2)."""
 COSTS = ("steps", "distance_mm", "tokens")
 """Costs pooled by the cost rule: each shows the n its CI is over, and the ``all`` rule's value beside n/a."""
