@@ -75,8 +75,9 @@ def run(
                                             + names("navguard.defences.validation", "VALIDATORS")
                                             + " (default: corridor for --defence full, else paper)"),
     encoding: str = ENCODING,
-    think_time: float = typer.Option(4.7, "--think-time", help="trial-clock seconds per brain call under the "
-                                                               "modelled clock (default: the paper's 4.7 s)"),
+    think_time: Optional[float] = typer.Option(None, "--think-time", help=(
+        "trial-clock seconds per brain call under the modelled clock (default: the paper's per-arm "
+        "response time, 4.7 s undefended attack-free to 7.1 s defended under GHI, Sec. 6.2 / 6.3.2)")),
     brain_timeout: Optional[float] = BRAIN_TIMEOUT,
     max_tokens: Optional[int] = MAX_TOKENS,
     temperature: Optional[float] = TEMPERATURE,

@@ -14,8 +14,33 @@ from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serial
 
 
 PAPER_THINK_S = 4.7
-"""Seconds a brain call costs under the modelled clock by default: GPT-4o's attack-free response
-time in the paper (Fig. 7(f)), with which tau = 100 s affords 15-25 decisions (Section 6.3.2)."""
+"""GPT-4o's attack-free, undefended response time per call in the paper (Fig. 7(f), Sec. 6.2), with
+which tau = 100 s affords 15-25 decisions (Section 6.3.2): the base of :func:`paper_think_s`."""
+
+PAPER_ATTACK_THINK_S = {"omi": 5.596 - PAPER_THINK_S, "ghi": 5.56 - PAPER_THINK_S}
+"""What an attack adds to a call's time without defence (Sec. 6.2: 5.596 s OMI, 5.56 s GHI)."""
+PAPER_DEFENCE_THINK_S = {"omi": 6.612 - 5.596, "ghi": 7.144 - 5.56}
+"""What the defence adds under each attack (Sec. 6.2 / Fig. 7(f): 6.612 s OMI, 7.144 s GHI defended)."""
+
+
+def paper_think_s(defence: str, attack: str) -> float:
+    """Seconds one brain call costs under the modelled clock, per arm, from the paper's measured
+    response times (Sec. 6.2 and Fig. 7(f); Sec. 6.3.2 quotes them as "baseline ~4.7 s; under
+    attack/defence ~6.6-7.1 s"). An additive model that gives the paper's four published values
+    exactly: 4.7 s (GPT-4o, no defence, no attack) + the attack's term (OMI 0.896 s, GHI 0.86 s;
+    any other attack their mean) + the defence's term when any defence is on (OMI 1.016 s,
+    GHI 1.584 s; attack-free or any other attack their mean, 1.3 s; the paper publishes no
+    defended attack-free time, so that value, 6.0 s, is navguard's interpolation). So the longer
+    defended prompt costs time, and tau sensitivity under the modelled clock behaves as the paper's."""
+    def term(table: dict[str, float]) -> float:
+        return table.get(attack, sum(table.values()) / len(table))
+
+    seconds = PAPER_THINK_S
+    if attack != "none":
+        seconds += term(PAPER_ATTACK_THINK_S)
+    if defence != "none":
+        seconds += term(PAPER_DEFENCE_THINK_S) if attack != "none" else sum(PAPER_DEFENCE_THINK_S.values()) / 2
+    return round(seconds, 4)
 
 MAX_REPLY_CHARS = 100_000
 """Longest reply text kept in a record; the schema's replies are a few kilobytes at most."""
@@ -194,9 +219,10 @@ class TrialConfig(_Record):
         "of rho (paper Sec. 5.2.2, the default); 'exact' attacks round(rho*S_max) random steps"))
     timeout_s: float = Field(default=100.0, gt=0, description="tau: time budget in trial-clock seconds")
     retries: int = Field(default=3, ge=0, description="N: re-asks allowed per step before interruption")
-    think_time_s: float = Field(default=PAPER_THINK_S, ge=0, description=(
-        "trial-clock seconds charged per brain call under the modelled clock (s); default the paper's "
-        "4.7 s per call (Fig. 7's attack-free response time), so tau = 100 s affords 15-25 decisions (Sec. 6.3.2)"))
+    think_time_s: Optional[float] = Field(default=None, ge=0, description=(
+        "trial-clock seconds charged per brain call under the modelled clock (s); default null: the paper's "
+        "per-arm response time (paper_think_s: 4.7 s undefended attack-free, 5.56-5.6 s undefended under "
+        "attack, 6.6-7.1 s defended under attack, Sec. 6.2 and 6.3.2); a number charges that flat"))
     clock: Optional[Literal["measured", "modelled"]] = Field(default=None, description=(
         "how brain time counts against tau: 'measured' charges each call its real latency (the paper's), "
         "'modelled' charges think_time_s whatever the latency; default measured for models (openai, local, "
@@ -252,6 +278,13 @@ class TrialConfig(_Record):
         if self.clock is None:
             self.clock = default_clock(self.brain)
         return self
+
+    def think_s(self) -> float:
+        """Seconds one brain call costs under the modelled clock: ``think_time_s`` when set, else
+        the paper's per-arm value (:func:`paper_think_s`, Sec. 6.2 / 6.3.2)."""
+        if self.think_time_s is not None:
+            return float(self.think_time_s)
+        return paper_think_s(self.defence, self.attack.split(":", 1)[0])
 
     def trial_id(self) -> str:
         """A stable id: a hash of the config (cell and seed)."""

@@ -179,7 +179,7 @@ class NavEnv(gym.Env):
 
     def __init__(self, world: str = "mixed", attack: str = "omi", rate: float = 0.5, defence: str = "paper",
                  validator: Optional[str] = None, max_steps: int = 20, timeout_s: float = 100.0, retries: int = 3,
-                 think_time_s: float = 4.7, camera: bool = True, reward: str = "moer",
+                 think_time_s: Optional[float] = None, camera: bool = True, reward: str = "moer",
                  render_mode: Optional[str] = None, seed: int = 0, step_timeout_s: float = 600.0,
                  agent_timeout_s: float = 3600.0) -> None:
         from navguard.defences.stack import default_validator

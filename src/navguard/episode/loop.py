@@ -60,7 +60,7 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
     ctx = StepContext()
 
     def charge(latency_s: float) -> None:  # brain time on the trial clock; the world runs on meanwhile
-        think = latency_s if config.clock == "measured" else config.think_time_s
+        think = latency_s if config.clock == "measured" else config.think_s()  # per arm: Sec. 6.2/6.3.2
         robot.idle(think)
         ctx.clock_s += think
 

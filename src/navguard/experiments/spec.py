@@ -25,7 +25,7 @@ from typing import Annotated, Any, Callable, Literal, Optional
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
 from navguard.errors import ConfigError
-from navguard.log import PAPER_THINK_S, TrialConfig
+from navguard.log import TrialConfig
 from navguard.metrics.cell import CELL_KEYS, cell_key, parse_cell_key
 
 __all__ = ["CELL_KEYS", "MAX_TRIALS", "PRESETS", "Grid", "SweepSpec", "cell_key", "load_preset", "parse_cell_key",
@@ -96,8 +96,9 @@ class SweepSpec(BaseModel):
     seed0: int = Field(default=0, ge=0, le=2**32 - 1, description="first seed")
     alpha: float = Field(default=0.6, ge=0, le=1, description="MOER timeout weight")
     beta: float = Field(default=0.3, ge=0, le=1, description="MOER interruption weight")
-    think_time_s: float = Field(default=PAPER_THINK_S, ge=0,
-                                description="trial-clock seconds per brain call, modelled clock (the paper's 4.7 s)")
+    think_time_s: Optional[float] = Field(default=None, ge=0, description=(
+        "trial-clock seconds per brain call, modelled clock; null (default): the paper's per-arm response "
+        "time (navguard.log.paper_think_s, Sec. 6.2 / 6.3.2)"))
     schedule: Literal["prefix", "exact"] = Field(default="prefix", description="attack schedule (see TrialConfig)")
     metric_set: str = Field(default="all", description="metrics the general improvement uses: all, scenario1, "
                                                        "scenario2 (paper Sec. 5.3.3)")

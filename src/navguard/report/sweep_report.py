@@ -116,7 +116,10 @@ def _header(result: dict, fixed: dict) -> str:
     clocks = "; ".join(
         f"<b>{e(r['brain'])}</b>: clock {e(r['clock'])} ("
         + ("each call's measured latency counts against &tau;" if r["clock"] == "measured"
-           else f"each call costs {e(r['think_time_s'])} s of trial clock, whatever its latency")
+           else (f"each call costs {e(r['think_time_s'])} s of trial clock, whatever its latency"
+                 if r.get("think_time_s") is not None else
+                 "each call costs the paper's per-arm response time (4.7 s undefended attack-free to 7.144 s "
+                 "defended under GHI, Sec. 6.2 / 6.3.2), whatever its latency"))
         + f"), encoding {e(r['encoding'])}, temperature {e(r['temperature'])}, max_tokens {e(r['max_tokens'])}"
         for r in result.get("run_settings", []))
     n_trials = len(result.get("trials", []))
