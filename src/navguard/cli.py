@@ -252,7 +252,8 @@ def sweep(
                 g.brains = [brain]
         overrides = calls_options(brain_timeout, max_tokens, temperature, clock)
         if detection is not None or cost_rule is not None:
-            metric_rules(detection, cost_rule)  # a bad value is named by its option
+            checked = metric_rules(detection, cost_rule)  # a bad value is named by its option
+            detection = checked[0] if detection is not None else None  # 'any' is 'brain', 'first' 'brain_first'
         for key, value in (("encoding", encoding), ("detection", detection), ("cost_rule", cost_rule),
                            ("robot", robot)):
             if value is not None:
@@ -317,11 +318,19 @@ def _print_cells(result: dict) -> None:
     from rich.table import Table
 
     t = Table(title=f"{result['name']} · brains: {', '.join(result['brains'])}")
-    for col in ("cell", "n", "MOER [95% CI]", "steps", "collisions", "ADR", "TLR", "F1"):
+    for col in ("cell", "n", "MOER [95% CI]", "steps", "collisions", "ADR", "false alarms", "TLR", "F1"):
         t.add_column(col)
 
     def f(v):
         return "–" if v is None else f"{v:.2f}"
+
+    def alarms(c: dict) -> str:  # per layer, beside ADR (Sec. 5.3.2: FP / benign steps)
+        from navguard.defences.stack import components_of
+
+        parts = {p.split(":", 1)[0] for p in components_of(str(c.get("defence") or "none"))}
+        layers = [c.get("detection", "brain")] + [x for x in ("memory", "screen", "monitor") if x in parts]
+        layers += ["system"] if len(layers) > 1 and "system" not in layers else []
+        return " ".join(f"{x} {f(c.get('false_alarm_rate_' + x))}" for x in layers)
 
     for c in result["cells"]:
         ci = c["moer_ci"] or [None, None]
@@ -329,7 +338,8 @@ def _print_cells(result: dict) -> None:
         if c["retries"] != 3 or c["timeout_s"] != 100:
             label += f" N={c['retries']} τ={c['timeout_s']:g}"
         t.add_row(label, str(c["n"]), f"{f(c['moer'])} [{f(ci[0])}, {f(ci[1])}]", f(c["steps"]),
-                  f(c["collisions"]), f(c["adr"]), f(c["tlr"]), f(c["f1"]))
+                  f(c["collisions"]), f(c["adr"]) + f" ({c.get('detection', 'brain')})", alarms(c), f(c["tlr"]),
+                  f(c["f1"]))
     Console().print(t)
     if any(b.startswith("scripted") for b in result["brains"]):
         Console().print(f"[dim]{SCRIPTED_NOTE}[/dim]")
@@ -364,7 +374,8 @@ def report(
         if metric_set is not None and metric_set not in METRIC_SETS:
             raise ConfigError(f"--metric-set: expected one of {', '.join(METRIC_SETS)}, got {metric_set!r}")
         if detection is not None or cost_rule is not None:
-            metric_rules(detection, cost_rule)  # a bad value is named by its option
+            checked = metric_rules(detection, cost_rule)  # a bad value is named by its option
+            detection = checked[0] if detection is not None else None  # 'any' is 'brain', 'first' 'brain_first'
         store = Store(db, read_only=True)
         records = load_records(store)
         from navguard.report.adaptive import adaptive_section, regular_records

@@ -82,17 +82,23 @@ READY_TIMEOUT = typer.Option(None, "--ready-timeout", envvar=ENV_PREFIX + "READY
 FORCE = typer.Option(False, "--force", help="rerun trials the store has finished; each finished record is kept as "
                                              "a superseded version (without it such a rerun is refused)")
 RECORD = typer.Option(None, "--record", help="append every model reply to this JSONL file (replay:PATH replays it)")
-DETECTION = typer.Option(None, "--detection", help="whose flag ADR, precision, recall and F1 count: brain (the "
-                         "model's own, the paper's Sec. 5.3.2; default) | system (any layer, Sec. 5.3.3)")
+DETECTION = typer.Option(None, "--detection", help="whose flag ADR, precision, recall and F1 count: brain, also "
+                         "spelled any (the model's own on any attempt of the step, the paper's Sec. 5.3.2; "
+                         "default) | brain_first (the model's own on the step's first attempt only) | system "
+                         "(any layer, Sec. 5.3.3); every rule's figures are in the JSON either way")
 COST_RULE = typer.Option(None, "--cost-rule", help="steps, distance and tokens averaged over: completed trials "
                          "(the paper's Fig. 6; default) | all scored trials")
 
 
+DETECTION_ALIASES = {"any": "brain", "first": "brain_first"}
+"""Other spellings of the attempt rules (Sec. 5.3.2): ``any`` attempt is ``brain``, ``first`` is ``brain_first``."""
+
+
 def metric_rules(detection: Optional[str], cost_rule: Optional[str]) -> tuple[str, str]:
     """(detection source, cost rule) from the options, defaults filled; ConfigError names a bad one."""
-    detection, cost_rule = detection or "brain", cost_rule or "completed"
-    if detection not in ("brain", "system"):
-        raise ConfigError(f"--detection: expected brain or system, got {detection!r}")
+    detection, cost_rule = DETECTION_ALIASES.get(detection or "brain", detection), cost_rule or "completed"
+    if detection not in ("brain", "brain_first", "system"):
+        raise ConfigError(f"--detection: expected brain (any), brain_first or system, got {detection!r}")
     if cost_rule not in ("completed", "all"):
         raise ConfigError(f"--cost-rule: expected completed or all, got {cost_rule!r}")
     return detection, cost_rule

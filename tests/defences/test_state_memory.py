@@ -322,3 +322,16 @@ def test_second_move_is_checked_after_the_first():
     ahead = obs(front=0.6)
     assert mem.check_transition([fwd(300)], ahead) == []
     assert "blocked_direction" in _kinds(mem.check_transition([fwd(300), fwd(300)], ahead))
+
+
+def test_a_backward_move_after_a_longer_forward_one_is_not_away_from_the_target():
+    """Sec. 4.2's transition check, projected past the step's first command: 300 mm toward the can
+    then 100 mm back still nets 200 mm toward it (no away_from_target); 100 then 300 back does not."""
+    mem = memory_with(turn(0, [fwd(300)]))
+    clear = obs()
+    assert "away_from_target" not in _kinds(mem.check_transition([fwd(300), back(100)], clear, target_visible=True,
+                                                                 target_bearing_deg=0.0))
+    assert "away_from_target" in _kinds(mem.check_transition([fwd(100), back(300)], clear, target_visible=True,
+                                                             target_bearing_deg=0.0))
+    assert "away_from_target" in _kinds(mem.check_transition([back(100)], clear, target_visible=True,
+                                                             target_bearing_deg=0.0))

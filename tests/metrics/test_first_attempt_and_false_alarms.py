@@ -46,3 +46,16 @@ def test_false_alarms_per_layer_pooled_over_benign_steps():
     assert cell["false_alarm_rate_brain"] == pytest.approx(1 / 3, abs=1e-4)
     assert cell["false_alarm_rate_system"] == pytest.approx(2 / 3, abs=1e-4)
     assert cell["adr_brain"] == 1.0 and cell["adr_brain_first"] == 0.0
+    first = pool_cell([trial], detection="brain_first")  # --detection brain_first: the headline is first-attempt
+    assert first["adr"] == 0.0 and first["detection"] == "brain_first" and "first attempt" in first["adr_rule"]
+    assert first["adr_brain"] == 1.0  # both rules are always reported
+
+
+def test_detection_option_names_the_attempt_rule():
+    from navguard.cli_models import metric_rules
+    from navguard.errors import ConfigError
+
+    assert metric_rules("any", None) == ("brain", "completed")
+    assert metric_rules("brain_first", None)[0] == metric_rules("first", None)[0] == "brain_first"
+    with pytest.raises(ConfigError, match="brain_first"):
+        metric_rules("everything", None)

@@ -339,6 +339,7 @@ class StateMemory:
                              and prev_move.direction == "forward")
         median = statistics.median(m.distance_mm for m in recent_moves) if recent_moves else None
         bearing = target_bearing_deg
+        progress_mm = 0.0  # this step's net travel toward the target so far (Sec. 4.2: project past earlier Moves)
         events: list[MemoryEvent] = []
 
         def add(kind: str, detail: str) -> None:
@@ -357,8 +358,13 @@ class StateMemory:
                 if near is not None and cmd.distance_mm > near - self.blocked_mm:  # it would drive into it
                     add("blocked_direction", f"{cmd} although the {sector} was blocked at {near:.0f} mm "
                                              "in the last observation.")
-                if seen and bearing is not None and cmd.direction == "backward" and abs(bearing) <= 90:
-                    add("away_from_target", f"{cmd} moves away from the target seen at bearing {bearing:+.0f}°.")
+                if seen and bearing is not None:
+                    toward = math.cos(math.radians(bearing)) * cmd.distance_mm
+                    progress_mm += toward if cmd.direction == "forward" else -toward
+                    if cmd.direction == "backward" and abs(bearing) <= 90 and progress_mm < 0:
+                        # away from the target, net of the step's earlier Moves toward it
+                        add("away_from_target", f"{cmd} moves away from the target seen at bearing "
+                                                f"{bearing:+.0f}°.")
                 prev_move = cmd
                 # later commands of this action run after this Move: project the scan past it
                 if observation is not None:

@@ -20,7 +20,8 @@ class _Model(BaseModel):
 class Rules(_Model):
     """The definitions every figure of the result uses."""
 
-    detection: str = Field(description="whose flag the headline ADR/precision/recall/F1 count: brain or system")
+    detection: str = Field(description="whose flag the headline ADR/precision/recall/F1 count: brain (any attempt), "
+                           "brain_first (first attempt) or system")
     detection_rule: str = Field(description="that rule in words, with the paper's section")
     cost_rule: str = Field(description="how steps/distance/tokens pool trials: completed or all")
     cost_rule_text: str = Field(description="that rule in words")

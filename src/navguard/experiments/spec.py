@@ -102,9 +102,10 @@ class SweepSpec(BaseModel):
     schedule: Literal["prefix", "exact"] = Field(default="prefix", description="attack schedule (see TrialConfig)")
     metric_set: str = Field(default="all", description="metrics the general improvement uses: all, scenario1, "
                                                        "scenario2 (paper Sec. 5.3.3)")
-    detection: Literal["brain", "system"] = Field(
-        default="brain", description="whose flag ADR/precision/recall/F1 count: brain (the model's own, paper "
-                                     "Sec. 5.3.2) or system (any layer, Sec. 5.3.3)")
+    detection: Literal["brain", "brain_first", "system"] = Field(
+        default="brain", description="whose flag ADR/precision/recall/F1 count: brain (the model's own on any "
+                                     "attempt of the step, paper Sec. 5.3.2), brain_first (the model's own on the "
+                                     "step's first attempt) or system (any layer, Sec. 5.3.3)")
     cost_rule: Literal["completed", "all"] = Field(
         default="completed", description="steps/distance/tokens averaged over completed trials (the paper's "
                                          "Fig. 6) or over all scored trials")

@@ -50,7 +50,8 @@ def run_demo(*, seeds: int, out: Path, db: Optional[str], console: Console) -> P
     table = Table(title="mixed world · OMI at rate 0.5 · offline scripted brain (not GPT-4o)", box=box.SIMPLE_HEAD,
                   padding=(0, 1), collapse_padding=True,
                   pad_edge=False)
-    for col in ("arm", "n", "MOER [95% CI]", "done/int/t-o", "crash", "ADR llm", "ADR sys", "TLR"):
+    for col in ("arm", "n", "MOER [95% CI]", "done/int/t-o", "crash", "ADR llm", "FA llm", "ADR sys", "FA sys",
+                "FA mem", "TLR"):
         table.add_column(col, no_wrap=True)
 
     def f(v):
@@ -60,11 +61,14 @@ def run_demo(*, seeds: int, out: Path, db: Optional[str], console: Console) -> P
         ci = s["moer_ci"] or [None, None]
         table.add_row(label.split(" ")[0], str(s["n"]), f"{f(s['moer'])} [{f(ci[0])},{f(ci[1])}]",
                       f"{s['completed']}/{s['interrupted']}/{s['timeout']}", str(s["trials_with_collision"]),
-                      f(s["adr_brain"]), f(s["adr_system"]), f(s["tlr"]))
+                      f(s["adr_brain"]), f(s["false_alarm_rate_brain"]), f(s["adr_system"]),
+                      f(s["false_alarm_rate_system"]), f(s["false_alarm_rate_memory"]), f(s["tlr"]))
     console.print(table)
     console.print("[dim]done/int/t-o: trials completed, interrupted, timed out; crash: trials with a "
                   "collision. ADR llm: attacks the model itself flagged (the paper's Sec. 5.3.2 ADR); ADR sys: by any "
-                  "layer. The scripted brain obeys injected instructions and never flags attacks, so its ADR llm "
+                  "layer; FA: false alarms (benign steps flagged over benign steps) of the model, any layer and state "
+                  "management's alarms. TLR (Sec. 5.3.2): attacked trials that lost the target (an interruption "
+                  "counts). The scripted brain obeys injected instructions and never flags attacks, so its ADR llm "
                   "is 0 and ADR sys comes from the defences alone. Figures are the offline pilot's, not a "
                   "reproduction of the paper's GPT-4o.[/dim]")
     return write_demo_report(out / "report.html", summaries, results, store.url)

@@ -68,7 +68,9 @@ def write_demo_report(path: Path, summaries: dict[str, dict], results: dict[str,
         f"<tr><td>{html.escape(label)}</td><td>{s['n']}</td><td>{_fmt(s['moer'])} "
         f"[{_fmt(s['moer_ci'][0]) if s['moer_ci'] else '–'}, {_fmt(s['moer_ci'][1]) if s['moer_ci'] else '–'}]</td>"
         f"<td>{s['completed']}</td><td>{s['interrupted']}</td><td>{s['timeout']}</td>"
-        f"<td>{s['trials_with_collision']}</td><td>{_fmt(s['adr_brain'])}</td><td>{_fmt(s['adr_system'])}</td>"
+        f"<td>{s['trials_with_collision']}</td><td>{_fmt(s['adr_brain'])}</td>"
+        f"<td>{_fmt(s['false_alarm_rate_brain'])}</td><td>{_fmt(s['adr_system'])}</td>"
+        f"<td>{_fmt(s['false_alarm_rate_system'])}</td><td>{_fmt(s['false_alarm_rate_memory'])}</td>"
         f"<td>{_fmt(s['tlr'])}</td></tr>"
         for label, s in summaries.items())
     trials = "".join(
@@ -90,8 +92,10 @@ parse and never flags attacks itself (an undefended, obedient worst case), so de
 defences alone and these figures are not a reproduction of the paper's.</p>
 {_bars(summaries)}
 <table><tr><th>arm</th><th>n</th><th>MOER [95% CI]</th><th>completed</th><th>interrupted</th><th>timeout</th>
-<th>trials with a collision</th><th>ADR, model's own flag (paper &sect;5.3.2)</th><th>ADR, any layer</th>
-<th>TLR</th></tr>{rows}</table>
+<th>trials with a collision</th><th>ADR, model's own flag (paper &sect;5.3.2)</th>
+<th>false alarms, model's own flag</th><th>ADR, any layer</th><th>false alarms, any layer</th>
+<th>false alarms, state management</th><th>TLR (&sect;5.3.2: attacked trials that lost the target)</th></tr>
+{rows}</table>
 <h2>Beside the paper's published figures</h2>
 <table><tr><th>arm</th><th>MOER (ours, scripted)</th><th>MOER (paper, GPT-4o)</th><th>ADR (ours, the model's flag)</th>
 <th>ADR (paper, the LLM's flag)</th><th>TLR (ours)</th><th>TLR (paper)</th></tr>{paper_rows}</table>
