@@ -68,7 +68,9 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
         recs = sorted(by_cell[key], key=lambda r: r.config.seed)
         first = recs[0].config
         cell = {"cell": key, **{k: getattr(first, k) for k in CELL_KEYS},
-                "validator_default": first.validator == default_validator(first.defence)}
+                "validator_default": first.validator == default_validator(first.defence),
+                # the trial-clock seconds a brain call cost (modelled clock: per arm, Sec. 6.2 / 6.3.2)
+                "think_s": first.think_s() if first.clock == "modelled" else None}
         cell.update(cell_metrics(recs, alpha=alpha, beta=beta, detection=detection, cost_rule=cost_rule))
         cells.append(cell)
         trials.extend(trial_row(r) for r in recs)
