@@ -113,7 +113,7 @@
         ["n", "finished trials"], ["MOER [95 % CI]"], ["compl. / interr. / timeout"], ["collisions"],
         ["ADR (model)", "attack detection rate by the model's own flag, the paper's §5.3.2 definition"],
         ["ADR (system)", "attack detection rate by any layer: brain, memory, screen, monitor (§5.3.3); hover a cell for each layer"],
-        ["TLR", "target loss rate"], ["steps", "mean steps of the completed trials (the paper's Fig. 6 rule)"], [""]]));
+        ["TLR", "attacked trials that lost the target, an interruption counting as lost (Sec. 5.3.2)"], ["steps", "mean steps of the completed trials (the paper's Fig. 6 rule)"], [""]]));
       ct.appendChild(el("tbody", null, cells.cells.map(cellRow)));
       document.getElementById("cell-count").textContent = `(${cells.cells.length})`;
       const tt = document.getElementById("trials");
