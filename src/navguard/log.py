@@ -1,4 +1,4 @@
-"""The trial log schema: the contract that the store, metrics, report and viewer all read.
+"""The trial log schema: the contract (docs/CONTRACT.md) that the store, metrics, report and viewer all read.
 
 One record per decision step (``StepRecord``), one per trial (``TrialRecord``). Everything
 is JSON-safe and in the paper's units at the boundary (mm, degrees) where a person reads

@@ -1,4 +1,4 @@
-"""The import layering of DESIGN.md, enforced: each package imports only packages above it, and
+"""The import layering of docs/DESIGN.md, enforced: each package imports only packages above it, and
 no module imports another that (directly or not) imports it back.
 
 Every import counts, also one inside a function: a lazy import is still a dependency. The

@@ -1,7 +1,7 @@
 """The sweep result as a typed model: what ``navguard sweep --json`` and ``report --json`` print.
 
 :func:`navguard.experiments.results.build_result` validates every result against it, so the
-contract's shape (``../CONTRACT.md``) cannot drift unnoticed. A cell stays an open mapping:
+contract's shape (``docs/CONTRACT.md``) cannot drift unnoticed. A cell stays an open mapping:
 its keys are the Cell key's settings plus every metric of :mod:`navguard.metrics.registry`
 with its ``_ci``, and the rules that name each definition.
 """

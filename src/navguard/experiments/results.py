@@ -1,4 +1,4 @@
-"""Turn stored trials into the sweep result (the contract's ``sweep --json`` / ``report --json``)."""
+"""Turn stored trials into the sweep result (``sweep --json`` / ``report --json`` of docs/CONTRACT.md)."""
 
 from __future__ import annotations
 
