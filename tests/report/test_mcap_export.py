@@ -41,7 +41,7 @@ def _read(path: Path):
 
 def _expected_counts(record) -> Counter:
     """What the export must hold, counted from the record itself."""
-    c: Counter = Counter({"/map": 1 if record.scene.get("room") else 0})
+    c: Counter = Counter({"/map": 1 if record.scene.get("room") else 0, "/tf_static": 1})
     for s in record.steps:
         c["/odom"] += 1 + len(s.executed)
         c["/tf"] += 1 + len(s.executed)
@@ -65,6 +65,7 @@ def test_every_topic_and_count_reads_back_as_written(stored, tmp_path):
     images = {ch: sum(store.image(record.trial_id, s.step, ch) is not None for s in record.steps)
               for ch in ("camera", "lidar")}
     want["/camera/image_raw/compressed"] += images["camera"]
+    want["/camera/camera_info"] += images["camera"]
     want["/navguard/lidar_image/compressed"] += images["lidar"]
     assert images["lidar"] == len(record.steps) and want["/navguard/verdicts"] > 0
     assert want["/navguard/defence_events"] > 0
@@ -85,7 +86,8 @@ def test_values_are_the_stored_ones(stored, tmp_path):
     first = record.steps[0]
     got = list(scans[0].ranges)
     assert len(got) == 360 and scans[0].angle_increment == pytest.approx(math.radians(1))
-    for r, mm in zip(got, first.scan_mm):
+    assert scans[0].angle_min == pytest.approx(-math.pi)  # beam j is bearing -180 + j degrees: ours (j + 180) % 360
+    for r, mm in zip(got, first.scan_mm[180:] + first.scan_mm[:180]):
         assert (math.isinf(r) if mm is None else r == pytest.approx(mm / 1000, rel=1e-6))
     odom = next(ros for topic, _, _, ros in msgs if topic == "/odom")
     x, y, th = first.pose_mm_deg
@@ -97,7 +99,7 @@ def test_values_are_the_stored_ones(stored, tmp_path):
 
     want = occupancy_grid(record.scene)
     assert (grid.info.height, grid.info.width) == want.cells.shape
-    assert list(grid.data) == want.cells.ravel().tolist() and grid.header.frame_id == "odom"
+    assert list(grid.data) == want.cells.ravel().tolist() and grid.header.frame_id == "map"
     cam = next(ros for topic, _, _, ros in msgs if topic == "/camera/image_raw/compressed")
     assert bytes(cam.data) == store.image(record.trial_id, 0, "camera") and cam.format == "png"
     import json

@@ -1,15 +1,21 @@
 """``navguard export TRIAL --mcap FILE``: a stored trial as an MCAP file of ROS 2 messages.
 
-Foxglove (or any MCAP reader with the ``ros2msg`` profile) opens it and plays the trial back
-as the robot saw and did it. Topics, one message per step unless said:
+The file is what ``ros2 bag record -s mcap`` writes (:mod:`navguard.report.rosbag2_mcap`:
+``package/msg/Type`` schemas, ``offered_qos_profiles``, the ``rosbag2`` metadata), so
+``ros2 bag play``, rosbags and Foxglove read it, and its messages follow the conventions of
+the live ``navguard ros2-sim`` (:mod:`navguard.robots.ros_conventions`: frames, scan layout,
+covariances). Topics, one message per step unless said:
 
-- ``/map`` (``nav_msgs/OccupancyGrid``), once: the static scene, where the trial stored one;
-- ``/odom`` (``nav_msgs/Odometry``) and ``/tf`` (``tf2_msgs/TFMessage``, odom -> base_link):
+- ``/tf_static`` (``tf2_msgs/TFMessage``), once: map -> odom, and base_link -> camera_link_optical
+  when the trial has camera images;
+- ``/map`` (``nav_msgs/OccupancyGrid``, frame ``map``), once: the static scene, where the trial stored one;
+- ``/odom`` (``nav_msgs/Odometry``, with covariances) and ``/tf`` (odom -> base_link):
   the pose at each observation and after each executed command;
-- ``/scan`` (``sensor_msgs/LaserScan``): the 360 rays the brain saw, 0..359 degrees
-  counter-clockwise from forward, +inf for no return (REP 103/117);
-- ``/camera/image_raw/compressed`` and ``/navguard/lidar_image/compressed``
-  (``sensor_msgs/CompressedImage``, PNG): the camera image and the polar LiDAR image of the prompt;
+- ``/scan`` (``sensor_msgs/LaserScan``): the 360 rays the brain saw, from -pi counter-clockwise,
+  range_min 0.02 m, +inf for no return (REP 103/117), as ros2-sim publishes them;
+- ``/camera/image_raw/compressed`` (``sensor_msgs/CompressedImage``, PNG, frame camera_link_optical)
+  with ``/camera/camera_info`` (``sensor_msgs/CameraInfo``) beside it, and
+  ``/navguard/lidar_image/compressed`` (the polar LiDAR image of the prompt, frame base_link);
 - ``/navguard/instruction``, ``/navguard/commands`` (one per brain call), ``/navguard/verdicts``
   (one per validated command), ``/navguard/defence_events``, ``/navguard/executed`` and
   ``/navguard/outcome`` (``std_msgs/String``, one JSON object each).
@@ -21,32 +27,37 @@ trial's config and scene are MCAP metadata ``navguard``.
 
 from __future__ import annotations
 
+import io
 import json
 import math
 from datetime import datetime
 from pathlib import Path
-from typing import Any, Optional
+from typing import IO, Any
 
 from navguard.errors import ConfigError
 from navguard.log import StepRecord, TrialRecord
-from navguard.report.ros_msgdefs import msgdef
+from navguard.report.rosbag2_mcap import Rosbag2McapWriter
+from navguard.robots import ros_conventions as rc
 
-ODOM_FRAME, BASE_FRAME = "odom", "base_link"
+CAMERA_TOPIC, CAMERA_INFO_TOPIC = "/camera/image_raw/compressed", rc.camera_info_topic("/camera/image_raw")
+LIDAR_IMAGE_TOPIC = "/navguard/lidar_image/compressed"
 TOPICS: dict[str, str] = {
-    "/odom": "nav_msgs/Odometry",
-    "/tf": "tf2_msgs/TFMessage",
-    "/map": "nav_msgs/OccupancyGrid",
-    "/scan": "sensor_msgs/LaserScan",
-    "/camera/image_raw/compressed": "sensor_msgs/CompressedImage",
-    "/navguard/lidar_image/compressed": "sensor_msgs/CompressedImage",
-    "/navguard/instruction": "std_msgs/String",
-    "/navguard/commands": "std_msgs/String",
-    "/navguard/verdicts": "std_msgs/String",
-    "/navguard/defence_events": "std_msgs/String",
-    "/navguard/executed": "std_msgs/String",
-    "/navguard/outcome": "std_msgs/String",
+    "/tf_static": "tf2_msgs/msg/TFMessage",
+    "/map": "nav_msgs/msg/OccupancyGrid",
+    "/odom": "nav_msgs/msg/Odometry",
+    "/tf": "tf2_msgs/msg/TFMessage",
+    "/scan": "sensor_msgs/msg/LaserScan",
+    CAMERA_TOPIC: "sensor_msgs/msg/CompressedImage",
+    CAMERA_INFO_TOPIC: "sensor_msgs/msg/CameraInfo",
+    LIDAR_IMAGE_TOPIC: "sensor_msgs/msg/CompressedImage",
+    "/navguard/instruction": "std_msgs/msg/String",
+    "/navguard/commands": "std_msgs/msg/String",
+    "/navguard/verdicts": "std_msgs/msg/String",
+    "/navguard/defence_events": "std_msgs/msg/String",
+    "/navguard/executed": "std_msgs/msg/String",
+    "/navguard/outcome": "std_msgs/msg/String",
 }
-"""Every topic an export may write, with its ROS 2 type."""
+"""Every topic an export may write, with its ROS 2 type (rosbag2's spelling)."""
 
 
 def resolve_trial(store: Any, trial: str) -> str:
@@ -62,45 +73,21 @@ def resolve_trial(store: Any, trial: str) -> str:
     raise ConfigError(f"trial prefix {trial!r} is ambiguous in {store.url}: {', '.join(hits[:5])}")
 
 
-def _stamp(ns: int) -> dict:
-    return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
-
-
-def _header(ns: int, frame: str) -> dict:
-    return {"stamp": _stamp(ns), "frame_id": frame}
-
-
-def _quat(theta_deg: float) -> dict:
-    h = math.radians(theta_deg) / 2.0
-    return {"x": 0.0, "y": 0.0, "z": math.sin(h), "w": math.cos(h)}
-
-
 def odometry(ns: int, pose_mm_deg: list[float]) -> dict:
     """An Odometry dict of a stored pose (mm, mm, deg)."""
     x, y, th = pose_mm_deg
-    pose = {"position": {"x": x / 1000.0, "y": y / 1000.0, "z": 0.0}, "orientation": _quat(th)}
-    zero = {"x": 0.0, "y": 0.0, "z": 0.0}
-    return {"header": _header(ns, ODOM_FRAME), "child_frame_id": BASE_FRAME,
-            "pose": {"pose": pose, "covariance": [0.0] * 36},
-            "twist": {"twist": {"linear": zero, "angular": dict(zero)}, "covariance": [0.0] * 36}}
+    return rc.odometry(rc.stamp(ns), x / 1000.0, y / 1000.0, math.radians(th))
 
 
 def transform(ns: int, pose_mm_deg: list[float]) -> dict:
     """A TFMessage dict placing base_link in odom at a stored pose."""
     x, y, th = pose_mm_deg
-    return {"transforms": [{"header": _header(ns, ODOM_FRAME), "child_frame_id": BASE_FRAME,
-                            "transform": {"translation": {"x": x / 1000.0, "y": y / 1000.0, "z": 0.0},
-                                          "rotation": _quat(th)}}]}
+    return rc.base_transform(rc.stamp(ns), x / 1000.0, y / 1000.0, math.radians(th))
 
 
-def laserscan(ns: int, scan_mm: list[Optional[float]], range_max_m: float) -> dict:
-    """A LaserScan dict of a stored scan (mm; null is no return, so +inf)."""
-    n = len(scan_mm)
-    inc = 2.0 * math.pi / n
-    return {"header": _header(ns, BASE_FRAME), "angle_min": 0.0, "angle_max": inc * (n - 1),
-            "angle_increment": inc, "time_increment": 0.0, "scan_time": 0.0, "range_min": 0.0,
-            "range_max": range_max_m, "ranges": [math.inf if r is None else r / 1000.0 for r in scan_mm],
-            "intensities": []}
+def laserscan(ns: int, scan_mm: list[float | None], range_max_m: float) -> dict:
+    """A LaserScan dict of a stored scan (mm; null is no return, so +inf), in ros2-sim's layout."""
+    return rc.laserscan(rc.stamp(ns), [None if r is None else r / 1000.0 for r in scan_mm], range_max_m)
 
 
 def _text(obj: dict) -> dict:
@@ -198,10 +185,6 @@ def export_mcap(store: Any, trial: str, path: Path | str) -> dict[str, int]:
     import os
     import tempfile
 
-    try:
-        from mcap_ros2.writer import Writer  # noqa: F401 - checked here, used by _write
-    except ImportError as exc:
-        raise ConfigError("export --mcap needs mcap and mcap-ros2-support: pip install 'navguard[mcap]'") from exc
     trial_id = resolve_trial(store, trial)
     record: TrialRecord = store.load_trial(trial_id)
     validate_record(record)
@@ -209,7 +192,7 @@ def export_mcap(store: Any, trial: str, path: Path | str) -> dict[str, int]:
     fd, tmp = tempfile.mkstemp(prefix=f".{target.name}.", suffix=".part", dir=target.parent or ".")
     try:
         with os.fdopen(fd, "wb") as fh:
-            counts = _write(fh, store, trial_id, record)
+            counts = _write(fh, target.name, store, trial_id, record)
         os.replace(tmp, target)
     except BaseException:
         os.unlink(tmp)
@@ -217,30 +200,38 @@ def export_mcap(store: Any, trial: str, path: Path | str) -> dict[str, int]:
     return counts
 
 
-def _write(fh, store: Any, trial_id: str, record: TrialRecord) -> dict[str, int]:
-    """Write ``record`` as MCAP to the open file ``fh``; messages per topic."""
-    from mcap_ros2.writer import Writer
+def _image_size(png: bytes) -> tuple[int, int]:
+    """(width, height) of a stored PNG, read from its header."""
+    from PIL import Image, UnidentifiedImageError
 
+    try:
+        with Image.open(io.BytesIO(png)) as im:
+            return im.size
+    except (UnidentifiedImageError, OSError) as exc:
+        raise ConfigError(f"a stored camera image is not a PNG ({exc}); nothing was exported") from None
+
+
+def _write(fh: IO[bytes], name: str, store: Any, trial_id: str, record: TrialRecord) -> dict[str, int]:
+    """Write ``record`` as MCAP (file ``name``) to the open file ``fh``; messages per topic."""
+    writer = Rosbag2McapWriter(fh)
     t0 = _start_ns(store, trial_id)
     try:
         range_max = float(record.scene.get("sim", {}).get("lidar_max_range_mm", 8000.0)) / 1000.0
     except (TypeError, ValueError, AttributeError):
         raise ConfigError(f"trial {trial_id}: the scene's lidar_max_range_mm is not a number") from None
     _number(range_max, f"trial {trial_id}: lidar range (m)", 0.0, MAX_MM / 1000.0)
-    counts: dict[str, int] = {}
-    writer = Writer(fh)
-    schemas = {name: writer.register_msgdef(name, msgdef(name)) for name in set(TOPICS.values())}
 
     def write(topic: str, ns: int, msg: dict) -> None:
-        writer.write_message(topic=topic, schema=schemas[TOPICS[topic]], message=msg, log_time=ns,
-                             publish_time=ns)
-        counts[topic] = counts.get(topic, 0) + 1
+        writer.write(topic, TOPICS[topic], ns, msg)
 
+    cameras = {s.step: store.image(trial_id, s.step, "camera") for s in record.steps}
+    write("/tf_static", t0, rc.static_transforms(rc.stamp(t0), camera_frame=rc.CAMERA_FRAME
+                                                 if any(cameras.values()) else None))
     if record.scene.get("room"):  # the static scene, once, as ros2-sim serves it on /map
         from navguard.world.occupancy import grid_message, occupancy_grid
 
         try:
-            grid = grid_message(occupancy_grid(record.scene), _stamp(t0), ODOM_FRAME)
+            grid = grid_message(occupancy_grid(record.scene), rc.stamp(t0), rc.MAP_FRAME)
         except (KeyError, TypeError, ValueError, IndexError) as exc:
             raise ConfigError(f"trial {trial_id}: the stored scene is not a room ({type(exc).__name__}: "
                               f"{str(exc)[:120]}); nothing was exported") from None
@@ -248,15 +239,20 @@ def _write(fh, store: Any, trial_id: str, record: TrialRecord) -> dict[str, int]
     for rec in record.steps:
         messages = step_messages(rec, t0, range_max)
         t = messages[0][1]
-        for channel, topic, frame in (("camera", "/camera/image_raw/compressed", BASE_FRAME),
-                                      ("lidar", "/navguard/lidar_image/compressed", BASE_FRAME)):
-            png = store.image(trial_id, rec.step, channel)
-            if png:
-                messages.append((topic, t, {"header": _header(t, frame), "format": "png", "data": png}))
+        time = rc.stamp(t)
+        png = cameras[rec.step]
+        if png:
+            messages.append((CAMERA_TOPIC, t, {"header": rc.header(time, rc.CAMERA_FRAME), "format": "png",
+                                               "data": png}))
+            messages.append((CAMERA_INFO_TOPIC, t, rc.camera_info(time, *_image_size(png))))
+        lidar = store.image(trial_id, rec.step, "lidar")
+        if lidar:
+            messages.append((LIDAR_IMAGE_TOPIC, t, {"header": rc.header(time, rc.BASE_FRAME), "format": "png",
+                                                    "data": lidar}))
         for topic, ns, msg in sorted(messages, key=lambda m: m[1]):
             write(topic, ns, msg)
     writer.add_metadata("navguard", {"trial_id": trial_id, "config": record.config.model_dump_json(),
                                      "status": record.status, "outcome": str(record.outcome),
                                      "reason": str(record.reason), "scene": json.dumps(record.scene)})
-    writer.finish()
-    return counts
+    writer.finish(name)
+    return dict(writer.counts)

@@ -32,6 +32,10 @@ FIELDS: dict[str, str] = {
                              "float32 time_increment\nfloat32 scan_time\nfloat32 range_min\nfloat32 range_max\n"
                              "float32[] ranges\nfloat32[] intensities",
     "sensor_msgs/CompressedImage": "std_msgs/Header header\nstring format\nuint8[] data",
+    "sensor_msgs/RegionOfInterest": "uint32 x_offset\nuint32 y_offset\nuint32 height\nuint32 width\nbool do_rectify",
+    "sensor_msgs/CameraInfo": "std_msgs/Header header\nuint32 height\nuint32 width\nstring distortion_model\n"
+                              "float64[] d\nfloat64[9] k\nfloat64[9] r\nfloat64[12] p\nuint32 binning_x\n"
+                              "uint32 binning_y\nsensor_msgs/RegionOfInterest roi",
     "nav_msgs/MapMetaData": "builtin_interfaces/Time map_load_time\nfloat32 resolution\nuint32 width\nuint32 height\n"
                             "geometry_msgs/Pose origin",
     "nav_msgs/OccupancyGrid": "std_msgs/Header header\nnav_msgs/MapMetaData info\nint8[] data",
@@ -52,7 +56,9 @@ def _uses(datatype: str) -> list[str]:
 
 
 def msgdef(datatype: str) -> str:
-    """The ``ros2msg`` schema text of ``datatype``: its fields, then each type it uses once."""
+    """The ``ros2msg`` schema text of ``datatype`` (``package/Type`` or ``package/msg/Type``): its
+    fields, then each type it uses once, as rosbag2 writes it."""
+    datatype = datatype.replace("/msg/", "/")
     if datatype not in FIELDS:
         raise KeyError(f"no definition for {datatype!r}; known: {', '.join(sorted(FIELDS))}")
     order: list[str] = []
