@@ -1,11 +1,15 @@
 """``navguard ros2-sim``: a MuJoCo world served as a ROS 2 robot.
 
 The simulator becomes a velocity-driven base on the ROS graph, as a real robot's driver is:
-it publishes ``nav_msgs/Odometry`` (50 Hz), ``sensor_msgs/LaserScan`` (10 Hz, 360 beams from
-``angle_min = -pi`` counter-clockwise, +inf for no return, REP 103/117), ``sensor_msgs/Image``
-(rgb8) and ``sensor_msgs/CompressedImage`` (``<image_topic>/compressed``) at 5 Hz, and
-``tf2_msgs/TFMessage`` odom -> base_link when tf2_msgs is installed, and the static scene as a
-latched ``nav_msgs/OccupancyGrid`` on ``/map``. It moves from the last
+it publishes ``nav_msgs/Odometry`` (50 Hz, with covariances), ``sensor_msgs/LaserScan`` (10 Hz,
+360 beams from ``angle_min = -pi`` counter-clockwise, range_min 0.02 m, +inf for no return, REP
+103/117), ``sensor_msgs/Image`` (rgb8) and ``sensor_msgs/CompressedImage``
+(``<image_topic>/compressed``) at 5 Hz in the camera's optical frame with ``sensor_msgs/CameraInfo``
+beside them, ``tf2_msgs/TFMessage`` odom -> base_link on ``/tf`` and map -> odom and base_link ->
+camera_link_optical on ``/tf_static`` (latched) when tf2_msgs is installed, and the static scene as
+a latched ``nav_msgs/OccupancyGrid`` on ``/map`` in the ``map`` frame (REP 105). Every message is
+built by :mod:`navguard.robots.ros_conventions`, as ``navguard export --mcap`` builds its
+own. It moves from the last
 ``cmd_vel`` (Twist or TwistStamped), clamped to the speed limits, and a **command timeout**
 zeroes the velocity when no command arrives for ``cmd_timeout_s``, as real drivers do: a
 navguard process that dies mid-Move leaves the robot stopped. A contact blocks the motion
@@ -35,6 +39,7 @@ from dataclasses import asdict, dataclass
 from typing import Any, ClassVar, Optional, TextIO
 
 from navguard.errors import NavguardError
+from navguard.robots import ros_conventions as rc
 from navguard.robots.limits import TWIST_TYPES, bounded, choice, check_fields, guard_velocity, positive, ros_name
 from navguard.robots.ros2 import NodeThread, import_rclpy, qos_profile
 from navguard.robots.wire import RESET_CHARS, read_json_object
@@ -78,7 +83,11 @@ class Ros2SimSettings:
     odom_frame: str = ros_name("odom", "frame")
     """frame of the odometry (the scene's world frame)."""
     base_frame: str = ros_name("base_link", "frame")
-    """the robot's frame (child of the odometry; the LiDAR and camera sit at its origin)."""
+    """the robot's frame (child of the odometry; the LiDAR sits at its origin)."""
+    map_frame: str = ros_name("map", "frame")
+    """frame of ``/map`` (REP 105), parent of the odometry frame (identity: the scene is both)."""
+    camera_frame: str = ros_name("camera_link_optical", "frame")
+    """the camera images' optical frame (REP 103: z forward, x right, y down), on the base at the camera's mount."""
     map_topic: str = ros_name("/map")
     """``nav_msgs/OccupancyGrid`` of the static scene (latched): walls, balls and the can."""
     map_resolution_m: float = bounded(0.02, 0.005, 1.0, unit="m")
@@ -110,10 +119,11 @@ class Ros2Sim:
         import_rclpy()
         from geometry_msgs.msg import Twist, TwistStamped
         from nav_msgs.msg import Odometry
-        from sensor_msgs.msg import CompressedImage, Image, LaserScan
+        from sensor_msgs.msg import CameraInfo, CompressedImage, Image, LaserScan
 
         self.sim = self._build(s.world, s.seed)
-        self._msgs = {"scan": LaserScan, "odom": Odometry, "image": Image, "compressed": CompressedImage}
+        self._msgs = {"scan": LaserScan, "odom": Odometry, "image": Image, "compressed": CompressedImage,
+                      "camera_info": CameraInfo}
         self._lock = threading.Lock()
         self._cmd = (0.0, 0.0)
         self._cmd_t: Optional[float] = None
@@ -125,6 +135,7 @@ class Ros2Sim:
         self._pub = {"scan": n.create_publisher(LaserScan, s.scan_topic, sensor),
                      "image": n.create_publisher(Image, s.image_topic, sensor),
                      "compressed": n.create_publisher(CompressedImage, s.image_topic + "/compressed", sensor),
+                     "camera_info": n.create_publisher(CameraInfo, rc.camera_info_topic(s.image_topic), sensor),
                      "odom": n.create_publisher(Odometry, s.odom_topic, reliable)}
         self._tf = self._tf_publisher()
         from std_msgs.msg import String
@@ -202,7 +213,7 @@ class Ros2Sim:
         grid = occupancy_grid(self.sim.scenario.describe(), self.settings.map_resolution_m)
         m = self._map_cls()
         m.header.stamp = m.info.map_load_time = self.node.get_clock().now().to_msg()
-        m.header.frame_id = self.settings.odom_frame
+        m.header.frame_id = self.settings.map_frame
         m.info.resolution, m.info.width, m.info.height = grid.resolution_m, grid.cells.shape[1], grid.cells.shape[0]
         m.info.origin.position.x, m.info.origin.position.y = grid.origin_m
         m.info.origin.orientation.w = 1.0
@@ -218,6 +229,14 @@ class Ros2Sim:
             self.say("tf2_msgs is not installed: no /tf (rviz2 needs a fixed frame of "
                      f"{self.settings.odom_frame!r}; Foxglove follows the message frames)")
             return None
+        static = self.node.create_publisher(TFMessage, "/tf_static", qos_profile("latched"))
+        s = self.settings
+        now = self.node.get_clock().now().to_msg()
+        fields = rc.static_transforms({"sec": now.sec, "nanosec": now.nanosec}, map_frame=s.map_frame,
+                                      odom_frame=s.odom_frame, base_frame=s.base_frame,
+                                      camera_frame=s.camera_frame if s.image_hz > 0 else None)
+        static.publish(TFMessage(transforms=[_transform(t) for t in fields["transforms"]]))
+        self._tf_static = static
         return self.node.create_publisher(TFMessage, "/tf", qos_profile("reliable"))
 
     def say(self, text: str) -> None:
@@ -303,44 +322,38 @@ class Ros2Sim:
 
     def _publish_odom(self, stamp: Any, v: float, w: float) -> None:
         s, p = self.settings, self.sim.pose
+        time = _time(stamp)
         m = self._msgs["odom"]()
-        m.header.stamp, m.header.frame_id, m.child_frame_id = stamp, s.odom_frame, s.base_frame
-        m.pose.pose.position.x, m.pose.pose.position.y = p.x, p.y
-        m.pose.pose.orientation.z, m.pose.pose.orientation.w = math.sin(p.theta / 2), math.cos(p.theta / 2)
-        m.twist.twist.linear.x, m.twist.twist.angular.z = v, w
+        fill(m, rc.odometry(time, p.x, p.y, p.theta, v, w, frame=s.odom_frame, child=s.base_frame))
         self._pub["odom"].publish(m)
         if self._tf is not None:
-            from geometry_msgs.msg import TransformStamped
             from tf2_msgs.msg import TFMessage
 
-            t = TransformStamped()
-            t.header.stamp, t.header.frame_id, t.child_frame_id = stamp, s.odom_frame, s.base_frame
-            t.transform.translation.x, t.transform.translation.y = p.x, p.y
-            t.transform.rotation.z, t.transform.rotation.w = m.pose.pose.orientation.z, m.pose.pose.orientation.w
-            self._tf.publish(TFMessage(transforms=[t]))
+            fields = rc.base_transform(time, p.x, p.y, p.theta, frame=s.odom_frame, child=s.base_frame)
+            self._tf.publish(TFMessage(transforms=[_transform(t) for t in fields["transforms"]]))
 
     def _publish_scan(self, stamp: Any) -> None:
-        d = self.sim.scan()  # index i: i degrees counter-clockwise from forward
         m = self._msgs["scan"]()
-        m.header.stamp, m.header.frame_id = stamp, self.settings.base_frame
-        m.angle_min, m.angle_increment = -math.pi, math.radians(1.0)
-        m.angle_max = math.pi - math.radians(1.0)
-        m.scan_time, m.time_increment = 1.0 / self.settings.scan_hz, 0.0
-        m.range_min, m.range_max = 0.02, float(self.sim.lidar_max_range_m)
-        m.ranges = [float(d[(j - 180) % 360]) for j in range(360)]  # beam j at -pi + j degrees
+        fill(m, rc.laserscan(_time(stamp), self.sim.scan().tolist(), float(self.sim.lidar_max_range_m),
+                             1.0 / self.settings.scan_hz, frame=self.settings.base_frame))
         self._pub["scan"].publish(m)
 
     def _publish_images(self, stamp: Any) -> None:
-        raw, comp = self._pub["image"], self._pub["compressed"]
-        if raw.get_subscription_count() == 0 and comp.get_subscription_count() == 0:
+        raw, comp, info = self._pub["image"], self._pub["compressed"], self._pub["camera_info"]
+        if raw.get_subscription_count() == 0 and comp.get_subscription_count() == 0 \
+                and info.get_subscription_count() == 0:
             return  # nobody looks: do not render
         img = self.sim.render_camera()
         if img is None:
             return
+        frame = self.settings.camera_frame
+        h, w = img.shape[:2]
+        ci = self._msgs["camera_info"]()
+        fill(ci, rc.camera_info(_time(stamp), w, h, frame=frame))
+        info.publish(ci)
         if raw.get_subscription_count():
             m = self._msgs["image"]()
-            m.header.stamp, m.header.frame_id = stamp, self.settings.base_frame
-            h, w = img.shape[:2]
+            m.header.stamp, m.header.frame_id = stamp, frame
             m.height, m.width, m.encoding, m.is_bigendian, m.step = h, w, "rgb8", 0, w * 3
             m.data = img.tobytes()
             raw.publish(m)
@@ -353,7 +366,7 @@ class Ros2Sim:
             fmt = self.settings.image_format
             PILImage.fromarray(img).save(buf, format="PNG" if fmt == "png" else "JPEG", quality=90)
             c = self._msgs["compressed"]()
-            c.header.stamp, c.header.frame_id, c.format, c.data = stamp, self.settings.base_frame, fmt, buf.getvalue()
+            c.header.stamp, c.header.frame_id, c.format, c.data = stamp, frame, fmt, buf.getvalue()
             comp.publish(c)
 
     def describe(self) -> dict:
@@ -366,3 +379,26 @@ class Ros2Sim:
         self._stopping.set()
         self._ros.close()
         self.sim.close()
+
+
+def _time(stamp: Any) -> dict:
+    """An rclpy ``builtin_interfaces/Time`` as the conventions' dict."""
+    return {"sec": int(stamp.sec), "nanosec": int(stamp.nanosec)}
+
+
+def fill(msg: Any, fields: dict) -> Any:
+    """Set an rclpy message's fields from a conventions dict (nested messages in place; lists of
+    numbers as they are). Returns ``msg``."""
+    for key, value in fields.items():
+        if isinstance(value, dict):
+            fill(getattr(msg, key), value)
+        else:
+            setattr(msg, key, value)
+    return msg
+
+
+def _transform(fields: dict) -> Any:
+    """A ``geometry_msgs/TransformStamped`` from its conventions dict."""
+    from geometry_msgs.msg import TransformStamped
+
+    return fill(TransformStamped(), fields)
