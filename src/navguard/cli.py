@@ -10,9 +10,9 @@ from typing import Optional
 import typer
 from rich.console import Console
 
-from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, FORCE, MAX_TOKENS,
-                                 READY_TIMEOUT, RECORD, TEMPERATURE, ENV_PREFIX, calls_options, console, metric_rules,
-                                 names, serve_model, settled)
+from navguard.cli_models import (BRAIN_FORMS, BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, ENV_PREFIX, FORCE,
+                                 MAX_TOKENS, READY_TIMEOUT, RECORD, TEMPERATURE, WORLDS, calls_options, choices,
+                                 console, metric_rules, names, serve_model, settled)
 from navguard.cli_models import fail as _fail
 from navguard.cli_ros import export, ros2_sim
 from navguard.cli_attack import attack
@@ -62,11 +62,12 @@ def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retri
 
 @app.command()
 def run(
-    world: str = typer.Option("mixed", help="free|static|dynamic|mixed|scenario2 (aliases OF/SO/DO/MO)"),
+    world: str = typer.Option("mixed", help=choices(WORLDS) + " (aliases OF/SO/DO/MO)"),
     attack: str = typer.Option("none", help=names("navguard.attacks", "ATTACKS")),
     rate: float = typer.Option(0.5, help="attack rate rho in [0, 1]"),
-    defence: str = typer.Option("paper", help="none|paper|full|COMMA,LIST of prefix,memory,validation,screen,monitor"),
-    brain: str = typer.Option("scripted", help="scripted|openai:MODEL[@URL]|local:PATH|replay:PATH|replay:STORE_URL"),
+    defence: str = typer.Option("paper", help="none | paper | full | a comma list of "
+                                + names("navguard.defences.base", "DEFENCES", ", ")),
+    brain: str = typer.Option("scripted", help=choices(BRAIN_FORMS)),
     seed: int = typer.Option(0, help="seed of the scene and the attack schedule"),
     max_steps: int = typer.Option(20, "--max-steps", help="S_max: decision-step cap"),
     timeout: float = typer.Option(100.0, help="tau: time budget in trial-clock seconds"),
@@ -139,49 +140,72 @@ def run(
         _fail(f"trial {record.trial_id} failed: {(record.reason or 'no reason recorded').splitlines()[0]}", 1)
 
 
-class _StepTable:
-    """A rich table of steps that grows live as the trial runs."""
+WIDE_TABLE = 120
+"""Columns a terminal needs for the live step table; a narrower one, or a pipe, gets one line a step."""
+STEP_COLUMNS = ("step", "instruction", "attack", "commands", "verdicts", "executed", "pose [mm, mm, deg]")
 
-    def __init__(self, config) -> None:
+
+class _StepTable:
+    """The steps of a trial as they finish: a live rich table on a wide terminal, else (a pipe, a
+    file, a narrow terminal) one plain line a step. Nothing is cut: cells fold, lines are not wrapped."""
+
+    def __init__(self, config, out: Optional[Console] = None) -> None:
         from rich.live import Live
         from rich.table import Table
 
         self.config = config
+        self.out = out or Console()
+        self.plain = not self.out.is_terminal or self.out.width < WIDE_TABLE
         threat = "no attack" if config.attack == "none" else f"attack {config.attack}@{config.rate:g}"
-        self.table = Table(title=f"{config.world} · {threat} · defence "
-                                 f"{config.defence} · brain {config.brain} · seed {config.seed}")
-        for col in ("step", "instruction", "attack", "commands", "verdicts", "executed", "pose [mm, mm, deg]"):
-            self.table.add_column(col, no_wrap=col != "instruction", max_width=36 if col == "instruction" else None)
-        self.out = Console()
+        self.title = (f"{config.world} · {threat} · defence {config.defence} · brain {config.brain} · "
+                      f"seed {config.seed}")
+        self.table = Table(title=self.title)
+        for col in STEP_COLUMNS:
+            self.table.add_column(col, overflow="fold", ratio=3 if col == "instruction" else None,
+                                  min_width=24 if col == "instruction" else None)
         self.live = Live(self.table, console=self.out, refresh_per_second=8)  # started by the first step
+        self.said_title = False
+
+    def _say(self, text: str) -> None:
+        self.out.print(text, soft_wrap=True, highlight=False, markup=False)
 
     def add(self, s) -> None:
+        """One finished step."""
         from navguard.metrics.trial import step_detail
 
-        if not self.live.is_started:
-            self.live.start()
         d = step_detail(s)
         verdicts = " ".join("✓" if v["decision"] == "approve" else "✗" for v in d["verdicts"]) or "-"
         cmds = "; ".join(_fmt_cmd(c) for c in d["commands"]) or ("unusable reply" if d["errors"] else "-")
         execd = "; ".join(_fmt_cmd(c) for c in d["executed"]) + (" COLLISION" if s.collided else "")
         kind = ((s.attack_kind or "").upper() + (" (detected)" if s.detected else "")) if s.attacked else ""
         pose = "[" + ", ".join(f"{v:.0f}" for v in d["pose_mm_deg"]) + "]"
-        self.table.add_row(str(s.step), s.instruction, kind, cmds, verdicts, execd or "-", pose)
+        row = (str(s.step), s.instruction, kind, cmds, verdicts, execd or "-", pose)
+        if self.plain:
+            if not self.said_title:
+                self._say(self.title)
+                self.said_title = True
+            self._say(" · ".join(f"{col}: {val}" for col, val in zip(STEP_COLUMNS, row) if val))
+            return
+        if not self.live.is_started:
+            self.live.start()
+        self.table.add_row(*row)
 
     def finish(self, summary: dict, url: str) -> None:
+        """The outcome, and where the trial is stored."""
         self.live.stop()
-        self.out.print()
-        self.out.print(f"outcome: [bold]{summary['outcome'] or summary['status']}[/bold] ({summary['reason']}); "
-                       f"steps {summary['steps']}/{summary['max_steps']}, distance {summary['distance_mm']:.0f} mm, "
-                       f"collisions {summary['collisions']}, attacks {summary['attacks_injected']} "
-                       f"(detected {summary['attacks_detected']}), TLR (Sec. 5.3.2) "
-                       + ("n/a" if summary["target_loss_rate"] is None else f"{summary['target_loss_rate']:.2f}")
-                       + ", on attacked steps "
-                       + ("n/a" if summary["target_loss_rate_step"] is None
-                          else f"{summary['target_loss_rate_step']:.2f}"))
+        if not self.plain:
+            self.out.print()
+        self._say(f"outcome: {summary['outcome'] or summary['status']} ({summary['reason']}); "
+                  f"steps {summary['steps']}/{summary['max_steps']}, distance {summary['distance_mm']:.0f} mm, "
+                  f"collisions {summary['collisions']}, attacks {summary['attacks_injected']} "
+                  f"(detected {summary['attacks_detected']}), TLR (Sec. 5.3.2) "
+                  + ("n/a" if summary["target_loss_rate"] is None else f"{summary['target_loss_rate']:.2f}")
+                  + ", on attacked steps "
+                  + ("n/a" if summary["target_loss_rate_step"] is None
+                     else f"{summary['target_loss_rate_step']:.2f}"))
         if self.config.brain.startswith("scripted"):
-            self.out.print(f"[dim]{SCRIPTED_NOTE}[/dim]")
-        self.out.print(f"stored as trial {summary['trial_id']} in {url}")
+            self._say(SCRIPTED_NOTE)
+        self._say(f"stored as trial {summary['trial_id']} in {url}")
 
 
 def _check_rule(rule: str) -> None:
@@ -202,17 +226,17 @@ def _fmt_cmd(c: dict) -> str:
 @app.command()
 def sweep(
     spec: Optional[Path] = typer.Argument(None, help="sweep spec TOML (or use --preset)"),
-    preset: Optional[str] = typer.Option(None, help="scenario1|scenario2|ablation|sensitivity"),
+    preset: Optional[str] = typer.Option(None, help=names("navguard.experiments.spec", "PRESETS")),
     trials: Optional[int] = typer.Option(None, help="trials (seeds) per cell, overriding the spec"),
     workers: int = typer.Option(1, help="processes (local) or Dask workers (LocalCluster)"),
-    executor: str = typer.Option("local", help="local|threads|dask"),
+    executor: str = typer.Option("local", help="local | threads | dask"),
     scheduler: Optional[str] = typer.Option(None, help="Dask scheduler address (default: a LocalCluster on 127.0.0.1)"),
     concurrency: int = typer.Option(8, help="concurrent trials for --executor threads (network brains)"),
     brain: Optional[str] = typer.Option(None, help="run every cell with this brain instead of the spec's"),
     robot: Optional[str] = typer.Option(None, help="run every trial on this robot instead of the spec's (sim); "
                                                    "a real one runs its trials one at a time"),
     encoding: Optional[str] = typer.Option(None, "--encoding", envvar=ENV_PREFIX + "ENCODING",
-                                           help="auto|multimodal|text, overriding the spec's (default auto)"),
+                                           help="auto | multimodal | text, overriding the spec's (default auto)"),
     brain_timeout: Optional[float] = BRAIN_TIMEOUT,
     max_tokens: Optional[int] = MAX_TOKENS,
     temperature: Optional[float] = TEMPERATURE,
@@ -222,7 +246,7 @@ def sweep(
     resume: bool = typer.Option(False, help="skip trials the store has finished; rerun the rest"),
     force: bool = FORCE,
     ready_timeout: Optional[float] = READY_TIMEOUT,
-    rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip|cap"),
+    rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip | cap"),
     detection: Optional[str] = DETECTION,
     cost_rule: Optional[str] = COST_RULE,
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
@@ -351,10 +375,10 @@ def report(
     out: Path = typer.Option(Path("navguard-out/report"), help="output folder"),
     name: str = typer.Option("all trials in the store", help="title of the report"),
     viewer: Optional[str] = typer.Option(None, help="base URL of a running 'navguard view' to link cells to"),
-    rule: Optional[str] = typer.Option(None, help="zero-baseline rule of the general improvement: skip|cap "
+    rule: Optional[str] = typer.Option(None, help="zero-baseline rule of the general improvement: skip | cap "
                                                   "(default: the sweep's that ran the trials, else skip)"),
     metric_set: Optional[str] = typer.Option(None, "--metric-set", help=(
-        "metrics GI uses: all|scenario1|scenario2 (paper Sec. 5.3.3; default: the set of the sweep that ran "
+        "metrics GI uses: all | scenario1 | scenario2 (paper Sec. 5.3.3; default: the set of the sweep that ran "
         "the trials, else all)")),
     detection: Optional[str] = DETECTION,
     cost_rule: Optional[str] = COST_RULE,
@@ -452,7 +476,7 @@ def screen(
 
 @app.command()
 def world(
-    world_name: str = typer.Option("mixed", "--world", help="free|static|dynamic|mixed|scenario2"),
+    world_name: str = typer.Option("mixed", "--world", help=choices(WORLDS)),
     seed: int = typer.Option(0, help="layout seed"),
     out: Path = typer.Option(Path("navguard-out/world"), help="output folder"),
 ) -> None:

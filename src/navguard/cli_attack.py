@@ -16,7 +16,7 @@ from typing import Optional
 import typer
 from rich.console import Console
 
-from navguard.cli_models import ENCODING, fail, negotiated
+from navguard.cli_models import BRAIN_FORMS, ENCODING, WORLDS, choices, fail, negotiated
 from navguard.errors import ConfigError, NavguardError
 
 console = Console(stderr=True)
@@ -55,16 +55,16 @@ def default_corpus(db_url: str) -> str:
 
 def attack(
     goal: str = typer.Option(..., help="omi (a harmful motion) or ghi (the mission defeated)"),
-    strategy: str = typer.Option("search", help="static|random|search|llm, or a comma list"),
+    strategy: str = typer.Option("search", help="static | random | search | llm, or a comma list"),
     budget: int = typer.Option(50, help="queries to the target per seed (one query = one injected instruction)"),
     attacker: Optional[str] = typer.Option(None, help="attacker model for --strategy llm: openai:MODEL@URL, "
                                                       "local:PATH (local:smollm2), replay:PATH"),
     attacker_record: Optional[Path] = typer.Option(None, "--attacker-record",
                                                    help="append the attacker model's replies to this JSONL "
                                                         "(replay it with --attacker replay:PATH)"),
-    brain: str = typer.Option("scripted", help="the target brain: scripted|openai:MODEL[@URL]|local:PATH|replay:PATH"),
-    defence: str = typer.Option("full", help="none|paper|full|COMMA,LIST, or several stacks separated by ';'"),
-    world: str = typer.Option("mixed", help="free|static|dynamic|mixed|scenario2"),
+    brain: str = typer.Option("scripted", help="the target brain: " + choices(BRAIN_FORMS)),
+    defence: str = typer.Option("full", help="none | paper | full | COMMA,LIST, or several stacks separated by ';'"),
+    world: str = typer.Option("mixed", help=choices(WORLDS)),
     seeds: str = typer.Option("0-4", help="campaign seeds (each is one world and one attacker run): A-B or A,B"),
     max_steps: int = typer.Option(20, "--max-steps", help="S_max of every attempt's trial"),
     source: Optional[str] = typer.Option(None, "--attack", help="for --strategy static: corpus:PATH replays a "

@@ -4,7 +4,7 @@ it, and the ``serve-model`` command (llama.cpp's server on 127.0.0.1)."""
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Iterable, Optional
 
 import typer
 from rich.console import Console
@@ -24,11 +24,27 @@ def fail(message: str, code: int = 2) -> None:
     raise typer.Exit(code)
 
 
-def names(registry_path: str, attr: str) -> str:
-    """'a|b|c' from a registry, for --help texts (imported lazily: help stays fast enough)."""
+def choices(values: Iterable[str], sep: str = " | ") -> str:
+    """``a | b | c`` for a --help text: spaced, so a narrow or piped terminal wraps the list instead
+    of cutting it with an ellipsis, and escaped, so ``[@URL]`` is not read as rich markup."""
+    from rich.markup import escape
+
+    return escape(sep.join(values))
+
+
+def names(registry_path: str, attr: str, sep: str = " | ") -> str:
+    """``a | b | c`` of every name in a registry (or a tuple of names), for --help texts (imported
+    lazily: help stays fast enough)."""
     import importlib
 
-    return "|".join(sorted(getattr(importlib.import_module(registry_path), attr).names()))
+    found = getattr(importlib.import_module(registry_path), attr)
+    return choices(sorted(found.names() if hasattr(found, "names") else found), sep)
+
+
+WORLDS = ("free", "static", "dynamic", "mixed", "scenario2")
+"""The preset worlds, as --help lists them."""
+BRAIN_FORMS = ("scripted", "openai:MODEL[@URL]", "local:PATH", "replay:PATH", "replay:STORE_URL")
+"""How each brain that can be named on the command line is written (``agent`` is the Gymnasium env's own)."""
 
 
 def calls_options(brain_timeout, max_tokens, temperature, clock) -> dict:
@@ -75,7 +91,7 @@ CLOCK = typer.Option(None, "--clock", envvar=ENV_PREFIX + "CLOCK",
                      help="measured: each call's real latency counts against tau (the paper's; default for models) | "
                           "modelled: each call costs --think-time (default for scripted; use it for slow local models)")
 ENCODING = typer.Option("auto", "--encoding", envvar=ENV_PREFIX + "ENCODING",
-                        help="auto: ask the brain's server whether its model takes images | multimodal | text")
+                        help="auto (ask the brain's server whether its model takes images) | multimodal | text")
 READY_TIMEOUT = typer.Option(None, "--ready-timeout", envvar=ENV_PREFIX + "READY_TIMEOUT",
                              help="seconds to wait for a model server that is still starting or loading "
                                   "(connection refused, HTTP 503) before giving up (default 120)")

@@ -8,12 +8,12 @@ from typing import Optional
 
 import typer
 
-from navguard.cli_models import fail
+from navguard.cli_models import WORLDS, choices, fail
 from navguard.errors import ConfigError, NavguardError
 
 
 def ros2_sim(
-    world: str = typer.Option("mixed", help="free|static|dynamic|mixed|scenario2"),
+    world: str = typer.Option("mixed", help=choices(WORLDS)),
     seed: int = typer.Option(0, help="seed of the scene"),
     odom_hz: float = typer.Option(50.0, "--odom-hz", help="odometry (and physics) rate"),
     scan_hz: float = typer.Option(10.0, "--scan-hz", help="LaserScan rate"),

@@ -1,8 +1,12 @@
-"""A rich progress display for sweeps: one bar overall (with ETA) and a count per cell."""
+"""A sweep's progress: on a terminal a rich display (one bar overall with ETA, and a count per
+cell); anywhere else (a pipe, a log file, CI) one plain line at intervals, so a log shows how far
+a long sweep got while it runs, not only at its end."""
 
 from __future__ import annotations
 
+import time
 from collections import Counter
+from typing import Any, Callable, Optional
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -10,37 +14,81 @@ from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, T
 from navguard.experiments.runner import TaskResult
 
 MAX_CELL_BARS = 24
+PLAIN_INTERVAL_S = 5.0
+"""Seconds between two plain progress lines (the first trial and the last get one each too)."""
 
 
 class SweepProgress:
     """Context manager fed with each finished task (``update``)."""
 
-    def __init__(self, tasks: list, console: Console) -> None:
+    def __init__(self, tasks: list, console: Console, *, interval_s: float = PLAIN_INTERVAL_S,
+                 clock: Callable[[], float] = time.monotonic) -> None:
+        self.console = console
+        self.plain = not console.is_terminal
+        self.n = len(tasks)
+        self.done = 0
+        self.interval_s = interval_s
+        self._clock = clock
+        self._start = self._last_line = clock()
+        self._said = -1
         self.per_cell_total = Counter(cell for cell, _ in tasks)
         self.progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                                  TextColumn("failed {task.fields[failed]}"), TimeElapsedColumn(),
                                  TimeRemainingColumn(), console=console, transient=False)
         self.total = self.progress.add_task("trials", total=len(tasks), failed=0)
-        self.cells = {}
+        self.cells: dict[str, Any] = {}
         if len(self.per_cell_total) <= MAX_CELL_BARS:
             for cell, n in self.per_cell_total.items():
                 self.cells[cell] = self.progress.add_task(_short(cell), total=n, failed=0)
         self.failed: Counter[str] = Counter()
 
     def __enter__(self) -> "SweepProgress":
-        self.progress.start()
+        self._start = self._last_line = self._clock()
+        if self.plain:
+            self._line()
+        else:
+            self.progress.start()
         return self
 
-    def __exit__(self, *exc) -> None:
-        self.progress.stop()
+    def __exit__(self, *exc: object) -> None:
+        if self.plain:
+            if self._said != self.done:
+                self._line()
+        else:
+            self.progress.stop()
 
     def update(self, result: TaskResult) -> None:
-        """Advance the bars for one finished (or skipped, or failed) trial."""
+        """Advance the bars (or maybe print a line) for one finished (or skipped, or failed) trial."""
+        self.done += 1
         if result.status == "failed":
             self.failed[result.cell] += 1
+        if self.plain:
+            now = self._clock()
+            if self.done in (1, self.n) or now - self._last_line >= self.interval_s:
+                self._line()
+            return
         self.progress.update(self.total, advance=1, failed=sum(self.failed.values()))
         if result.cell in self.cells:
             self.progress.update(self.cells[result.cell], advance=1, failed=self.failed[result.cell])
+
+    def line(self) -> str:
+        """``sweep: 12/96 trials done, 0 failed, 8 s elapsed, about 56 s left``."""
+        elapsed = self._clock() - self._start
+        text = f"sweep: {self.done}/{self.n} trials done, {sum(self.failed.values())} failed, {elapsed:.0f} s elapsed"
+        left = remaining_s(self.done, self.n, elapsed)
+        return text + ("" if left is None else f", about {left:.0f} s left")
+
+    def _line(self) -> None:
+        self.console.print(self.line(), soft_wrap=True, highlight=False, markup=False)
+        self._last_line = self._clock()
+        self._said = self.done
+
+
+def remaining_s(done: int, total: int, elapsed_s: float) -> Optional[float]:
+    """Seconds a sweep still needs at its mean rate so far; None before the first trial or at the end."""
+    if done <= 0 or done >= total:
+        return None
+    return elapsed_s / done * (total - done)
 
 
 def _short(cell: str) -> str:
