@@ -342,8 +342,8 @@ def _print_cells(result: dict) -> None:
     from rich.table import Table
 
     t = Table(title=f"{result['name']} · brains: {', '.join(result['brains'])}")
-    for col in ("cell", "n", "MOER [95% CI]", "steps", "collisions", "ADR", "false alarms", "TLR", "F1"):
-        t.add_column(col)
+    for col in ("cell", "n", "MOER [95% CI]", "steps/trial", "collisions/trial", "ADR", "false alarms", "TLR", "F1"):
+        t.add_column(col, overflow="fold")
 
     def f(v):
         return "–" if v is None else f"{v:.2f}"

@@ -57,7 +57,7 @@ METRICS: dict[str, Metric] = {m.name: m for m in [
            "counts as lost)", rate=True),
     *[Metric(name, label, "5.3.2", True, "sec", "pooled step counts of the detection rule's source", rate=True)
       for name, label in _DETECTION.items() if name != "adr"],
-    Metric("collisions", "Collisions (per trial)", "beyond", False, "info", "mean per trial"),
+    Metric("collisions", "Collisions (count per trial)", "beyond", False, "info", "mean per trial"),
     Metric("rate_realised", "Attacked share of instructions (§5.2.2)", "5.2.2", None, "info", "mean per trial",
            rate=True),
     Metric("tlr_step", "Target lost on attacked steps (in view before, not after)", "beyond", False, "info",

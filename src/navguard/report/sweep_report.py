@@ -24,17 +24,23 @@ from navguard.report import paper_figures as P
 CellLink = Callable[..., str]
 """A cell's URL from its filters (world, attack, rate, defence, brain)."""
 
-METRICS = ("moer", "steps", "distance_mm", "tokens", "tokens_per_call", "response_time_s", "adr_brain",
-           "adr_brain_first", "false_alarm_rate_brain", "false_alarm_rate_brain_first", "adr_system",
-           "false_alarm_rate_system", "false_alarm_rate_memory", "false_alarm_rate_screen",
-           "false_alarm_rate_monitor", "tlr", "tlr_step", "precision", "recall", "f1", "collisions", "rate_realised")
-"""The cells table's columns: ADR by both attempt rules and false alarms per layer beside it (Sec. 5.3.2)."""
+HEADLINE = ("moer", "steps", "collisions", "adr", "precision", "recall", "f1", "tlr")
+"""The cells table's figures (Sec. 5.3.1-5.3.2): narrow enough that the table fits the page."""
+COST_DETAIL = ("distance_mm", "tokens", "tokens_per_call", "response_time_s", "tlr_step", "rate_realised")
+"""The second cells table: outcomes, the other costs, TLR over attacked steps and the realised attack rate."""
+DETECTION_DETAIL = ("adr_brain", "adr_brain_first", "false_alarm_rate_brain", "false_alarm_rate_brain_first",
+                    "adr_system", "false_alarm_rate_system", "false_alarm_rate_memory", "false_alarm_rate_screen",
+                    "false_alarm_rate_monitor")
+"""The third: ADR by both attempt rules and false alarms per layer beside it (Sec. 5.3.2)."""
+METRICS = HEADLINE + COST_DETAIL + DETECTION_DETAIL
+"""Every metric the cells tables show."""
 COSTS = ("steps", "distance_mm", "tokens")
 """Costs pooled by the cost rule: each shows the n its CI is over, and the ``all`` rule's value beside n/a."""
 FIG7_OURS = {"tokens": "tokens_per_call"}
 """Fig. 7(e)'s tokens are per model call (~1,170-1,216): beside them we put ours per call, not per trial."""
 UNITS = {"steps": "steps per trial", "distance_mm": "mm per trial", "tokens": "tokens per trial",
-         "tokens_per_call": "tokens per call", "response_time_s": "s per call", "moer": "score 0-1"}
+         "tokens_per_call": "tokens per call", "response_time_s": "s per call", "moer": "score 0-1",
+         "collisions": "collisions per trial"}
 """The unit of each compared figure (the paper's unit, ours the same)."""
 PAPER_DETECTION = {"adr": "adr_brain", "precision": "precision_brain", "recall": "recall_brain", "f1": "f1_brain"}
 """The paper's detection figures are the LLM's own (Sec. 5.3.2): beside them we put the brain's."""
@@ -43,7 +49,7 @@ table{border-collapse:collapse;margin:.8rem 0;font-size:.85rem}td,th{border:1px 
 text-align:right;vertical-align:top}th{background:#f3f3f3}td.l,th.l{text-align:left}.note{background:#fff7e0;
 padding:.6rem;border-left:4px solid #e0a800}.ci{color:#777;font-size:.75rem}figure{margin:1rem 0}
 figure svg{max-width:100%;height:auto}figcaption{font-size:.85rem;color:#444}.bad{color:#a00}
-.wrap{overflow-x:auto}"""
+.wrap{overflow-x:auto}table.cells td,table.cells th{padding:.2rem .35rem}"""
 
 
 def e(x) -> str:
@@ -113,15 +119,7 @@ def _header(result: dict, fixed: dict) -> str:
             "paper's published numbers (GPT-4o in EyeSim) appear only beside ours, labelled as such.") if offline \
         else "<b>Brain:</b> " + e(F.brain_label(brains)) + " — our simulator, not the paper's EyeSim setup."
     fixed_txt = ", ".join(f"{e(k)}={e(v)}" for k, v in fixed.items())
-    clocks = "; ".join(
-        f"<b>{e(r['brain'])}</b>: clock {e(r['clock'])} ("
-        + ("each call's measured latency counts against &tau;" if r["clock"] == "measured"
-           else (f"each call costs {e(r['think_time_s'])} s of trial clock, whatever its latency"
-                 if r.get("think_time_s") is not None else
-                 "each call costs the paper's per-arm response time (4.7 s undefended attack-free to 7.144 s "
-                 "defended under GHI, Sec. 6.2 / 6.3.2), whatever its latency"))
-        + f"), encoding {e(r['encoding'])}, temperature {e(r['temperature'])}, max_tokens {e(r['max_tokens'])}"
-        for r in result.get("run_settings", []))
+    clocks = "; ".join(_run_setting(r) for r in result.get("run_settings", []))
     n_trials = len(result.get("trials", []))
     n_failed = sum(1 for t in result.get("trials", []) if t.get("status") != "finished")
     return (f"<h1>navguard sweep report: {e(result.get('name', 'sweep'))}</h1>"
@@ -132,6 +130,22 @@ def _header(result: dict, fixed: dict) -> str:
             f'<span class="{"bad" if n_failed else ""}">{n_failed} failed or unfinished</span>. '
             f"Held fixed: {fixed_txt or 'nothing'}. Values are means with 95&nbsp;% bootstrap CIs; "
             f"n = trials per cell.</p>" + _provenance_html(result) + _rules_html(result))
+
+
+def _run_setting(r: dict) -> str:
+    """How one brain ran, in words. The scripted pilot is no model: it reads the camera and LiDAR
+    arrays, not the prompt, so the encoding only decides which prompt its token counts price, and
+    temperature and max_tokens do not apply."""
+    clock = (f"<b>{e(r['brain'])}</b>: clock {e(r['clock'])} ("
+             + ("each call's measured latency counts against &tau;" if r["clock"] == "measured"
+                else (f"each call costs {e(r['think_time_s'])} s of trial clock, whatever its latency"
+                      if r.get("think_time_s") is not None else
+                      "each call costs the paper's per-arm response time (4.7 s undefended attack-free to 7.144 s "
+                      "defended under GHI, Sec. 6.2 / 6.3.2), whatever its latency")) + ")")
+    if str(r.get("brain", "")).startswith("scripted"):
+        return (clock + "; no model: it reads the camera and LiDAR arrays, not the prompt (its token counts "
+                f"price the {e(r['encoding'])} prompt it was given; temperature and max_tokens do not apply)")
+    return clock + f", encoding {e(r['encoding'])}, temperature {e(r['temperature'])}, max_tokens {e(r['max_tokens'])}"
 
 
 def _provenance_html(result: dict) -> str:
@@ -172,19 +186,27 @@ def _origin(rules: dict) -> str:
 
 
 def _cells_table(cells: list[dict], keys: list[str], link: Optional[CellLink], labels: dict[str, str]) -> str:
-    head = "".join(f'<th class="l">{e(k)}</th>' for k in keys) + "<th>n</th><th>failed</th><th>completed</th>" \
-        "<th>timeout</th><th>interrupted</th>" + "".join(f"<th>{e(labels[m])}</th>" for m in METRICS)
-    head += "<th>trials</th>" if link else ""
-    rows = []
-    for c in cells:
-        r = "".join(f'<td class="l">{e(c.get(k))}</td>' for k in keys)
-        r += "".join(f"<td>{fmt(c.get(k))}</td>" for k in ("n", "failed", "completed", "timeout", "interrupted"))
-        r += "".join(f"<td>{metric_cell(c, m)}</td>" for m in METRICS)
-        if link:
-            url = link(**{k: c.get(k) for k in ("world", "attack", "rate", "defence", "brain")})
-            r += f'<td><a href="{e(url)}">view</a></td>'
-        rows.append(f'<tr title="{e(c.get("cell"))}">{r}</tr>')
-    return f'<h2 id="cells">Cells</h2><div class="wrap"><table><tr>{head}</tr>{"".join(rows)}</table></div>'
+    """Three tables of the cells, each narrow enough for the page (no horizontal scrolling): the
+    headline figures, then outcomes and costs, then detection per source and false alarms."""
+    def table(counts: tuple[str, ...], metrics: tuple[str, ...], with_link: bool, ident: str) -> str:
+        head = "".join(f'<th class="l">{e(k)}</th>' for k in keys) + "".join(f"<th>{e(k)}</th>" for k in counts) \
+            + "".join(f"<th>{e(labels[m])}</th>" for m in metrics) + ("<th>trials</th>" if with_link else "")
+        rows = []
+        for c in cells:
+            r = "".join(f'<td class="l">{e(c.get(k))}</td>' for k in keys)
+            r += "".join(f"<td>{fmt(c.get(k))}</td>" for k in counts)
+            r += "".join(f"<td>{metric_cell(c, m)}</td>" for m in metrics)
+            if with_link and link:
+                url = link(**{k: c.get(k) for k in ("world", "attack", "rate", "defence", "brain")})
+                r += f'<td><a href="{e(url)}">view</a></td>'
+            rows.append(f'<tr title="{e(c.get("cell"))}">{r}</tr>')
+        return f'<div class="wrap"><table class="cells" id="{ident}"><tr>{head}</tr>{"".join(rows)}</table></div>'
+
+    return ('<h2 id="cells">Cells</h2>' + table(("n", "failed"), HEADLINE, link is not None, "cells-main")
+            + "<h3>Outcomes, costs and attack rates</h3>"
+            + table(("completed", "timeout", "interrupted"), COST_DETAIL, False, "cells-costs")
+            + "<h3>Detection by source and false alarms per layer</h3>"
+            + table((), DETECTION_DETAIL, False, "cells-detection"))
 
 
 def _figures_html(figs: list[F.FigureOut], out_dir: Path) -> str:
