@@ -110,6 +110,10 @@ def test_channels_offer_rosbag2_qos_and_the_bag_metadata_reads_as_a_rosbag2_dire
         reader = make_reader(fh)
         assert reader.get_header().profile == "ros2"
         meta = {r.name: r.metadata for r in reader.iter_metadata()}
+        channels = reader.get_summary().channels.values()
+    for ch in channels:  # rosbag2's channel metadata: the QoS and the type's RIHS01 hash, as the typestore has it
+        assert set(ch.metadata) == {"offered_qos_profiles", "topic_type_hash"}
+        assert ch.metadata["topic_type_hash"] == KILTED.hash_rihs01(TOPICS[ch.topic]), ch.topic
     info = json.loads(meta["rosbag2"]["serialized_metadata"])
     # the same file as a rosbag2 bag directory, its metadata.yaml being the recorded metadata
     bag = tmp_path / "bag"
@@ -120,6 +124,7 @@ def test_channels_offer_rosbag2_qos_and_the_bag_metadata_reads_as_a_rosbag2_dire
         assert {c.topic: c.msgcount for c in reader.connections} == counts
         assert reader.message_count == sum(counts.values()) == sum(1 for _ in reader.messages())
         assert {c.topic: c.msgtype for c in reader.connections} == {t: TOPICS[t] for t in counts}
+        assert all(c.digest == KILTED.hash_rihs01(c.msgtype) for c in reader.connections)
 
 
 def test_the_exported_scan_is_the_live_layout():
@@ -129,3 +134,12 @@ def test_the_exported_scan_is_the_live_layout():
     for j, r in enumerate(msg["ranges"]):
         bearing = msg["angle_min"] + j * msg["angle_increment"]
         assert math.degrees(bearing) % 360 == pytest.approx(r)
+
+
+def test_every_type_hash_is_the_typestores():
+    from navguard.report.ros_msgdefs import FIELDS
+    from navguard.report.ros_type_hash import type_hash
+
+    for datatype in FIELDS:
+        full = datatype.replace("/", "/msg/")
+        assert type_hash(datatype) == type_hash(full) == KILTED.hash_rihs01(full), datatype

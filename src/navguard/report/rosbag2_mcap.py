@@ -6,7 +6,8 @@ file that differs from them opens in one reader and not in another:
 - the header's profile is ``ros2``; each schema is named ``package/msg/Type`` (encoding
   ``ros2msg``: the type's fields, then each type it uses after a ``MSG: package/Type`` line);
 - each channel has message encoding ``cdr`` and the metadata ``offered_qos_profiles`` (the
-  publisher's QoS as YAML, rosbag2 metadata version 9);
+  publisher's QoS as YAML, rosbag2 metadata version 9) and ``topic_type_hash`` (the type's
+  ``RIHS01_`` hash, :mod:`navguard.report.ros_type_hash`);
 - a metadata record ``rosbag2`` holds ``serialized_metadata``, the bag's ``metadata.yaml``
   (topics with their types, QoS and message counts, start time and duration).
 
@@ -21,6 +22,7 @@ from typing import IO, Any, Optional
 
 from navguard.errors import ConfigError
 from navguard.report.ros_msgdefs import msgdef
+from navguard.report.ros_type_hash import type_hash
 from navguard.robots.ros_conventions import offered_qos
 
 METADATA_VERSION = 9
@@ -70,7 +72,7 @@ class Rosbag2McapWriter:
         name = ros2_type(datatype)
         sid, encode = self._schema(name)
         if topic not in self._channels:
-            meta = {"offered_qos_profiles": json.dumps(offered_qos(topic))}
+            meta = {"offered_qos_profiles": json.dumps(offered_qos(topic)), "topic_type_hash": type_hash(name)}
             self._channels[topic] = (self._writer.register_channel(topic, "cdr", sid, meta), name)
         cid, registered = self._channels[topic]
         if registered != name:
@@ -90,7 +92,8 @@ class Rosbag2McapWriter:
         duration = (self._last or 0) - start
         total = sum(self.counts.values())
         topics = [{"topic_metadata": {"name": topic, "type": name, "serialization_format": "cdr",
-                                      "offered_qos_profiles": offered_qos(topic), "type_description_hash": ""},
+                                      "offered_qos_profiles": offered_qos(topic),
+                                      "type_description_hash": type_hash(name)},
                    "message_count": self.counts.get(topic, 0)}
                   for topic, (_, name) in self._channels.items()]
         return {"version": METADATA_VERSION, "storage_identifier": "mcap", "relative_file_paths": [file_name],
