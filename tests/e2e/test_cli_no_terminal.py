@@ -156,3 +156,13 @@ def test_the_live_table_on_a_wide_terminal_folds_and_never_cuts():
         assert all(w in joined for w in s.instruction.split())
     narrow = _StepTable(config, Console(file=io.StringIO(), force_terminal=True, width=100))
     assert narrow.plain  # a narrow terminal gets the plain lines too
+
+
+def test_a_terminal_still_gets_the_bars():
+    out = io.StringIO()
+    tasks = [("world=free|attack=none|rate=0.0|defence=none|retries=3|timeout_s=100", None)] * 2
+    with SweepProgress(tasks, Console(file=out, force_terminal=True, width=100)) as p:
+        assert not p.plain
+        for _ in tasks:
+            p.update(_result(tasks[0][0]))
+    assert "━" in out.getvalue() and "sweep:" not in out.getvalue()
