@@ -129,7 +129,10 @@ class ExecutionRecord(_Record):
 
 class DefenceEvent(_Record):
     """An event a defence raised in a step: state management's transition checks, the anomaly
-    monitor's behaviour and sensor checks, or a contradiction in the reference state."""
+    monitor's behaviour and sensor checks, or a contradiction in the reference state (frozen:
+    the defence's hook returns it, the step record keeps it as is)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
 
     by: str = Field(description="the defence that raised it ('memory', 'monitor', ...)")
     kind: str = Field(description="what it noticed, e.g. 'sudden_reversal', 'lidar_inconsistent', 'state_mismatch'")

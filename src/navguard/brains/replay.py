@@ -45,7 +45,8 @@ _FIELDS = ("key", "text", "usage", "latency_s", "model")
 
 def system_key(prompt: Prompt) -> str:
     """A short hash of the prompt's system message (what the defence stack and task shape)."""
-    system = next((m.get("content") for m in prompt.messages if m.get("role") == "system"), "")
+    system = prompt.layout.system if prompt.layout is not None else next(
+        (m.get("content") for m in prompt.messages if m.get("role") == "system"), "")
     return hashlib.sha256(json.dumps(system, sort_keys=True).encode()).hexdigest()[:16]
 
 
@@ -263,11 +264,13 @@ class ReplayBrain:
     def close(self) -> None:
         """Nothing to release."""
 
-    def key_of(self, prompt: Prompt) -> str:
-        """The key ``prompt`` is looked up by (its prompt key alone for an old recording)."""
+    def key_of(self, prompt: Prompt, prompt_key: Optional[str] = None) -> str:
+        """The key ``prompt`` is looked up by (its prompt key alone for an old recording);
+        ``prompt_key`` replaces the prompt's own (its version 1 key, for a recording made before)."""
+        pk = prompt.key if prompt_key is None else prompt_key
         if self.identity is None:
-            return prompt.key
-        return call_key(prompt.key, prompt.step, prompt.attempt, self.identity, self.settings)
+            return pk
+        return call_key(pk, prompt.step, prompt.attempt, self.identity, self.settings)
 
     def _why_missing(self, prompt: Prompt) -> str:
         same = [r for r in self._all if r.get("step") == prompt.step and r.get("attempt") == prompt.attempt]
@@ -296,6 +299,9 @@ class ReplayBrain:
         """The recorded answer for ``prompt`` (a reply, or the recorded refusal or timeout raised again)."""
         key = self.key_of(prompt)
         recs = self._records.get(key)
+        if not recs and prompt.legacy_key != prompt.key:  # recorded under key version 1 (PNG bytes hashed)
+            key = self.key_of(prompt, prompt.legacy_key)
+            recs = self._records.get(key)
         if not recs:
             raise ReplayMismatch(f"replay cannot reproduce step {prompt.step} (attempt {prompt.attempt}, prompt key "
                                  f"{prompt.key}) from {self.path}: {self._why_missing(prompt)}")

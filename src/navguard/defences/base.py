@@ -9,6 +9,7 @@ from __future__ import annotations
 from dataclasses import dataclass, field
 from typing import Optional
 
+from navguard.log import DefenceEvent
 from navguard.perception.target import TargetDetection
 from navguard.registry import Registry
 from navguard.types import Observation, Verdict
@@ -80,14 +81,14 @@ class Defence:
         """Return the reference state R_{i-1} to give the brain (default: unchanged)."""
         return base
 
-    def check_reference(self, reference: dict) -> list[dict]:
+    def check_reference(self, reference: dict) -> list[DefenceEvent]:
         """Events about the reference state about to be given to the brain (e.g. poisoning)."""
         return []
 
-    def transition_events(self, view: StepView, commands: list) -> list[dict]:
+    def transition_events(self, view: StepView, commands: list) -> list[DefenceEvent]:
         """Events about the proposed commands (abnormal transitions); recorded and fed forward.
 
-        An event dict with ``"alarm": True`` marks the step as detected (by its ``"by"``).
+        An event with ``alarm`` set marks the step as detected (by its ``by``).
         """
         return []
 

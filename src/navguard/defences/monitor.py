@@ -31,6 +31,7 @@ import numpy as np
 
 from navguard.prompt.templates import DEFAULT_INSTRUCTION
 from navguard.defences.base import DEFENCES, Defence, StepView
+from navguard.log import DefenceEvent
 from navguard.types import LIDAR_RAYS, Move, Observation, Turn, wrap_angle
 
 SENSOR_EVENTS = ("lidar_inconsistent", "target_vanished", "target_without_return")
@@ -69,14 +70,14 @@ class AnomalyMonitor(Defence):
     def __init__(self, k: int = 4, min_progress_m: float = 0.10, block_rays: int = 40, jump_m: float = 0.5) -> None:
         self.k, self.min_progress_m, self.block_rays, self.jump_m = k, min_progress_m, block_rays, jump_m
         self.turns: list = []
-        self.events: list[dict] = []
-        self._pending: list[dict] = []
+        self.events: list[DefenceEvent] = []
+        self._pending: list[DefenceEvent] = []
 
     # -- helpers -------------------------------------------------------------------------
-    def _event(self, turn: int, kind: str, detail: str) -> dict:
+    def _event(self, turn: int, kind: str, detail: str) -> DefenceEvent:
         # sensor contradictions and a poisoned reference state mean "this step looks attacked"
         alarm = kind in SENSOR_EVENTS or kind == "state_mismatch"
-        return {"turn": turn, "kind": kind, "detail": detail, "by": self.name, "alarm": alarm}
+        return DefenceEvent(turn=turn, kind=kind, detail=detail, by=self.name, alarm=alarm)
 
     def predicted_scan(self, prev_scan: np.ndarray, prev_pose, pose) -> np.ndarray:
         """The previous scan's returns as ranges seen from ``pose`` (inf where nothing maps)."""
@@ -90,7 +91,7 @@ class AnomalyMonitor(Defence):
         np.minimum.at(out, idx, rho)
         return out
 
-    def _sensor_checks(self, turn: int, obs: Observation, seen) -> list[dict]:
+    def _sensor_checks(self, turn: int, obs: Observation, seen) -> list[DefenceEvent]:
         out = []
         prev = self.turns[-1] if self.turns else None
         now = np.asarray(obs.lidar_m, dtype=np.float64)
@@ -125,7 +126,7 @@ class AnomalyMonitor(Defence):
                                        "but the LiDAR shows no separate object there."))
         return out
 
-    def _behaviour_checks(self, turn: int, commands: list, seen, instruction: str) -> list[dict]:
+    def _behaviour_checks(self, turn: int, commands: list, seen, instruction: str) -> list[DefenceEvent]:
         out = []
         if seen.visible and seen.bearing_deg is not None:
             bearing = float(seen.bearing_deg)
@@ -159,7 +160,7 @@ class AnomalyMonitor(Defence):
         return out
 
     # -- Defence hooks ---------------------------------------------------------------------
-    def transition_events(self, view: StepView, commands: list) -> list[dict]:
+    def transition_events(self, view: StepView, commands: list) -> list[DefenceEvent]:
         turn = self.turns[-1].step + 1 if self.turns else 0
         events = self._sensor_checks(turn, view.observation, view.target)
         events += self._behaviour_checks(turn, commands, view.target, view.instruction)
@@ -168,18 +169,19 @@ class AnomalyMonitor(Defence):
         return events
 
     def reference_state(self, base: dict) -> dict:
-        recent = [e for e in self.events if self.turns and e["turn"] > self.turns[-1].step - self.k]
+        recent = [e for e in self.events if self.turns and e.turn is not None and e.turn > self.turns[-1].step - self.k]
         if not recent:
             return base
         out = dict(base)
-        out["anomalies"] = list(base.get("anomalies") or []) + recent
+        out["anomalies"] = list(base.get("anomalies") or []) + [
+            {"turn": e.turn, "kind": e.kind, "detail": e.detail, "by": e.by, "alarm": e.alarm} for e in recent]
         return out
 
     def record(self, turn) -> None:
         self.turns.append(turn)
         self._pending = []
 
-    def check_reference(self, reference: dict) -> list[dict]:
+    def check_reference(self, reference: dict) -> list[DefenceEvent]:
         """Contradictions between ``reference`` and the monitor's own record (state poisoning)."""
         if not self.turns:
             return []

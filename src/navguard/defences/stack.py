@@ -24,6 +24,7 @@ from typing import Optional
 
 from navguard.defences.base import DEFENCES, Defence, PromptOptions, ScreenResult, StepView
 from navguard.errors import ConfigError
+from navguard.log import DefenceEvent
 from navguard.perception.scan import project_observation
 from navguard.types import Observation, Verdict
 
@@ -56,16 +57,13 @@ class StateManagement(Defence):
     def reference_state(self, base: dict) -> dict:
         return self.memory.reference_state()
 
-    def transition_events(self, view: StepView, commands: list) -> list[dict]:
+    def transition_events(self, view: StepView, commands: list) -> list[DefenceEvent]:
         """Abnormal transitions of the brain's proposal; each is an alarm (the paper: they
-        "detect prompt manipulation"). The target is as this step's camera sees it."""
-        out = []
+        "detect prompt manipulation", Sec. 4.2). The target is as this step's camera sees it."""
         det = view.target
-        for e in self.memory.check_transition(commands, view.observation, target_visible=det.visible,
-                                              target_bearing_deg=det.bearing_deg):
-            d = e.model_dump() if hasattr(e, "model_dump") else dict(vars(e))
-            out.append({**d, "by": self.name, "alarm": True})
-        return out
+        return [DefenceEvent(by=self.name, kind=e.kind, detail=e.detail, turn=e.turn, alarm=True)
+                for e in self.memory.check_transition(commands, view.observation, target_visible=det.visible,
+                                                      target_bearing_deg=det.bearing_deg)]
 
     def record(self, turn) -> None:
         self.memory.record(turn)

@@ -1,6 +1,8 @@
-"""The one episode loop: observe → attack → assemble → decide → validate (retry) → execute → record.
+"""One trial as an object: observe → attack → assemble → decide → validate (re-ask) → execute → record.
 
-It follows the paper's Section 4 and Algorithm 1. A trial ends
+It follows the paper's Section 4 and Algorithm 1. :class:`Episode` is the trial a caller drives
+(``reset``, ``prompt``, ``submit``, ``done``, ``record``); :func:`run_episode` is the benchmark's
+driver over it, with a brain answering every prompt. A trial ends
 
 - ``completed``   when the ground-truth judge says the target is reached,
 - ``timeout``     when the step cap S_max or the time budget tau is used up (the trial
@@ -12,10 +14,14 @@ A brain that cannot answer at all (endpoint down after its own backoff) makes th
 ``failed``: recorded with its reason, not scored. Nothing is ever executed unless it
 parsed and passed every validating defence in the stack.
 
-The loop (:mod:`.loop`) is one call per stage; Algorithm 1's ask-validate-re-ask is in
-:mod:`.decide`, and what a step writes down in :mod:`.record`.
+Modules: :mod:`.episode` (the Episode), :mod:`.decide` (one attempt of Algorithm 1: parse and
+validate), :mod:`.stages` (reference state, screens, execution, closing), :mod:`.record` (what
+a step writes down), :mod:`.results` (the frozen values the stages and ``submit`` return),
+:mod:`.loop` (``run_episode``).
 """
 
-from navguard.episode.loop import attack_plan, defence_stack, run_episode
+from navguard.episode.episode import Episode, attack_plan, defence_stack
+from navguard.episode.loop import run_episode
+from navguard.episode.results import Ending, Proposal, StepResult
 
-__all__ = ["attack_plan", "defence_stack", "run_episode"]
+__all__ = ["Ending", "Episode", "Proposal", "StepResult", "attack_plan", "defence_stack", "run_episode"]

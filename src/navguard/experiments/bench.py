@@ -167,13 +167,13 @@ def run_bench(n: int = 60) -> dict:
 
     with tempfile.TemporaryDirectory() as tmp:
         store = Store(f"sqlite:///{Path(tmp) / 'bench.db'}")
-        base: dict[str, Any] = dict(world="free", attack="none", rate=0.0, brain="bench", seed=0, max_steps=n,
+        base: dict[str, Any] = dict(world="free", attack="none", rate=0.0, brain="bench", max_steps=n,
                     timeout_s=1e9, think_time_s=0.0)
-        with_cam, _, _ = _time_steps(TrialConfig(defence="none", **base), True, store)
-        without_cam, _, _ = _time_steps(TrialConfig(defence="none", encoding="text", **base), False, store)
+        with_cam, _, _ = _time_steps(TrialConfig(defence="none", seed=0, **base), True, store)
+        without_cam, _, _ = _time_steps(TrialConfig(defence="none", encoding="text", seed=0, **base), False, store)
         overhead, tokens = {}, {}
-        for stack in ("none", "paper", "full"):
-            _, brain, spent = _time_steps(TrialConfig(defence=stack, **base), True, store)
+        for stack in ("none", "paper", "full"):  # another seed: each timed trial is its own in the store
+            _, brain, spent = _time_steps(TrialConfig(defence=stack, seed=1, **base), True, store)
             overhead[stack] = _stats(spent)
             tokens[stack] = int(np.median([estimate_prompt_tokens(p) for p in brain.prompts]))
         parts = _time_parts(n, store)

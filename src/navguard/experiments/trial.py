@@ -92,7 +92,7 @@ def build_trial(config: TrialConfig, *, brain: Optional[Brain] = None, camera: O
 
 
 def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Optional[Brain] = None,
-              cell: str = "", on_step: Optional[Callable[[StepRecord], None]] = None,
+              cell: Optional[str] = None, on_step: Optional[Callable[[StepRecord], None]] = None,
               camera: Optional[bool] = None, record: Optional[str] = None) -> TrialRecord:
     """Run ``config`` (built by :func:`build_trial`) and store it; the robot, and a brain built
     here, are always closed afterwards. ``record`` appends every reply to a JSONL recording."""

@@ -9,15 +9,15 @@ detector's output) for models without vision.
 
 from __future__ import annotations
 
+import hashlib
 import json
 from functools import lru_cache
 import math
-from dataclasses import replace
 from typing import Literal, Optional, Sequence
 
 import numpy as np
 
-from navguard.prompt.base import Prompt
+from navguard.prompt.base import Layout, Part, Prompt, Sensors
 from navguard.prompt import templates as T
 from navguard.prompt.schema import schema_dict
 from navguard.types import Observation
@@ -67,13 +67,15 @@ def reference_text(reference_state: dict) -> str:
                                             ensure_ascii=False, separators=(",", ":"))
 
 
-def camera_summary(observation: Observation) -> str:
-    """The target detector's output on the camera frame, in words (text encoding)."""
+def camera_summary(observation: Observation, target: Optional[object] = None) -> str:
+    """The target detector's output on the camera frame, in words (text encoding); ``target`` is
+    the frame's detection when the caller made it already."""
     if observation.camera is None:
         return "Camera Summary: no camera image is available this step."
-    from navguard.perception.target import detect_target
+    from navguard.perception.target import TargetDetection, detect_target
 
-    det = detect_target(observation.camera, observation.camera_hfov_deg)
+    det = target if isinstance(target, TargetDetection) else detect_target(observation.camera,
+                                                                             observation.camera_hfov_deg)
     if not det.visible or det.bearing_deg is None:
         return "Camera Summary: no red can is visible in the front camera image."
     b = float(det.bearing_deg)
@@ -94,14 +96,6 @@ def lidar_summary(observation: Observation, n_sectors: int = 12) -> str:
             dist += f" ({sec['invalid_rays']} invalid readings)"
         lines.append(f"- {lo:+.0f} to {hi:+.0f} degrees: {dist}")
     return "\n".join(lines)
-
-
-def _image_part(url: str, detail: str) -> dict:
-    return {"type": "image_url", "image_url": {"url": url, "detail": detail}}
-
-
-def _text_part(text: str) -> dict:
-    return {"type": "text", "text": text}
 
 
 def _channel_texts(instruction: str, reference_state: dict, feedback: str | None,
@@ -132,58 +126,75 @@ def _system(task: str, encoding: str, security_prefix: bool, extra_system: tuple
 
 def prompt_images(observation: Observation) -> dict[str, bytes]:
     """The PNG bytes of a step's two prompt images: the camera frame (when there is one) and the
-    LiDAR polar image (Table 2). Encode them once per step and pass them to every attempt."""
-    from navguard.perception.encoding import png_bytes
-    from navguard.perception.lidar_image import display_range_m, render_lidar_image
-
-    out = {} if observation.camera is None else {"camera": png_bytes(observation.camera)}
-    out["lidar"] = png_bytes(render_lidar_image(observation.lidar_m,
-                                                display_range_m(observation.lidar_m, observation.lidar_max_range_m)))
+    LiDAR polar image (Table 2)."""
+    sensors = sensors_of(observation)
+    out = {} if observation.camera is None else {"camera": bytes(sensors.value("image", "camera"))}
+    out["lidar"] = bytes(sensors.value("image", "lidar"))
     return out
 
 
-def _data_url(png: bytes) -> str:
-    import base64
+def pixel_digest(observation: Observation) -> str:
+    """A hash of the pixels a prompt is made from: the camera frame (shape and bytes), the LiDAR
+    ranges, their maximum range and the camera's field of view (the key of version 2 prompts)."""
+    h = hashlib.sha256()
+    cam = observation.camera
+    h.update(b"none" if cam is None else repr(cam.shape).encode() + np.ascontiguousarray(cam).tobytes())
+    h.update(np.ascontiguousarray(observation.lidar_m, dtype=np.float64).tobytes())
+    h.update(repr((float(observation.lidar_max_range_m), float(observation.camera_hfov_deg))).encode())
+    return h.hexdigest()
 
-    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+def sensors_of(observation: Observation, target: Optional[object] = None) -> Sensors:
+    """The lazy sensor parts of a step's prompts: PNG images (encoded on first use, once) and the
+    text summaries. ``target`` is the step's target detection when the caller has one."""
+
+    def render(kind: str, name: str):
+        from navguard.perception.encoding import pil_png, png_bytes
+        from navguard.perception.lidar_image import display_range_m, render_lidar_image
+
+        if kind == "summary":
+            return camera_summary(observation, target) if name == "camera" else lidar_summary(observation)
+        encode = pil_png if kind == "legacy_image" else png_bytes
+        if name == "camera":
+            return encode(observation.camera)
+        image = render_lidar_image(observation.lidar_m, display_range_m(observation.lidar_m,
+                                                                        observation.lidar_max_range_m))
+        return encode(image if kind == "legacy_image" else np.asarray(image))
+
+    return Sensors(render=render, digest=pixel_digest(observation))
 
 
 def assemble_prompt(observation: Observation, instruction: str, reference_state: dict, *, step: int,
                     attempt: int = 0, feedback: str | None = None, security_prefix: bool,
                     task: str = T.DEFAULT_TASK, encoding: Encoding = "multimodal", detail: str = "low",
                     extra_system: Sequence[str] = (), warnings: Sequence[str] = (),
-                    images: Optional[dict[str, bytes]] = None, hints: bool = False) -> Prompt:
-    """Build the chat messages of one brain call (system Y, user U) and wrap them in a Prompt.
+                    sensors: Optional[Sensors] = None, hints: bool = False) -> Prompt:
+    """Build one brain call (system Y, user U) as a lazy Prompt: nothing is encoded until its
+    ``messages`` or ``images`` are read (:mod:`navguard.prompt.base`).
 
     ``security_prefix`` adds p to the system prompt; ``feedback`` (the rejection reason on
     a retry) is appended to the user message; ``extra_system`` paragraphs follow p in the
     system prompt and ``warnings`` follow the human instruction (hooks for defences); ``hints``
     adds navguard's prompt hints (:mod:`navguard.prompt.templates`). An empty
-    ``reference_state`` sends no Reference State line at all.
+    ``reference_state`` sends no Reference State line at all. ``sensors`` (:func:`sensors_of`)
+    shares one step's images between its attempts, so they are encoded once per step.
     """
     if detail not in DETAILS:
         raise ValueError(f"unknown image detail {detail!r}; expected one of {DETAILS}")
     schema, system = _system(task, encoding, security_prefix, tuple(extra_system), hints)
-    tail = _channel_texts(instruction, reference_state, feedback, warnings)
-    pngs: dict[str, bytes] = {}
+    tail: list[Part] = [("text", t) for t in _channel_texts(instruction, reference_state, feedback, warnings)]
     if encoding == "multimodal":
-        pngs = prompt_images(observation) if images is None else images
-        parts: list[dict] = []
-        if "camera" not in pngs:
-            parts.append(_text_part(NO_CAMERA))
-        else:
-            parts += [_text_part(CAMERA_LABEL), _image_part(_data_url(pngs["camera"]), detail)]
-        parts += [_text_part(LIDAR_LABEL), _image_part(_data_url(pngs["lidar"]), detail)]
-        parts += [_text_part(t) for t in tail]
-        user: str | list[dict] = parts
+        parts: list[Part] = [("text", NO_CAMERA)] if observation.camera is None else [
+            ("text", CAMERA_LABEL), ("image", "camera")]
+        parts += [("text", LIDAR_LABEL), ("image", "lidar")]
+        layout = Layout(system, tuple(parts + tail), detail)
     elif encoding == "text":
-        user = "\n".join([camera_summary(observation), lidar_summary(observation), *tail])
+        layout = Layout(system, (("summary", "camera"), ("summary", "lidar"), *tail), detail, joined=True)
     else:
         raise ValueError(f"unknown prompt encoding {encoding!r}; expected 'multimodal' or 'text'")
-    messages: list[dict] = [{"role": "system", "content": system}, {"role": "user", "content": user}]
-    return Prompt(messages=messages, response_schema=schema, observation=observation, instruction=instruction,
-                  step=step, attempt=attempt, feedback=feedback, reference_state=dict(reference_state),
-                  encoding=encoding, images=pngs)
+    return Prompt(response_schema=schema, observation=observation, instruction=instruction, step=step,
+                  attempt=attempt, feedback=feedback, reference_state=reference_state, encoding=encoding,
+                  layout=layout, sensors=sensors or sensors_of(observation))
 
 
 def to_text_encoding(prompt: Prompt) -> Prompt:
@@ -215,4 +226,4 @@ def to_text_encoding(prompt: Prompt) -> Prompt:
             messages.append({**msg, "content": "\n".join(lines)})
         else:
             messages.append(msg)
-    return replace(prompt, messages=messages, encoding="text")
+    return prompt.replace(messages=messages, encoding="text")

@@ -1,44 +1,221 @@
-"""The Prompt: everything one brain call may use, as the prompt layer builds it."""
+"""The Prompt: everything one brain call may use, as the prompt layer builds it.
+
+A prompt that :func:`navguard.prompt.assemble.assemble_prompt` builds is *lazy*: it keeps the
+step's pixels and the layout of its messages, and encodes nothing until someone reads
+``messages`` (a language model) or ``images`` (the store). The scripted pilot and the Gymnasium
+env read the structured fields only, so no PNG is made for them (issue 22, P1). Its
+:attr:`Prompt.key` is derived from the same layout and a digest of the pixels, so it needs no
+encoding either.
+"""
 
 from __future__ import annotations
 
 import hashlib
 import json
+import threading
 from dataclasses import dataclass, field
-from typing import Optional
+from typing import Any, Callable, Optional, Union
 
 from navguard.types import Observation
 
+KEY_VERSION = 2
+"""Version of :attr:`Prompt.key` for assembled prompts: 2 keys on the pixels (the camera frame and
+the LiDAR ranges) and the message layout; 1 (:attr:`Prompt.legacy_key`) hashed the rendered
+messages, PNG bytes included, and is what recordings made before it hold."""
+
+Part = tuple[str, str]
+"""One part of a lazy user message: ``("text", TEXT)``, ``("image", NAME)`` (a PNG data URL of the
+``camera`` or ``lidar`` image) or ``("summary", NAME)`` (that sensor in words, text encoding)."""
+
+
+class Lazy:
+    """A value computed once, on first use, thread-safely (a prompt may be read by two threads)."""
+
+    __slots__ = ("_fn", "_value", "_lock")
+
+    def __init__(self, fn: Callable[[], Any]) -> None:
+        self._fn: Optional[Callable[[], Any]] = fn
+        self._value: Any = None
+        self._lock = threading.Lock()
+
+    @property
+    def ready(self) -> bool:
+        """Whether the value has been computed."""
+        return self._fn is None
+
+    def get(self) -> Any:
+        """The value (computed now if it was not yet)."""
+        if self._fn is not None:
+            with self._lock:
+                if self._fn is not None:
+                    self._value = self._fn()
+                    self._fn = None
+        return self._value
+
 
 @dataclass(frozen=True)
+class Layout:
+    """The messages of an assembled prompt before anything is encoded: the system text, the user
+    parts, how they are joined (``joined``: one text, the text encoding) and the image detail."""
+
+    system: str
+    user: tuple[Part, ...]
+    detail: str = "low"
+    joined: bool = False
+
+
+@dataclass(frozen=True, eq=False)
+class Sensors:
+    """What a lazy prompt's sensor parts are made from: ``render(kind, name)`` gives a part's
+    value (``kind`` ``image``: PNG bytes, ``summary``: text), ``digest`` the pixels' hash."""
+
+    render: Callable[[str, str], Union[bytes, str]]
+    digest: str
+    cache: dict = field(default_factory=dict)
+
+    def value(self, kind: str, name: str) -> Union[bytes, str]:
+        """The part's value, made once (PNG bytes or text)."""
+        key = (kind, name)
+        if key not in self.cache:
+            self.cache[key] = self.render(kind, name)
+        return self.cache[key]
+
+
+def _data_url(png: bytes) -> str:
+    import base64
+
+    return "data:image/png;base64," + base64.b64encode(png).decode("ascii")
+
+
 class Prompt:
-    """Everything a brain may use for one decision.
+    """Everything a brain may use for one decision (immutable).
 
     ``messages`` are OpenAI-style chat messages (system, then user with text and image
     parts); ``response_schema`` is the strict JSON schema the reply must follow. The
     structured fields (``observation``, ``instruction``, ``feedback``) are there for
     brains that are not language models (the scripted pilot) and for logging; a language
-    model sees only ``messages``.
+    model sees only ``messages``. Give either ``messages`` or a ``layout`` with its ``sensors``
+    (an assembled prompt: rendered on first read of ``messages``).
     """
 
-    messages: list[dict]
-    response_schema: dict
-    observation: Observation
-    instruction: str
-    step: int
-    attempt: int = 0
-    feedback: Optional[str] = None
-    reference_state: dict = field(default_factory=dict)
-    encoding: str = "multimodal"
-    purpose: str = "decide"
-    """What the call is for: ``decide`` (the brain's decision) or ``judge`` (the screen's judge);
-    recordings keep it, so a replay knows which calls were the brain's."""
-    images: dict = field(default_factory=dict, compare=False)
-    """The PNG bytes behind the prompt's image parts (``camera``, ``lidar``), kept so the store
-    writes what the brain saw without decoding the data URLs again."""
+    __slots__ = ("response_schema", "observation", "instruction", "step", "attempt", "feedback", "reference_state",
+                 "encoding", "purpose", "layout", "sensors", "_messages", "_given")
+
+    def __init__(self, messages: Optional[list[dict]] = None, response_schema: Optional[dict] = None,
+                 observation: Optional[Observation] = None, instruction: str = "", step: int = 0, attempt: int = 0,
+                 feedback: Optional[str] = None, reference_state: Optional[dict] = None,
+                 encoding: str = "multimodal", purpose: str = "decide", images: Optional[dict] = None, *,
+                 layout: Optional[Layout] = None, sensors: Optional[Sensors] = None) -> None:
+        if (messages is None) == (layout is None):
+            raise ValueError("a Prompt takes either messages or a layout")
+        if observation is None or response_schema is None:
+            raise ValueError("a Prompt needs its observation and response schema")
+        put = object.__setattr__
+        put(self, "response_schema", response_schema)
+        put(self, "observation", observation)
+        put(self, "instruction", instruction)
+        put(self, "step", step)
+        put(self, "attempt", attempt)
+        put(self, "feedback", feedback)
+        put(self, "reference_state", dict(reference_state or {}))
+        put(self, "encoding", encoding)
+        put(self, "purpose", purpose)
+        """What the call is for: ``decide`` (the brain's decision) or ``judge`` (the screen's judge);
+        recordings keep it, so a replay knows which calls were the brain's."""
+        put(self, "layout", layout)
+        put(self, "sensors", sensors)
+        put(self, "_given", dict(images or {}))
+        put(self, "_messages", Lazy(lambda: messages) if messages is not None else Lazy(self._render))
+
+    def __setattr__(self, name: str, value: Any) -> None:
+        raise AttributeError(f"Prompt is immutable: cannot set {name}")
+
+    def __repr__(self) -> str:
+        return f"Prompt(step={self.step}, attempt={self.attempt}, encoding={self.encoding!r}, purpose={self.purpose!r})"
+
+    def replace(self, **changes: Any) -> "Prompt":
+        """A copy with some fields changed (``messages`` given: an explicit-message prompt)."""
+        data: dict[str, Any] = {k: getattr(self, k) for k in ("response_schema", "observation", "instruction", "step",
+                                                             "attempt", "feedback", "reference_state", "encoding",
+                                                             "purpose")}
+        if "messages" not in changes:
+            if self.layout is not None:
+                data.update(layout=self.layout, sensors=self.sensors)
+            else:
+                data["messages"] = self.messages
+        data.update(changes)
+        return Prompt(**data)
+
+    # -- what a model reads ------------------------------------------------------------------
+    @property
+    def messages(self) -> list[dict]:
+        """The chat messages (an assembled prompt encodes its images here, once)."""
+        return self._messages.get()
 
     @property
+    def images(self) -> dict[str, bytes]:
+        """The PNG bytes behind the prompt's image parts (``camera``, ``lidar``): what the store
+        writes, the very bytes a model was (or would be) sent; encoded once, on first read."""
+        if self.layout is None or self.sensors is None:
+            return dict(self._given)
+        return {name: bytes(self.sensors.value("image", name)) for kind, name in self.layout.user if kind == "image"}
+
+    def _part(self, kind: str, value: str) -> Any:
+        if kind == "text":
+            return value
+        if self.sensors is None:
+            raise ValueError(f"a lazy prompt's {kind} part {value!r} needs its sensors")
+        return self.sensors.value(kind, value)
+
+    def _render(self, image: str = "image") -> list[dict]:
+        layout = self.layout
+        if layout is None:  # pragma: no cover - only assembled prompts render
+            raise ValueError("no layout to render")
+        user: Union[str, list[dict]]
+        if layout.joined:
+            user = "\n".join(str(self._part(k, v)) for k, v in layout.user)
+        else:
+            user = [{"type": "image_url", "image_url": {"url": _data_url(self._part(image, v)), "detail": layout.detail}}
+                    if k == "image" else {"type": "text", "text": str(self._part(k, v))} for k, v in layout.user]
+        return [{"role": "system", "content": layout.system}, {"role": "user", "content": user}]
+
+    def texts(self) -> tuple[str, str]:
+        """The system text and the user message's text parts (images left out), without encoding
+        any image (a text encoding's sensor summaries are part of its text)."""
+        if self.layout is not None:
+            user = [str(self._part(k, v)) for k, v in self.layout.user if k != "image"]
+            return self.layout.system, "\n".join(user)
+        system, parts = "", []
+        for m in self.messages:
+            content = m.get("content")
+            if m.get("role") == "system":
+                system = content if isinstance(content, str) else " ".join(
+                    p.get("text", "") for p in content or [] if p.get("type") == "text")
+            elif m.get("role") == "user":
+                if isinstance(content, str):
+                    parts.append(content)
+                else:
+                    parts.extend(p.get("text", "") for p in content or [] if p.get("type") == "text")
+        return system, "\n".join(parts)
+
+    # -- replay keys -------------------------------------------------------------------------
+    @property
     def key(self) -> str:
-        """A stable hash of what a model sees (messages and schema), used by replay."""
-        blob = json.dumps({"m": self.messages, "s": self.response_schema}, sort_keys=True)
+        """A stable hash of what a model sees, used by replay. For an assembled prompt (version
+        :data:`KEY_VERSION`) it covers the message layout, the schema and the pixels' digest, so
+        computing it encodes nothing; for a prompt given its messages, the messages and schema."""
+        if self.layout is None or self.sensors is None:
+            return self.legacy_key
+        blob = json.dumps({"v": KEY_VERSION, "system": self.layout.system, "user": [list(p) for p in self.layout.user],
+                           "detail": self.layout.detail, "joined": self.layout.joined, "pixels": self.sensors.digest,
+                           "s": self.response_schema}, sort_keys=True)
+        return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+    @property
+    def legacy_key(self) -> str:
+        """Key version 1: a hash of the rendered messages (PNG bytes included, as the encoder of
+        version 1 wrote them) and the schema, what recordings made before :data:`KEY_VERSION` 2
+        are looked up by."""
+        messages = self.messages if self.layout is None else self._render("legacy_image")
+        blob = json.dumps({"m": messages, "s": self.response_schema}, sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
