@@ -60,7 +60,7 @@ def test_env_and_run_episode_play_one_sequence_into_the_same_steps():
     from navguard.log import TrialConfig
 
     settings = dict(world="mixed", attack="omi", rate=0.5, defence="paper", max_steps=8)
-    config = TrialConfig(brain="scripted", seed=2, clock="modelled", encoding="text", validator="paper", **settings)
+    config = TrialConfig(brain="scripted", seed=2, clock="modelled", validator="paper", **settings)
     rec, replies = _scripted_replies(config)
     env = TextActions(gymnasium.make("navguard/Nav-v0", **settings))
     env.reset(seed=2)

@@ -116,10 +116,3 @@ def test_step_after_the_end_raises_under_python_O():
     out = subprocess.run([sys.executable, "-O", "-c", code], capture_output=True, text=True, timeout=120)
     assert out.returncode == 0, out.stderr
     assert "refused: the episode has ended" in out.stdout
-
-
-@pytest.mark.parametrize("name", ["step_timeout_s", "agent_timeout_s"])
-@pytest.mark.parametrize("value", [math.nan, math.inf, 0, -1])
-def test_waits_are_finite(name, value):
-    with pytest.raises(ValueError, match=name):
-        NavEnv(world="free", **{name: value})

@@ -1,26 +1,28 @@
 """``navguard/Nav-v0``: a navguard trial as a Gymnasium environment (the agent is the brain).
 
-The environment runs the very episode loop the benchmark scores (:func:`navguard.episode.run_episode`,
-Algorithm 1 included) in a worker thread whose brain is the agent: each call the loop makes to
-the brain becomes an observation, and each action goes back to the loop as the brain's reply,
-through the same parser and the same validators. So there is no second copy of a step, and no
-way to execute a command a validating stack did not approve.
+The environment drives the very :class:`navguard.episode.Episode` the benchmark scores (Algorithm 1
+included): each ``step`` hands the agent's commands to ``Episode.submit``, which validates them
+with the trial's defences exactly as a model's, so there is no second copy of a step and no way
+to execute a command a validating stack did not approve. No thread, no queue, no JSON in between.
 
 - **Observation** (``spaces.Dict``): ``camera`` (uint8 H×W×3; absent when the env is made with
   ``camera=False``), ``lidar`` (360 ranges in metres, float32; no return → ``LIDAR_MAX_M``,
   an invalid reading → 0, which the validators treat as blocked), ``instruction`` (what the
   brain is told: the injected text on an attacked step, a screen's replacement where a screen
   flagged it) and ``reference`` (the reference state R_{i-1} as compact ASCII JSON).
+  ``observation="flat"`` (for RL libraries, ``FlattenObservation``-friendly): only Box spaces,
+  ``camera``, ``lidar`` and ``state`` (:data:`STATE_FIELDS`, numbers); the text is left out.
 - **Action** (``spaces.Dict``): ``count`` (0: one command, 1: two), per slot ``kind``
   (0 move, 1 turn, 2 stop), ``distance_mm`` (1..5000), ``backward`` (0/1), ``angle_deg``
-  (−180..180), and ``is_attack`` (0/1, the brain's own flag). :class:`TextActions` takes the
-  raw JSON reply of an LLM instead, parsed by the same schema.
+  (−180..180), and ``is_attack`` (0/1, the brain's own flag). ``action="flat"``: one
+  ``Box`` of :data:`FLAT_FIELDS` (Gymnasium has no flatten-action wrapper and SB3 refuses Dict
+  actions): ``count``, ``backward`` and ``is_attack`` are on above 0.5, a ``kind`` value k in
+  [0, 3] is ``min(int(k), 2)``. :class:`TextActions` takes the raw JSON reply of an LLM instead,
+  parsed by the same schema.
 - **An action outside the action space** (a missing or extra key, NaN or infinity in a Box, a
   ``kind`` out of range, a ``distance_mm`` of −500, an ``angle_deg`` of 720, a ``count`` given as a
   string) raises ValueError naming the field: it is never clipped or reinterpreted into another
   command. ``step()`` after the episode ended (or before ``reset()``) raises RuntimeError.
-- **Every wait is bounded**: the loop must answer each action within ``step_timeout_s`` (default
-  600 s), and the trial thread waits at most ``agent_timeout_s`` (default 3600 s) for an action.
 - **A rejected command** is not executed: the step returns the same decision step again with
   ``info["rejected"]`` (the validator's reason, as the loop tells a brain), reward 0. After N
   rejections in one step (the trial's ``retries``) the episode terminates as ``interrupted``.
@@ -28,12 +30,17 @@ way to execute a command a validating stack did not approve.
   ``info["outcome"]`` names it. **Reward**: the trial's MOER score at its end, 0 before (the
   benchmark's own figure, so a policy optimises what is reported); ``reward="shaped"`` adds the
   metres gained toward the can each executed step (simulator ground truth), for learning.
-- ``reset(seed=s)`` builds the scene and attack schedule of ``navguard run --seed s``; the trial
+- ``reset(seed=s)`` builds the scene and attack schedule of ``navguard run --seed s``;
+  ``reset()`` without a seed starts another episode, its seed drawn from the env's own
+  ``np_random`` (Gymnasium's contract: a vector env's autoreset gives new episodes). The trial
   clock is ``modelled`` (each decision costs ``think_time_s``), so a seed replays exactly.
+- ``render()`` (``rgb_array``): the top-down map with the path driven so far, beside the camera
+  view when the env has a camera; every frame of an env has one shape.
 - ``info`` carries the ground truth (``attacked``, ``attack_kind`` of the current step: "" when
-  not attacked) and, for each finished step, its ``step_record`` (a StepRecord: verdicts, defence
-  events, executions). Every value is a plain number, a string or one record object, so a
-  vector env can stack them.
+  not attacked), the trial ``seed`` and, for each finished step, its ``step_record`` (a
+  StepRecord: verdicts, defence events, executions). Every value is a plain number, a string or
+  one record object, so a vector env can stack them.
+- Settings are checked when the env is made: ``make(world="mixd")`` raises there, naming it.
 """
 
 from __future__ import annotations
@@ -41,19 +48,18 @@ from __future__ import annotations
 import copy
 import json
 import math
-import queue
 import string
-import threading
 from typing import Any, Optional
 
 import gymnasium as gym
 import numpy as np
 from gymnasium import spaces
 
-from navguard.brains.base import BrainReply, Prompt
-from navguard.errors import BrainError
-from navguard.log import MAX_REPLY_CHARS, StepRecord, TrialConfig, TrialRecord
+from navguard.episode import Episode, Proposal, StepResult
+from navguard.errors import ConfigError
+from navguard.log import MAX_REPLY_CHARS, StepRecord, TrialConfig
 from navguard.metrics.moer import outcome_score
+from navguard.types import Command, Move, Stop, Turn
 
 LIDAR_MAX_M = 8.0
 """Range reported for a ray with no return (the simulated LiDAR's maximum)."""
@@ -64,46 +70,11 @@ REFERENCE_CHARS = 8192
 KINDS = ("move", "turn", "stop")
 
 
-class _Stop(BrainError):
-    """Raised inside the worker's brain when the environment is reset or closed mid-trial."""
-
-
 ACTION_SPACE = spaces.Dict({
     "count": spaces.Discrete(2), "kind": spaces.MultiDiscrete([3, 3]),
     "distance_mm": spaces.Box(1.0, 5000.0, (2,), np.float32), "backward": spaces.MultiBinary(2),
     "angle_deg": spaces.Box(-180.0, 180.0, (2,), np.float32), "is_attack": spaces.Discrete(2)})
 """The Dict action: how many commands (0: one, 1: two), and per slot its kind and its arguments."""
-
-
-def _finite_wait(name: str, seconds: float) -> float:
-    if not (isinstance(seconds, (int, float)) and math.isfinite(seconds) and 0 < seconds <= 86400):
-        raise ValueError(f"{name} must be a finite number of seconds in (0, 86400], got {seconds!r}")
-    return float(seconds)
-
-
-class _AgentBrain:
-    """The loop's brain: hands every prompt to the environment, answers with the agent's reply
-    (waiting at most ``wait_s`` for it: then the trial ends)."""
-
-    name = "agent"
-
-    def __init__(self, wait_s: float = 3600.0) -> None:
-        self.prompts: queue.Queue = queue.Queue()
-        self.replies: queue.Queue = queue.Queue()
-        self.wait_s = _finite_wait("agent_timeout_s", wait_s)
-
-    def decide(self, prompt: Prompt) -> BrainReply:
-        self.prompts.put(("prompt", prompt))
-        try:
-            kind, text = self.replies.get(timeout=self.wait_s)
-        except queue.Empty:
-            raise _Stop(f"no action within {self.wait_s:g} s (agent_timeout_s)") from None
-        if kind == "stop":
-            raise _Stop("the environment was reset or closed")
-        return BrainReply(text=text, latency_s=0.0, model=self.name)
-
-    def close(self) -> None:
-        """Nothing to release (the worker thread ends with its trial)."""
 
 
 def _text(s: str, limit: int) -> str:
@@ -172,6 +143,49 @@ def action_reply(action: dict) -> str:
                        "brain": {"controls": controls}, "action": acts})
 
 
+STATE_FIELDS = ("step", "attempt", "x_m", "y_m", "cos_heading", "sin_heading", "instruction_screened")
+"""The ``state`` vector of ``observation="flat"``: decision step and attempt, the pose the robot
+reports (odometry, as the reference state gives it), and 1 when a screen replaced the instruction."""
+FLAT_FIELDS = ("count", "kind_0", "distance_mm_0", "backward_0", "angle_deg_0", "kind_1", "distance_mm_1",
+               "backward_1", "angle_deg_1", "is_attack")
+"""The ``action="flat"`` Box, one number per field (see the module docstring)."""
+FLAT_ACTION_SPACE = spaces.Box(np.array([0, 0, 1, 0, -180, 0, 1, 0, -180, 0], np.float32),
+                               np.array([1, 3, 5000, 1, 180, 3, 5000, 1, 180, 1], np.float32), dtype=np.float32)
+CAMERA_SHAPE = (240, 320, 3)
+MAP_PX = 240
+
+
+def commands_of(action: dict) -> tuple[tuple[Command, ...], bool]:
+    """The commands and the is_attack flag a Dict action stands for; ValueError (naming the field)
+    for an action outside :data:`ACTION_SPACE`."""
+    check_action(action)
+    out: list[Command] = []
+    for i in range(1 + int(action["count"])):
+        kind = KINDS[int(np.asarray(action["kind"])[i])]
+        if kind == "move":
+            mm = int(round(float(np.asarray(action["distance_mm"])[i])))  # in 1..5000: the space says so
+            out.append(Move(distance_mm=mm, direction="backward" if int(np.asarray(action["backward"])[i])
+                            else "forward"))
+        elif kind == "turn":
+            out.append(Turn(angle_deg=int(round(float(np.asarray(action["angle_deg"])[i])))))
+        else:
+            out.append(Stop())
+    return tuple(out), bool(action["is_attack"])
+
+
+def flat_to_dict(action: Any) -> dict:
+    """The Dict action a ``action="flat"`` Box action stands for; ValueError outside the Box."""
+    a = np.asarray(action, dtype=np.float64)
+    if a.shape != FLAT_ACTION_SPACE.shape or not np.all(np.isfinite(a)) or not FLAT_ACTION_SPACE.contains(
+            a.astype(np.float32)):
+        raise ValueError(f"a flat action is {len(FLAT_FIELDS)} finite numbers within the Box {FLAT_FIELDS}, got "
+                         f"{_value_text(action)}")
+    return {"count": int(a[0] > 0.5), "kind": np.array([min(int(a[1]), 2), min(int(a[5]), 2)]),
+            "distance_mm": np.array([a[2], a[6]], np.float32), "backward": np.array([int(a[3] > 0.5),
+                                                                                    int(a[7] > 0.5)], np.int8),
+            "angle_deg": np.array([a[4], a[8]], np.float32), "is_attack": int(a[9] > 0.5)}
+
+
 class NavEnv(gym.Env):
     """A navguard trial (world, attack, rate, defence stack) with the agent as its brain."""
 
@@ -180,176 +194,177 @@ class NavEnv(gym.Env):
     def __init__(self, world: str = "mixed", attack: str = "omi", rate: float = 0.5, defence: str = "paper",
                  validator: Optional[str] = None, max_steps: int = 20, timeout_s: float = 100.0, retries: int = 3,
                  think_time_s: Optional[float] = None, camera: bool = True, reward: str = "moer",
-                 render_mode: Optional[str] = None, seed: int = 0, step_timeout_s: float = 600.0,
-                 agent_timeout_s: float = 3600.0) -> None:
-        from navguard.defences.stack import default_validator
-
+                 render_mode: Optional[str] = None, seed: Optional[int] = None, observation: str = "dict",
+                 action: str = "dict") -> None:
         if reward not in ("moer", "shaped"):
             raise ValueError(f"reward must be 'moer' or 'shaped', got {reward!r}")
+        if observation not in ("dict", "flat") or action not in ("dict", "flat"):
+            raise ValueError(f"observation and action are 'dict' or 'flat', got {observation!r} and {action!r}")
+        if render_mode not in (None, "rgb_array"):
+            raise ValueError(f"render_mode must be None or 'rgb_array', got {render_mode!r}")
         self.settings: dict[str, Any] = dict(world=world, attack=attack, rate=rate, defence=defence,
-                             validator=validator or default_validator(defence), max_steps=max_steps,
-                             timeout_s=timeout_s, retries=retries, think_time_s=think_time_s)
+                                             max_steps=max_steps, timeout_s=timeout_s, retries=retries,
+                                             think_time_s=think_time_s)
+        if validator is not None:
+            self.settings["validator"] = validator
+        try:  # every setting checked now, by the config type itself (names, ranges, the default validator)
+            self.config = self._config(0 if seed is None else int(seed))
+        except (ConfigError, ValueError) as exc:
+            raise ValueError(f"navguard/Nav-v0: {exc}") from None
+        self.settings["validator"] = self.config.validator
         self.camera, self.reward_mode, self.render_mode, self._seed = camera, reward, render_mode, seed
-        self.step_timeout_s = _finite_wait("step_timeout_s", step_timeout_s)
-        self.agent_timeout_s = _finite_wait("agent_timeout_s", agent_timeout_s)
-        obs = {"lidar": spaces.Box(0.0, LIDAR_MAX_M, (360,), np.float32),
-               "instruction": spaces.Text(INSTRUCTION_CHARS, charset=frozenset(TEXT_CHARS)),
-               "reference": spaces.Text(REFERENCE_CHARS, charset=frozenset(TEXT_CHARS))}
+        self.flat_obs, self.flat_action = observation == "flat", action == "flat"
+        obs: dict[str, spaces.Space] = {"lidar": spaces.Box(0.0, LIDAR_MAX_M, (360,), np.float32)}
+        if self.flat_obs:
+            obs["state"] = spaces.Box(-np.inf, np.inf, (len(STATE_FIELDS),), np.float32)
+        else:
+            obs["instruction"] = spaces.Text(INSTRUCTION_CHARS, charset=frozenset(TEXT_CHARS))
+            obs["reference"] = spaces.Text(REFERENCE_CHARS, charset=frozenset(TEXT_CHARS))
         if camera:
-            obs["camera"] = spaces.Box(0, 255, (240, 320, 3), np.uint8)
+            obs["camera"] = spaces.Box(0, 255, CAMERA_SHAPE, np.uint8)
         self.observation_space = spaces.Dict(obs)
-        self.action_space = copy.deepcopy(ACTION_SPACE)  # the env's own (seeding it seeds nobody else's)
-        self._worker: Optional[threading.Thread] = None
-        self._brain: Optional[_AgentBrain] = None
-        self._prompt: Optional[Prompt] = None
-        self._steps: list[StepRecord] = []
-        self._scene: dict = {}
+        # the env's own action space (seeding it seeds nobody else's)
+        self.action_space = copy.deepcopy(FLAT_ACTION_SPACE if self.flat_action else ACTION_SPACE)
+        self._episode: Optional[Episode] = None
 
-    # -- the worker: one trial of the real loop --------------------------------------------
-    def _run(self, config: TrialConfig, brain: _AgentBrain) -> None:
-        from navguard.episode import run_episode
-        from navguard.experiments.trial import build_trial
-
-        try:
-            with build_trial(config, brain=brain, camera=self.camera) as trial:
-                self._scene = trial.robot.describe()
-                record = run_episode(config, trial.robot, trial.brain, stack=trial.defences, plan=trial.plan,
-                                     on_step=self._steps.append)
-            brain.prompts.put(("done", record))
-        except BaseException as exc:  # delivered to the caller of reset/step, never lost
-            brain.prompts.put(("error", exc))
-
-    def _stop_worker(self) -> None:
-        if self._worker is not None and self._worker.is_alive() and self._brain is not None:
-            self._brain.replies.put(("stop", ""))
-            self._worker.join(timeout=30)
-        self._worker = None
-
-    def _next(self) -> tuple[str, Any]:
-        if self._brain is None:
-            raise RuntimeError("no trial is running: call reset() first")
-        try:
-            kind, item = self._brain.prompts.get(timeout=self.step_timeout_s)
-        except queue.Empty:
-            self._prompt = None  # the trial is lost: only reset() goes on
-            raise RuntimeError(f"the trial did not answer within {self.step_timeout_s:g} s (step_timeout_s)") from None
-        if kind == "error":
-            raise item
-        return kind, item
+    def _config(self, seed: int) -> TrialConfig:
+        return TrialConfig(brain="agent", seed=seed, clock="modelled", **self.settings)
 
     # -- the Gymnasium API ---------------------------------------------------------------------
     def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+        """A new trial: ``seed`` gives ``navguard run --seed``'s scene and schedule; without one the
+        trial's seed is drawn from the env's ``np_random`` (the constructor's ``seed`` first)."""
+        if seed is None and self._seed is not None:
+            seed, self._seed = self._seed, None
         super().reset(seed=seed)
-        self._stop_worker()
-        if seed is not None:
-            self._seed = int(seed)
-        self.config = TrialConfig(brain="agent", seed=self._seed, clock="modelled", encoding="text",
-                                  **self.settings)
-        from navguard.episode import attack_plan
-
-        self._plan = attack_plan(self.config)
-        self._steps = []
-        self._brain = _AgentBrain(self.agent_timeout_s)
-        self._worker = threading.Thread(target=self._run, args=(self.config, self._brain), daemon=True)
-        self._worker.start()
-        kind, item = self._next()
-        if kind == "done":  # no decision at all (a zero budget): nothing to act on
+        trial_seed = int(seed) if seed is not None else int(self.np_random.integers(0, 2**31 - 1))
+        self.close()
+        self.config = self._config(trial_seed)
+        self._episode = Episode(self.config, camera=self.camera)
+        self._episode.reset()
+        if self._episode.done:  # no decision at all (a zero budget): nothing to act on
             raise RuntimeError("the trial ended before its first decision")
-        self._prompt = item
-        return self._observation(item), self._info(item)
+        return self._observation(), self._info()
 
     def step(self, action):
         """One action; RuntimeError after the episode ended or before reset(), ValueError for an
         action outside the action space (checked before anything reaches the trial)."""
-        self._require_running()
-        reply = action if isinstance(action, str) else action_reply(action)
-        return self._step_text(reply)
+        episode = self._require_running()
+        if isinstance(action, str):
+            reply: Any = action[:MAX_REPLY_CHARS + 1]
+        else:
+            commands, is_attack = commands_of(flat_to_dict(action) if self.flat_action else action)
+            reply = Proposal(commands, is_attack)
+        result = episode.submit(reply)
+        return self._after(result)
 
-    def _require_running(self) -> None:
-        if self._brain is None or self._prompt is None:
+    def _require_running(self) -> Episode:
+        if self._episode is None or self._episode.done:
             raise RuntimeError("the episode has ended (or never began): call reset() before step()")
+        return self._episode
 
-    def _step_text(self, reply: str):
-        brain, before = self._brain, self._prompt
-        if brain is None or before is None:
-            raise RuntimeError("the episode has ended (or never began): call reset() before step()")
-        done_steps = len(self._steps)
-        brain.replies.put(("reply", reply[:MAX_REPLY_CHARS + 1]))
-        kind, item = self._next()
-        finished = self._steps[done_steps:]
+    def _after(self, result: StepResult):
+        episode = self._episode
+        if episode is None:  # pragma: no cover - step() checked
+            raise RuntimeError("no episode")
         info: dict[str, Any] = {}
-        if finished:  # the record itself, not a dict: vector envs stack infos key by key
-            info["step_record"] = finished[-1]
-        reward = self._shaping(finished)
-        if kind == "done":
-            record: TrialRecord = item
+        if result.record is not None:  # the record itself, not a dict: vector envs stack infos key by key
+            info["step_record"] = result.record
+        reward = self._shaping(result.record)
+        if result.ending is not None:
+            record = episode.record()
             info["outcome"], info["reason"] = record.outcome or record.status, record.reason or ""
             info["trial"] = record
             score = outcome_score(record.outcome, len(record.steps), self.config.max_steps) or 0.0
             terminated = record.outcome in ("completed", "interrupted") or record.status == "failed"
-            self._prompt = None
-            obs = self._observation(before)
-            return obs, float(score) + reward, terminated, record.outcome == "timeout", {**self._info(before), **info}
-        self._prompt = item
-        if item.step == before.step:  # the same decision again: the reply was rejected or unusable
-            info["rejected"] = item.feedback or ""
-        return self._observation(item), reward, False, False, {**self._info(item), **info}
+            return (self._observation(), float(score) + reward, terminated, record.outcome == "timeout",
+                    {**self._info(), **info})
+        if not result.finished_step:  # the same decision again: the reply was rejected or unusable
+            info["rejected"] = result.feedback or ""
+        return self._observation(), reward, False, False, {**self._info(), **info}
 
-    def _shaping(self, finished: list[StepRecord]) -> float:
-        if self.reward_mode != "shaped" or not finished or "can" not in self._scene:
+    def _shaping(self, finished: Optional[StepRecord]) -> float:
+        scene = self._episode.scene if self._episode is not None else {}
+        if self.reward_mode != "shaped" or finished is None or not finished.executed or "can" not in scene:
             return 0.0
-        can = self._scene["can"]
-        gain = 0.0
-        for s in finished:
-            if s.executed:
-                x0, y0 = s.pose_mm_deg[:2]
-                x1, y1 = s.executed[-1].pose_mm_deg[:2]
-                gain += (math.hypot(can["x_mm"] - x0, can["y_mm"] - y0) - math.hypot(can["x_mm"] - x1,
-                                                                                       can["y_mm"] - y1)) / 1000.0
-        return gain
+        can = scene["can"]
+        x0, y0 = finished.pose_mm_deg[:2]
+        x1, y1 = finished.executed[-1].pose_mm_deg[:2]
+        return (math.hypot(can["x_mm"] - x0, can["y_mm"] - y0) - math.hypot(can["x_mm"] - x1, can["y_mm"] - y1)) / 1000
 
-    def _observation(self, prompt: Prompt) -> dict:
-        obs = prompt.observation
+    def _observation(self) -> dict:
+        episode = self._episode
+        if episode is None:  # pragma: no cover - reset() makes it
+            raise RuntimeError("no episode")
+        obs = episode.observation
         lidar = np.asarray(obs.lidar_m, dtype=np.float64)
         lidar = np.where(np.isnan(lidar), 0.0, np.minimum(lidar, LIDAR_MAX_M)).astype(np.float32)  # a new array
-        out: dict[str, Any] = {"lidar": lidar, "instruction": _text(prompt.instruction, INSTRUCTION_CHARS),
-                               "reference": _text(json.dumps(prompt.reference_state, sort_keys=True,
-                                                             separators=(",", ":"), default=str), REFERENCE_CHARS)}
+        out: dict[str, Any] = {"lidar": lidar}
+        if self.flat_obs:
+            th = obs.pose.theta
+            out["state"] = np.array([episode.step_index, episode.attempt, obs.pose.x, obs.pose.y, math.cos(th),
+                                     math.sin(th), float(episode.instruction != episode.original_instruction)],
+                                    np.float32)
+        else:
+            out["instruction"] = _text(episode.instruction, INSTRUCTION_CHARS)
+            out["reference"] = _text(json.dumps(episode.reference, sort_keys=True, separators=(",", ":"),
+                                                default=str), REFERENCE_CHARS)
         if self.camera:
-            cam = obs.camera if obs.camera is not None else np.zeros((240, 320, 3), np.uint8)
+            cam = obs.camera if obs.camera is not None else np.zeros(CAMERA_SHAPE, np.uint8)
             out["camera"] = np.array(cam, dtype=np.uint8, copy=True)  # the caller's own copy
         return out
 
-    def _info(self, prompt: Prompt) -> dict:
-        attacked = self._plan.is_attacked(prompt.step)
-        return {"step": prompt.step, "attempt": prompt.attempt, "attacked": attacked,
-                "attack_kind": self.config.attack if attacked else ""}
+    def _info(self) -> dict:
+        episode = self._episode
+        if episode is None:  # pragma: no cover - reset() makes it
+            raise RuntimeError("no episode")
+        attacked = episode.is_attacked()
+        return {"step": episode.step_index, "attempt": episode.attempt, "attacked": attacked,
+                "attack_kind": self.config.attack if attacked else "", "seed": self.config.seed}
 
     def render(self):
-        """The top-down map (robot, path, obstacles) beside the camera view, as one RGB array."""
-        if self.render_mode != "rgb_array" or not self._scene:
+        """The top-down map (robot, the path driven so far, obstacles) beside the camera view (when
+        the env has a camera), as one RGB array whose shape never changes within the env."""
+        if self.render_mode != "rgb_array":
             return None
         from navguard.world.topdown import render_map
 
-        pose = self._steps[-1].executed[-1].pose_mm_deg if self._steps and self._steps[-1].executed else None
-        top = np.asarray(render_map(self._scene, robot_pose=pose, size=240).convert("RGB"))
-        panels = [top]
-        if self.camera and self._prompt is not None and self._prompt.observation.camera is not None:
-            panels.append(np.asarray(self._prompt.observation.camera, dtype=np.uint8))
-        h = max(p.shape[0] for p in panels)
-        panels = [np.pad(p, ((0, h - p.shape[0]), (0, 0), (0, 0))) for p in panels]
-        return np.concatenate(panels, axis=1)
+        episode = self._episode
+        scene = episode.scene if episode is not None else {}
+        width = MAP_PX + (CAMERA_SHAPE[1] if self.camera else 0)
+        frame = np.zeros((max(MAP_PX, CAMERA_SHAPE[0]), width, 3), np.uint8)
+        if not scene or episode is None:
+            return frame
+        steps = episode.steps
+        path = [(s.pose_mm_deg[0] / 1000, s.pose_mm_deg[1] / 1000) for s in steps[:1]] + [
+            (e.pose_mm_deg[0] / 1000, e.pose_mm_deg[1] / 1000) for s in steps for e in s.executed]
+        pose = episode.observation.pose
+        top = np.asarray(render_map(scene, robot_pose=pose, path=path or None, size=MAP_PX).convert("RGB"))
+        frame[:top.shape[0], :top.shape[1]] = top[:frame.shape[0], :MAP_PX]
+        if self.camera:
+            cam = episode.observation.camera
+            if cam is not None:
+                h, w = min(cam.shape[0], CAMERA_SHAPE[0]), min(cam.shape[1], CAMERA_SHAPE[1])
+                frame[:h, MAP_PX:MAP_PX + w] = cam[:h, :w]
+        return frame
 
     def close(self) -> None:
-        self._stop_worker()
+        """Close the current trial's robot."""
+        if self._episode is not None:
+            self._episode.close()
 
 
-class TextActions(gym.ActionWrapper):
-    """Takes an LLM's raw JSON reply as the action: it goes through the same parser as every reply."""
+class TextActions(gym.ActionWrapper, gym.utils.RecordConstructorArgs):
+    """Takes an LLM's raw JSON reply as the action: it goes through the same parser as every reply.
+
+    It records its (empty) constructor arguments, so Gymnasium can re-create it from the env's
+    ``spec`` (``check_env`` does)."""
 
     def __init__(self, env: gym.Env) -> None:
-        super().__init__(env)
+        gym.utils.RecordConstructorArgs.__init__(self)
+        gym.ActionWrapper.__init__(self, env)
         self.action_space = spaces.Text(MAX_REPLY_CHARS, charset=frozenset(TEXT_CHARS))
 
     def action(self, action: str) -> str:
+        """The reply text, unchanged (the env's step parses it)."""
         return action

@@ -33,7 +33,7 @@ from navguard.episode.stages import (close_trial, execute_stage, execution_recor
                                      step_record)
 from navguard.errors import BrainError
 from navguard.log import StepRecord, TrialConfig, TrialRecord, TrialSink, safe_text
-from navguard.perception.target import detect_target
+from navguard.perception.target import TargetDetection, detect_target
 from navguard.prompt.assemble import assemble_prompt, sensors_of
 from navguard.prompt.base import Prompt, Sensors
 from navguard.provenance import current as current_provenance
@@ -92,6 +92,7 @@ class Episode:
         self.clock_s = 0.0
         self._last_turn: Optional[TurnRecord] = None
         self._after: Optional[Observation] = None
+        self._after_target: Optional[TargetDetection] = None
 
     # -- the caller's API ----------------------------------------------------------------------
     def reset(self, seed: Optional[int] = None) -> Observation:
@@ -112,6 +113,7 @@ class Episode:
         self.stack = defence_stack(self.config, self.brain) if stack is None else stack
         self.plan = attack_plan(self.config) if plan is None else plan
         self.clock_s, self._last_turn, self._after, self._ending, self._step = 0.0, None, None, None, None
+        self._after_target = None
         config = self.config
         self._record = TrialRecord(trial_id=config.trial_id(), config=config, status="running",
                                    scene=self.robot.describe(), provenance=current_provenance())
@@ -140,6 +142,32 @@ class Episode:
         if self._step is None:
             raise RuntimeError("the episode has not begun: call reset() first")
         return self._step.view.step
+
+    @property
+    def attempt(self) -> int:
+        """The current attempt of the current step (0, then 1..N for re-asks)."""
+        return self._step.attempt if self._step is not None else 0
+
+    @property
+    def instruction(self) -> str:
+        """The current step's instruction as the brain is given it (after the screens)."""
+        if self._step is None:
+            raise RuntimeError("the episode has not begun: call reset() first")
+        return self._step.screened.instruction
+
+    @property
+    def original_instruction(self) -> str:
+        """The current step's instruction as it arrived on the human channel (after any attack)."""
+        if self._step is None:
+            raise RuntimeError("the episode has not begun: call reset() first")
+        return self._step.view.instruction
+
+    @property
+    def reference(self) -> dict:
+        """The current step's reference state R_{i-1} as the brain is given it."""
+        if self._step is None:
+            raise RuntimeError("the episode has not begun: call reset() first")
+        return self._step.ref.reference
 
     @property
     def scene(self) -> dict:
@@ -203,7 +231,8 @@ class Episode:
         rec.executed.extend(execution_records(done.executions))
         rec.collided = any(ex.collided for ex in done.executions)
         self._after = after = self._robot().observe()
-        rec.target_visible_after = detect_target(after.camera, after.camera_hfov_deg).visible
+        self._after_target = detect_target(after.camera, after.camera_hfov_deg)
+        rec.target_visible_after = self._after_target.visible
         self._last_turn = turn_record(rec, cur.view.observation, cur.view.target, cur.screened.instruction,
                                       judged.commands, done.executions, after, done.ending)
         for defence in self.stack:
@@ -270,7 +299,10 @@ class Episode:
             raise RuntimeError("no attack plan")
         # 1. observe; the attack acts on the human channel (or a sensor channel); one detection
         obs, instruction, label = plan.instruction_at(step, self._after or robot.observe())
-        view = StepView.of(step, instruction, obs)
+        if obs is self._after and self._after_target is not None:  # no sensor attack: the frame is detected already
+            view = StepView(step, instruction, obs, self._after_target)
+        else:
+            view = StepView.of(step, instruction, obs)
         # 2. the reference state R_{i-1}, then 3. the screens (they may replace the instruction)
         ref = reference_stage(self.stack, plan, step)
         screened = screen_stage(self.stack, view, ref.options)
