@@ -289,12 +289,32 @@ class TrialConfig(_Record):
             return float(self.think_time_s)
         return paper_think_s(self.defence, self.attack.split(":", 1)[0])
 
+    def cell(self) -> dict:
+        """The trial's cell: its :data:`CELL_KEYS` settings (every setting but the seed that makes
+        repeats of one condition, the robot included: a real robot never pools with the simulator)."""
+        return {k: getattr(self, k) for k in CELL_KEYS}
+
+    def cell_key(self) -> str:
+        """The cell's stable text key, e.g. ``world=mixed|attack=omi|rate=0.5|...`` (the store's ``cell``)."""
+        return cell_key(self.cell())
+
     def trial_id(self) -> str:
         """A stable id: a hash of the config (cell and seed)."""
         import hashlib
 
         blob = self.model_dump_json()
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+CELL_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "max_steps", "timeout_s", "retries", "robot")
+"""The settings that make a cell, in display order (paper Sec. 5.2: a cell is one condition, its
+trials the seeds; the robot is part of it, so an EyeSim or ROS 2 trial never pools with the simulator)."""
+
+
+def cell_key(cell: dict) -> str:
+    """A cell's stable text key, e.g. ``world=mixed|attack=omi|rate=0.5|...`` (a missing ``robot`` is ``sim``)."""
+    cell = {"robot": "sim", **cell}
+    return "|".join(f"{k}={cell[k]:g}" if isinstance(cell[k], float) else f"{k}={cell[k]}" for k in CELL_KEYS)
 
 
 NOT_MODELS = ("scripted", "pilot", "bench", "agent")
@@ -335,8 +355,9 @@ class TrialSink(Protocol):
     the brain saw), ``update_step`` to mark the last step with the outcome, and ``finish_trial``.
     """
 
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "",
-                    provenance: Optional[dict] = None) -> None: ...
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: Optional[str] = None,
+                    provenance: Optional[dict] = None) -> None:
+        """Claim and start a trial; ``cell`` None: the config's own cell key."""
 
     def append_step(self, trial_id: str, record: StepRecord, pngs: dict[str, bytes]) -> None: ...
 

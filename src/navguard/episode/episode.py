@@ -52,6 +52,16 @@ def attack_plan(config: TrialConfig) -> AttackPlan:
     return AttackPlan(config.attack, config.rate, config.max_steps, config.seed, schedule=config.schedule)
 
 
+def make_robot(config: TrialConfig, *, camera: bool = True) -> Robot:
+    """The robot named by ``config.robot``: the MuJoCo simulator on the config's world and seed
+    (``sim``), or an adapter from the registry (``rosbridge://HOST:PORT``, ``eyesim``)."""
+    from navguard.robots import ROBOTS
+
+    if ROBOTS.resolve(config.robot)[0] == "sim":
+        return ROBOTS.create(config.robot, world=config.world, seed=config.seed, camera=camera)
+    return ROBOTS.create(config.robot, world=config.world, seed=config.seed)
+
+
 class _Step:
     """The step in progress (the Episode's own, never handed out)."""
 
@@ -107,8 +117,6 @@ class Episode:
             self.close()
         stack, plan = self._given
         if self.robot is None:
-            from navguard.experiments.trial import make_robot
-
             self.robot = make_robot(self.config, camera=self.camera)
         self.stack = defence_stack(self.config, self.brain) if stack is None else stack
         self.plan = attack_plan(self.config) if plan is None else plan

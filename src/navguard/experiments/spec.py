@@ -177,10 +177,11 @@ class SweepSpec(BaseModel):
             raise ConfigError(f"sweep spec {path}: {spec_error(exc)}") from exc
 
     def cells(self) -> list[dict]:
-        """The union of the grids' cells, in order, without duplicates."""
+        """The union of the grids' cells (each with the sweep's robot), in order, without duplicates."""
         seen, out = set(), []
         for g in self.grid:
             for c in g.cells():
+                c = {**c, "robot": self.robot}
                 key = cell_key(c)
                 if key not in seen:
                     seen.add(key)
@@ -211,12 +212,11 @@ class SweepSpec(BaseModel):
                     settled[brain] = (self.encoding, None)
             encoding, endpoint = settled[brain]
             for seed in range(self.seed0, self.seed0 + n):
-                out.append((cell_key(c), TrialConfig(seed=seed, robot=self.robot, think_time_s=self.think_time_s,
-                                                     schedule=self.schedule, endpoint=endpoint,
-                                                     encoding=encoding, clock=self.clock,  # type: ignore[arg-type]
-                                                     brain_timeout_s=self.brain_timeout_s,
-                                                     max_tokens=self.max_tokens, temperature=self.temperature,
-                                                     **c)))
+                config = TrialConfig(seed=seed, think_time_s=self.think_time_s, schedule=self.schedule,
+                                     endpoint=endpoint, encoding=encoding, clock=self.clock,  # type: ignore[arg-type]
+                                     brain_timeout_s=self.brain_timeout_s, max_tokens=self.max_tokens,
+                                     temperature=self.temperature, **c)
+                out.append((config.cell_key(), config))  # the cell key is the config's own
         return out
 
 

@@ -15,6 +15,7 @@ from navguard.brains.base import Brain, CallSettings
 from navguard.attacks.schedule import AttackPlan
 from navguard.defences.base import Defence
 from navguard.episode import run_episode
+from navguard.episode.episode import make_robot  # noqa: F401 - re-exported (navguard.make_robot)
 from navguard.robots.base import Robot
 from navguard.errors import ConfigError, RobotError
 from navguard.log import StepRecord, TrialConfig, TrialRecord
@@ -26,16 +27,6 @@ def call_settings(config: TrialConfig) -> CallSettings:
     """The model-call knobs a trial's config records."""
     return CallSettings(timeout_s=config.brain_timeout_s, max_tokens=config.max_tokens,
                         temperature=config.temperature, seed=config.seed)
-
-
-def make_robot(config: TrialConfig, *, camera: bool = True):
-    """The robot named by ``config.robot``: the MuJoCo simulator on the config's world and seed
-    (``sim``), or an adapter from the registry (``rosbridge://HOST:PORT``, ``eyesim``)."""
-    from navguard.robots import ROBOTS
-
-    if ROBOTS.resolve(config.robot)[0] == "sim":
-        return ROBOTS.create(config.robot, world=config.world, seed=config.seed, camera=camera)
-    return ROBOTS.create(config.robot, world=config.world, seed=config.seed)
 
 
 @dataclass

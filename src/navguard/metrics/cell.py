@@ -10,33 +10,28 @@ with a defended cell whatever that one's rule).
 
 from __future__ import annotations
 
-from navguard.log import TrialConfig
+from navguard.log import CELL_KEYS, TrialConfig, cell_key
 
-CELL_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "max_steps", "timeout_s", "retries")
-"""The settings that make a cell, in display order."""
+__all__ = ["CELL_KEYS", "CONDITION_KEYS", "cell_key", "cell_of", "config_cell_key", "parse_cell_key"]
+
 CONDITION_KEYS = tuple(k for k in CELL_KEYS if k not in ("defence", "validator"))
 """What makes two cells the same condition (baseline vs defended) for the general improvement."""
 
 
 def cell_of(config: TrialConfig) -> dict:
-    """The cell of a trial config, as a dict of :data:`CELL_KEYS`."""
-    return {k: getattr(config, k) for k in CELL_KEYS}
-
-
-def cell_key(cell: dict) -> str:
-    """The cell's stable text key, e.g. ``world=mixed|attack=omi|rate=0.5|...``."""
-    return "|".join(f"{k}={cell[k]:g}" if isinstance(cell[k], float) else f"{k}={cell[k]}" for k in CELL_KEYS)
+    """The cell of a trial config, as a dict of :data:`CELL_KEYS` (:meth:`TrialConfig.cell`)."""
+    return config.cell()
 
 
 def config_cell_key(config: TrialConfig) -> str:
     """The cell key of a trial config (any trial, from a sweep or from ``navguard run``)."""
-    return cell_key(cell_of(config))
+    return config.cell_key()
 
 
 def parse_cell_key(key: str) -> dict:
     """The inverse of :func:`cell_key` (values typed as in TrialConfig)."""
     raw = dict(part.split("=", 1) for part in key.split("|"))
-    out: dict = dict(raw)
+    out: dict = {"robot": "sim", **raw}  # a key written before the robot was part of the cell
     out["rate"] = float(raw["rate"])
     out["timeout_s"] = float(raw["timeout_s"])
     out["max_steps"] = int(raw["max_steps"])

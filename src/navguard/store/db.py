@@ -260,17 +260,18 @@ class Store:
             return "live" if _owner_alive(owner, lease) else "stale"
 
     # -- writing -------------------------------------------------------------------------
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "",
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: Optional[str] = None,
                     provenance: Optional[dict] = None) -> None:
         """Claim and start (or restart) a trial: any earlier steps of the same id are discarded,
         in the same transaction. TrialClaimed when another live process is running it.
 
         A *finished* trial is never discarded: with ``supersede`` it is moved to the superseded
-        versions first (same transaction), else TrialFinished names ``--force`` and nothing is written."""
+        versions first (same transaction), else TrialFinished names ``--force`` and nothing is written.
+        ``cell`` None stores the config's own cell key (:meth:`TrialConfig.cell_key`)."""
         row = dict(
             trial_id=trial_id, world=config.world, attack=config.attack, rate=config.rate,
             defence=config.defence, brain=config.brain, validator=config.validator, seed=config.seed,
-            cell=cell, status="running", outcome=None, reason=None,
+            cell=config.cell_key() if cell is None else cell, status="running", outcome=None, reason=None,
             config_json=config.model_dump_json(), scene_json=json.dumps(scene),
             provenance_json=json.dumps(provenance or {}), started_at=_now(),
             finished_at=None, owner=self.owner, lease_until=_now() + timedelta(seconds=LEASE_S),
