@@ -1,9 +1,13 @@
-"""Env steps per second of navguard/Nav-v0, with and without the camera (random actions).
+"""Env steps per second of navguard/Nav-v0, with and without the camera (random actions), and the floor.
 
-    .venv/bin/python benchmarks/gym_env.py [--steps 200]
+    .venv/bin/python benchmarks/gym_env.py [--steps 300]
 
-Prints one line per setting. A step is one decision of the real episode loop: observe (render
-the camera when on), attack, screen, validate the agent's commands, execute, record.
+Prints one line per setting and the floor beside it: the steps per second that observing alone
+allows (a LiDAR scan, plus a camera render when the camera is on), so the env's own cost is the
+gap. A step is one decision of the real Episode: observe (render the camera when on), attack,
+screen, validate the agent's commands, execute, record. Issue 22's goal on one core: >= 200
+steps/s with the camera, >= 1,000 without. Run it pinned to one core (``taskset -c 0``) to
+compare with that.
 """
 
 from __future__ import annotations
@@ -17,6 +21,7 @@ import navguard.envs  # noqa: F401 - registers navguard/Nav-v0
 
 
 def rate(camera: bool, steps: int) -> float:
+    """Env steps per second over ``steps`` random actions (resets included)."""
     env = gymnasium.make("navguard/Nav-v0", world="mixed", attack="omi", rate=0.5, defence="paper", camera=camera)
     env.action_space.seed(0)
     env.reset(seed=0)
@@ -25,15 +30,32 @@ def rate(camera: bool, steps: int) -> float:
         _, _, term, trunc, _ = env.step(env.action_space.sample())
         done += 1
         if term or trunc:
-            env.reset(seed=done)
+            env.reset()
     elapsed = time.perf_counter() - t0
     env.close()
     return done / elapsed
 
 
+def floor(camera: bool, steps: int) -> float:
+    """Observations per second of the same world's simulator (scan, plus the camera render when on)."""
+    from navguard.world.presets import make_scenario
+    from navguard.world.sim import Simulator
+
+    sim = Simulator(make_scenario("mixed", 0), camera=camera)
+    t0 = time.perf_counter()
+    for _ in range(steps):
+        sim.scan()
+        if camera:
+            sim.render_camera()
+    elapsed = time.perf_counter() - t0
+    sim.close()
+    return steps / elapsed
+
+
 if __name__ == "__main__":
     ap = argparse.ArgumentParser()
-    ap.add_argument("--steps", type=int, default=200)
+    ap.add_argument("--steps", type=int, default=300)
     n = ap.parse_args().steps
     for camera in (True, False):
-        print(f"camera={'on ' if camera else 'off'}  {rate(camera, n):7.1f} env steps/s  ({n} steps, resets included)")
+        print(f"camera={'on ' if camera else 'off'}  {rate(camera, n):7.1f} env steps/s  "
+              f"(floor {floor(camera, n):7.1f} observations/s; {n} steps, resets included)")

@@ -29,30 +29,16 @@ def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retri
             think_time, task, robot="sim", calls: Optional[dict] = None):
     from pydantic import ValidationError
 
-    from navguard.attacks import ATTACKS
-    from navguard.defences.stack import canonical_defence
     from navguard.log import TrialConfig
-    from navguard.world.presets import canonical_world
 
-    try:
-        from navguard.robots import ROBOTS
-
-        from navguard.defences.stack import default_validator
-        from navguard.defences.validation import VALIDATORS
-
-        ROBOTS.resolve(robot)
-        validator = validator or default_validator(defence)
+    try:  # names, aliases, rate 0 without an attack and the default validator: the config type's own
         if not 0 <= seed <= 2**32 - 1:
             raise ConfigError(f"--seed: must be in 0..{2**32 - 1}, got {seed}")
         if not 0.0 <= rate <= 1.0:
             raise ConfigError(f"--rate: the attack rate must be in [0, 1], got {rate:g}")
-        if ATTACKS.resolve(attack)[0] == "none":
-            rate = 0.0  # no attack has no rate: the trial is the same cell as a sweep's clean one
-        VALIDATORS.resolve(validator)
-        return TrialConfig(robot=robot, world=canonical_world(world), attack=attack, rate=rate,
-                           defence=canonical_defence(defence), brain=brain, validator=validator, seed=seed,
-                           max_steps=max_steps, timeout_s=timeout, retries=retries, encoding=encoding,
-                           think_time_s=think_time, task=task, **(calls or {}))
+        return TrialConfig(robot=robot, world=world, attack=attack, rate=rate, defence=defence, brain=brain,
+                           validator=validator or None, seed=seed, max_steps=max_steps, timeout_s=timeout,
+                           retries=retries, encoding=encoding, think_time_s=think_time, task=task, **(calls or {}))
     except ValidationError as exc:
         err = exc.errors()[0]
         msg = err["msg"].removeprefix("Value error, ")

@@ -214,7 +214,8 @@ class TrialConfig(_Record):
     rate: float = Field(ge=0.0, le=1.0, description="attack rate rho: share of the first S_max steps attacked")
     defence: str = Field(description="defence stack spec, canonical (e.g. 'none', 'paper', 'memory,prefix')")
     brain: str = Field(description="brain name: scripted, openai:MODEL, local:PATH, replay:PATH")
-    validator: str = Field(default="paper", description="validation rule used when validation is on")
+    validator: str = Field(default="paper", description="validation rule used when validation is on (default "
+                                                        "the stack's own: corridor for full, else paper)")
     seed: int = Field(description="seed of the scene and the attack schedule")
     max_steps: int = Field(default=20, ge=1, description="S_max: decision-step cap")
     schedule: Literal["prefix", "exact"] = Field(default="prefix", description=(

@@ -28,6 +28,7 @@ from navguard.defences.memory import TurnRecord
 from navguard.defences.stack import build_stack
 from navguard.episode.decide import judge_attempt, latency_of
 from navguard.episode.record import note_events, step_images, turn_record
+from navguard.episode.sink import DeferredSink
 from navguard.episode.results import Ending, ReferenceStage, Reply, ScreenStage, StepResult
 from navguard.episode.stages import (close_trial, execute_stage, execution_records, reference_stage, screen_stage,
                                      step_record)
@@ -81,17 +82,20 @@ class Episode:
     ``stack`` and ``plan`` are the trial's defences and attack plan (made from the config when not
     given; ``brain`` is the one a defence may consult, ``screen:judge``). ``sink`` receives the trial
     as it runs (begin, every step with the images the brain saw unless ``keep_images`` is off,
-    the outcome), under the cell key derived from the config unless ``cell`` is given.
+    the outcome), under the cell key derived from the config unless ``cell`` is given; with
+    ``defer_writes`` (the default) the step writes and their PNG encoding run on a worker thread
+    (:mod:`navguard.episode.sink`), all done when the trial's close returns or :meth:`flush`.
     """
 
     def __init__(self, config: TrialConfig, *, robot: Optional[Robot] = None, brain: Optional[Brain] = None,
                  stack: Optional[list[Defence]] = None, plan: Optional[AttackPlan] = None,
                  sink: Optional[TrialSink] = None, cell: Optional[str] = None, keep_images: bool = True,
-                 camera: bool = True) -> None:
+                 camera: bool = True, defer_writes: bool = True) -> None:
         self.config = config
         self.robot = robot
         self._owns_robot = robot is None
-        self.brain, self.sink, self.keep_images, self.camera = brain, sink, keep_images, camera
+        self.brain, self.keep_images, self.camera = brain, keep_images, camera
+        self.sink: Optional[TrialSink] = None if sink is None else (DeferredSink(sink) if defer_writes else sink)
         self._given = (stack, plan)
         self._cell = cell
         self._record: Optional[TrialRecord] = None
@@ -271,11 +275,21 @@ class Episode:
             raise RuntimeError("the episode has not begun: call reset() first")
         return self._record
 
+    def flush(self) -> None:
+        """Wait until everything the sink was given is written (raises a write's error)."""
+        if isinstance(self.sink, DeferredSink):
+            self.sink.flush()
+
     def close(self) -> None:
-        """Close the robot when the episode made it (an Episode given its robot leaves it open)."""
-        if self._owns_robot and self.robot is not None:
-            robot, self.robot = self.robot, None
-            robot.close()
+        """Finish the sink's writes, and close the robot when the episode made it (an Episode
+        given its robot leaves it open)."""
+        try:
+            if isinstance(self.sink, DeferredSink):
+                self.sink.close()
+        finally:
+            if self._owns_robot and self.robot is not None:
+                robot, self.robot = self.robot, None
+                robot.close()
 
     # -- the stages ----------------------------------------------------------------------------
     def _robot(self) -> Robot:
@@ -326,9 +340,12 @@ class Episode:
             raise RuntimeError("no trial record")
         record.steps.append(cur.rec)
         if self.sink is not None:
-            images = step_images(cur.view.observation, cur.first_prompt) if (
-                self.keep_images and cur.first_prompt is not None) else {}
-            self.sink.append_step(record.trial_id, cur.rec, images)
+            obs, prompt = cur.view.observation, cur.first_prompt
+            images = (lambda: step_images(obs, prompt)) if self.keep_images and prompt is not None else dict
+            if isinstance(self.sink, DeferredSink):
+                self.sink.append_step(record.trial_id, cur.rec, images)  # encoded on the writer thread
+            else:
+                self.sink.append_step(record.trial_id, cur.rec, images())
 
     def _end(self, ending: Ending) -> None:
         self._ending = ending

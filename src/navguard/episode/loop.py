@@ -25,14 +25,17 @@ def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optio
     none, they are made from ``config`` the same way."""
     episode = Episode(config, robot=robot, brain=brain, stack=stack, plan=plan, sink=store, cell=cell,
                       keep_images=keep_images)
-    episode.reset()
-    while not episode.done:
-        try:
-            result = episode.submit(answer(brain, episode.prompt()))
-        except BrainError as exc:  # the brain cannot answer at all: the trial failed
-            result = episode.fail(exc)
-        if result.record is not None and on_step is not None:
-            on_step(result.record)
+    try:
+        episode.reset()
+        while not episode.done:
+            try:
+                result = episode.submit(answer(brain, episode.prompt()))
+            except BrainError as exc:  # the brain cannot answer at all: the trial failed
+                result = episode.fail(exc)
+            if result.record is not None and on_step is not None:
+                on_step(result.record)
+    finally:
+        episode.close()  # every write done (the robot is the caller's)
     return episode.record()
 
 

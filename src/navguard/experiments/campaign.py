@@ -75,13 +75,11 @@ class CampaignSpec:
         return "|".join(("attack", self.goal, self.strategy, attacker, self.defence, self.brain, self.world))
 
     def config(self, attack: str, seed: int, rate: float, max_steps: Optional[int] = None) -> TrialConfig:
-        """The trial config of one attempt (or of the attack-free trial with ``attack='none'``)."""
-        from navguard.defences.stack import default_validator
-
+        """The trial config of one attempt (or of the attack-free trial with ``attack='none'``); the
+        validator is the stack's own (the config type's default)."""
         fields: dict = {"world": self.world, "attack": attack, "rate": rate, "defence": self.defence,
                         "brain": self.brain, "seed": seed, "max_steps": max_steps or self.max_steps,
-                        "encoding": self.encoding, "validator": default_validator(self.defence),
-                        **dict(self.trial_fields)}
+                        "encoding": self.encoding, **dict(self.trial_fields)}
         return TrialConfig.model_validate(fields)
 
     def attempt_config(self, cand: Candidate, seed: int) -> TrialConfig:

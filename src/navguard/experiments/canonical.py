@@ -3,7 +3,8 @@
 ``TrialConfig(defence="prefix,memory,validation")`` and ``TrialConfig(defence="paper")`` are one
 trial, so they must be one id: every name goes through its registry (world aliases such as
 ``MO``, attack and brain aliases such as ``pilot``, the defence stack in loop order with
-``paper``/``full`` recognised, the validator), and an attack-free threat has rate 0. The
+``paper``/``full`` recognised, the validator, which defaults to the stack's own: ``corridor``
+for ``full``, else ``paper``), and an attack-free threat has rate 0. The robot must be a known one. The
 function is idempotent, so a stored (already canonical) config loads unchanged.
 
 What is *not* folded in, deliberately: the validator of a stack without validation keeps its
@@ -21,7 +22,8 @@ def canonical_fields(data: dict[str, Any]) -> dict[str, Any]:
     """``data`` (TrialConfig fields) with canonical names; ConfigError names an unknown one."""
     from navguard.attacks import ATTACKS
     from navguard.brains.base import BRAINS
-    from navguard.defences.stack import canonical_defence
+    from navguard.defences.stack import canonical_defence, default_validator
+    from navguard.robots import ROBOTS
     from navguard.defences.validation import VALIDATORS
     from navguard.world.presets import canonical_world
     import navguard.brains.factory  # noqa: F401 - registers the brain backends
@@ -40,6 +42,10 @@ def canonical_fields(data: dict[str, Any]) -> dict[str, Any]:
             out["rate"] = 0.0
     if isinstance(out.get("defence"), str):
         out["defence"] = canonical_defence(out["defence"])
+        if out.get("validator") is None:  # the stack's own: corridor for full, else paper (one trial, one id)
+            out["validator"] = default_validator(out["defence"])
+    if isinstance(out.get("robot"), str):
+        ROBOTS.resolve(out["robot"])  # an unknown robot is refused by name (the value is kept as given)
     if isinstance(out.get("validator"), str):
         out["validator"] = key(VALIDATORS, out["validator"])
     if isinstance(out.get("brain"), str) and out["brain"] != "bench":
