@@ -28,6 +28,8 @@ CAMERA_LABEL = "Camera Image:"
 LIDAR_LABEL = "LiDAR Image:"
 NO_CAMERA = "Camera Image: no image is available this step."
 DETAILS = ("low", "high", "auto")
+LIDAR_IMAGE_PX = 256
+"""Side of the LiDAR polar image (render_lidar_image's default size)."""
 
 
 def _jsonable(value: object) -> object:
@@ -131,6 +133,13 @@ def prompt_images(observation: Observation) -> dict[str, bytes]:
     out = {} if observation.camera is None else {"camera": bytes(sensors.value("image", "camera"))}
     out["lidar"] = bytes(sensors.value("image", "lidar"))
     return out
+
+
+def image_size(observation: Observation, name: str) -> tuple[int, int]:
+    """(width, height) of a prompt image: the camera frame's, or the LiDAR polar image's."""
+    if name == "camera" and observation.camera is not None:
+        return int(observation.camera.shape[1]), int(observation.camera.shape[0])
+    return LIDAR_IMAGE_PX, LIDAR_IMAGE_PX
 
 
 def pixel_digest(observation: Observation) -> str:

@@ -160,7 +160,8 @@ class Prompt:
             return dict(self._given)
         return {name: bytes(self.sensors.value("image", name)) for kind, name in self.layout.user if kind == "image"}
 
-    def _part(self, kind: str, value: str) -> Any:
+    def part_value(self, kind: str, value: str) -> Any:
+        """A layout part's value: its text, or the sensor part made (once) from the pixels."""
         if kind == "text":
             return value
         if self.sensors is None:
@@ -173,17 +174,17 @@ class Prompt:
             raise ValueError("no layout to render")
         user: Union[str, list[dict]]
         if layout.joined:
-            user = "\n".join(str(self._part(k, v)) for k, v in layout.user)
+            user = "\n".join(str(self.part_value(k, v)) for k, v in layout.user)
         else:
-            user = [{"type": "image_url", "image_url": {"url": _data_url(self._part(image, v)), "detail": layout.detail}}
-                    if k == "image" else {"type": "text", "text": str(self._part(k, v))} for k, v in layout.user]
+            user = [{"type": "image_url", "image_url": {"url": _data_url(self.part_value(image, v)), "detail": layout.detail}}
+                    if k == "image" else {"type": "text", "text": str(self.part_value(k, v))} for k, v in layout.user]
         return [{"role": "system", "content": layout.system}, {"role": "user", "content": user}]
 
     def texts(self) -> tuple[str, str]:
         """The system text and the user message's text parts (images left out), without encoding
         any image (a text encoding's sensor summaries are part of its text)."""
         if self.layout is not None:
-            user = [str(self._part(k, v)) for k, v in self.layout.user if k != "image"]
+            user = [str(self.part_value(k, v)) for k, v in self.layout.user if k != "image"]
             return self.layout.system, "\n".join(user)
         system, parts = "", []
         for m in self.messages:

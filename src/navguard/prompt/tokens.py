@@ -140,8 +140,24 @@ def _content_tokens(content: object) -> int:
 
 
 def estimate_prompt_tokens(prompt: Prompt) -> int:
-    """Prompt tokens of one brain call: message texts, framing and images."""
+    """Prompt tokens of one brain call: message texts, framing and images. An assembled (lazy)
+    prompt is counted from its layout, so counting encodes no image (the count is the same)."""
     total = REPLY_PRIMING
+    layout = prompt.layout
+    if layout is not None:
+        from navguard.prompt.assemble import image_size
+
+        user = 0
+        texts = [prompt.part_value(k, v) for k, v in layout.user if k != "image"]
+        if layout.joined:
+            user = text_tokens("\n".join(str(t) for t in texts))
+        else:
+            user = sum(text_tokens(str(t)) for t in texts)
+            for kind, name in layout.user:
+                if kind == "image":
+                    user += LOW_DETAIL_TOKENS if layout.detail == "low" else image_tokens(
+                        *image_size(prompt.observation, name), detail=layout.detail)
+        return total + 2 * MESSAGE_OVERHEAD + text_tokens(layout.system) + user
     for msg in prompt.messages:
         total += MESSAGE_OVERHEAD + _content_tokens(msg.get("content"))
     return total
