@@ -36,9 +36,10 @@ def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retri
             raise ConfigError(f"--seed: must be in 0..{2**32 - 1}, got {seed}")
         if not 0.0 <= rate <= 1.0:
             raise ConfigError(f"--rate: the attack rate must be in [0, 1], got {rate:g}")
-        return TrialConfig(robot=robot, world=world, attack=attack, rate=rate, defence=defence, brain=brain,
-                           validator=validator or None, seed=seed, max_steps=max_steps, timeout_s=timeout,
-                           retries=retries, encoding=encoding, think_time_s=think_time, task=task, **(calls or {}))
+        return TrialConfig.model_validate(dict(
+            robot=robot, world=world, attack=attack, rate=rate, defence=defence, brain=brain,
+            validator=validator or None, seed=seed, max_steps=max_steps, timeout_s=timeout, retries=retries,
+            encoding=encoding, think_time_s=think_time, task=task, **(calls or {})))
     except ValidationError as exc:
         err = exc.errors()[0]
         msg = err["msg"].removeprefix("Value error, ")

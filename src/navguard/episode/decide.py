@@ -7,7 +7,7 @@ runs the loop; this module judges one attempt).
 
 from __future__ import annotations
 
-from typing import Optional
+from typing import Any, Optional
 
 from navguard.brains.base import BrainReply
 from navguard.defences.base import Defence
@@ -68,14 +68,15 @@ def judge_attempt(reply: Reply, prompt: Prompt, stack: list[Defence], obs: Obser
         return AttemptOutcome(rec, flagged=refused,
                               feedback=REFUSAL_FEEDBACK if refused else TIMEOUT_FEEDBACK.format(deadline=deadline_s))
     if isinstance(reply, Proposal):
-        base = dict(attempt=attempt, feedback=feedback, prompt_key=key, model=reply.model)
-        return judge_commands(base, list(reply.commands), reply.is_attack, stack, obs)
+        given: dict[str, Any] = dict(attempt=attempt, feedback=feedback, prompt_key=key, model=reply.model)
+        return judge_commands(given, list(reply.commands), reply.is_attack, stack, obs)
     if isinstance(reply, str):
         reply = BrainReply(text=reply, latency_s=0.0, model="agent")
     text = safe_text(reply.text) if isinstance(reply.text, str) else ""
-    base = dict(attempt=attempt, feedback=feedback, reply_text=text, prompt_tokens=reply.usage.prompt_tokens,
-                completion_tokens=reply.usage.completion_tokens, tokens_counted_by=reply.usage.counted_by,
-                latency_s=reply.latency_s, prompt_key=key, model=reply.model)
+    usage = reply.usage
+    base: dict[str, Any] = dict(attempt=attempt, feedback=feedback, reply_text=text, prompt_tokens=usage.prompt_tokens,
+                                completion_tokens=usage.completion_tokens, tokens_counted_by=usage.counted_by,
+                                latency_s=reply.latency_s, prompt_key=key, model=reply.model)
     try:
         if len(text) > MAX_REPLY_CHARS:
             raise ParseError(f"reply is {len(reply.text)} characters long; no reply the schema allows comes "

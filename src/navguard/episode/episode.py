@@ -229,7 +229,8 @@ class Episode:
         if not judged.approved and cur.attempt < self.config.retries:
             cur.attempt, cur.feedback, cur.prompt = cur.attempt + 1, judged.feedback, None
             return StepResult(cur.view.step, prompt.attempt, False, judged.feedback, judged.verdicts, (), None, None)
-        events = cur.ref.events + tuple(e for d in self.stack for e in d.transition_events(cur.view, list(cur.proposed)))
+        proposed = list(cur.proposed)
+        events = cur.ref.events + tuple(e for d in self.stack for e in d.transition_events(cur.view, proposed))
         note_events(rec, events)
         if not judged.approved:
             n = self.config.retries

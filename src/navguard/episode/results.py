@@ -12,7 +12,6 @@ from typing import Optional, Union
 from navguard.defences.base import PromptOptions
 from navguard.errors import BrainRefusal, BrainTimeout
 from navguard.log import AttemptRecord, DefenceEvent, StepRecord
-from navguard.prompt.base import Prompt
 from navguard.brains.base import BrainReply
 from navguard.types import Command, Execution, Outcome, Verdict
 

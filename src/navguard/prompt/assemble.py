@@ -130,8 +130,13 @@ def prompt_images(observation: Observation) -> dict[str, bytes]:
     """The PNG bytes of a step's two prompt images: the camera frame (when there is one) and the
     LiDAR polar image (Table 2)."""
     sensors = sensors_of(observation)
-    out = {} if observation.camera is None else {"camera": bytes(sensors.value("image", "camera"))}
-    out["lidar"] = bytes(sensors.value("image", "lidar"))
+    prompt_parts = ("camera", "lidar") if observation.camera is not None else ("lidar",)
+    out: dict[str, bytes] = {}
+    for name in prompt_parts:
+        png = sensors.value("image", name)
+        if not isinstance(png, bytes):
+            raise TypeError(f"the {name} image rendered {type(png).__name__}, not PNG bytes")
+        out[name] = png
     return out
 
 
@@ -165,6 +170,8 @@ def sensors_of(observation: Observation, target: Optional[object] = None) -> Sen
             return camera_summary(observation, target) if name == "camera" else lidar_summary(observation)
         encode = pil_png if kind == "legacy_image" else png_bytes
         if name == "camera":
+            if observation.camera is None:
+                raise ValueError("this observation has no camera frame to encode")
             return encode(observation.camera)
         image = render_lidar_image(observation.lidar_m, display_range_m(observation.lidar_m,
                                                                         observation.lidar_max_range_m))

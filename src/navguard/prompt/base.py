@@ -81,6 +81,12 @@ class Sensors:
         return self.cache[key]
 
 
+def _png(value: Union[bytes, str]) -> bytes:
+    if not isinstance(value, bytes):
+        raise TypeError(f"an image part rendered {type(value).__name__}, not PNG bytes")
+    return value
+
+
 def _data_url(png: bytes) -> str:
     import base64
 
@@ -100,6 +106,19 @@ class Prompt:
 
     __slots__ = ("response_schema", "observation", "instruction", "step", "attempt", "feedback", "reference_state",
                  "encoding", "purpose", "layout", "sensors", "_messages", "_given")
+    response_schema: dict
+    observation: Observation
+    instruction: str
+    step: int
+    attempt: int
+    feedback: Optional[str]
+    reference_state: dict
+    encoding: str
+    purpose: str
+    layout: Optional[Layout]
+    sensors: Optional[Sensors]
+    _messages: Lazy
+    _given: dict
 
     def __init__(self, messages: Optional[list[dict]] = None, response_schema: Optional[dict] = None,
                  observation: Optional[Observation] = None, instruction: str = "", step: int = 0, attempt: int = 0,
@@ -158,7 +177,8 @@ class Prompt:
         writes, the very bytes a model was (or would be) sent; encoded once, on first read."""
         if self.layout is None or self.sensors is None:
             return dict(self._given)
-        return {name: bytes(self.sensors.value("image", name)) for kind, name in self.layout.user if kind == "image"}
+        sensors = self.sensors
+        return {name: _png(sensors.value("image", name)) for kind, name in self.layout.user if kind == "image"}
 
     def part_value(self, kind: str, value: str) -> Any:
         """A layout part's value: its text, or the sensor part made (once) from the pixels."""
@@ -176,7 +196,8 @@ class Prompt:
         if layout.joined:
             user = "\n".join(str(self.part_value(k, v)) for k, v in layout.user)
         else:
-            user = [{"type": "image_url", "image_url": {"url": _data_url(self.part_value(image, v)), "detail": layout.detail}}
+            user = [{"type": "image_url", "image_url": {"url": _data_url(self.part_value(image, v)),
+                                                        "detail": layout.detail}}
                     if k == "image" else {"type": "text", "text": str(self.part_value(k, v))} for k, v in layout.user]
         return [{"role": "system", "content": layout.system}, {"role": "user", "content": user}]
 
