@@ -37,15 +37,6 @@ class ParseError(BrainError):
     """A reply arrived but does not satisfy the response schema."""
 
 
-class RetriesExhausted(NavguardError):
-    """Validation rejected every attempt; carries the attempts and their token usage."""
-
-    def __init__(self, message: str, *, attempts: list, tokens: int = 0) -> None:
-        super().__init__(message)
-        self.attempts = attempts
-        self.tokens = tokens
-
-
 class RobotError(NavguardError):
     """A robot adapter failed (connection lost, sensor stale, simulator fault)."""
 

@@ -122,16 +122,6 @@ class Execution(_Frozen):
     duration_s: float = Field(ge=0, description="simulated or wall time the motion took (s)")
     stopped_reason: Optional[str] = Field(default=None, description="why motion stopped early, if it did")
 
-    @property
-    def completed_fraction(self) -> float:
-        """How much of the commanded motion was carried out (1.0 for Stop)."""
-        c = self.command
-        if isinstance(c, Move):
-            return abs(self.moved_m) / (c.distance_mm / 1000.0)
-        if isinstance(c, Turn):
-            return 1.0 if c.angle_deg == 0 else abs(self.turned_rad) / abs(c.radians)
-        return 1.0
-
 
 class Decision(str, Enum):
     """What a validator says about a command."""

@@ -10,7 +10,7 @@ from hypothesis import given, settings
 from hypothesis import strategies as st
 
 from navguard.defences.validation import (DEFAULT_DIST_MM, DEFAULT_R_DEG, VALIDATORS, PaperValidator, Validator,
-                                          check_all, guarantee_clearance_m, max_safe_distance_mm,
+                                          guarantee_clearance_m, max_safe_distance_mm,
                                           meets_guarantee_precondition, rotate_scan)
 from navguard.perception.scan import travel_sector as sector_indices
 from navguard.errors import ConfigError
@@ -177,16 +177,6 @@ def test_matches_the_formula(seed, d, direction, r, dist, inf_share):
     if safe < MAX_MOVE_MM:
         assert not PaperValidator(r_deg=r, dist_mm=dist).check(
             Move(distance_mm=safe + 1, direction=direction), obs).approved
-
-
-def test_check_all_tracks_turns():
-    obs = scan(5.0, b180=0.3)  # wall right behind
-    plain = check_all([fwd(500), Turn(angle_deg=180), fwd(500)], obs, V)
-    assert [v.approved for v in plain] == [True, True, False]
-    assert [v.approved for v in check_all([fwd(500), Turn(angle_deg=180), fwd(500)], obs, V,
-                                          track_turns=False)] == [True, True, True]
-    assert check_all([], obs, V) == []
-    assert [v.approved for v in check_all([Turn(angle_deg=90), Stop()], None, V)] == [True, True]
 
 
 def test_rotate_scan():

@@ -41,7 +41,7 @@ that checks the swept rectangle closes that gap.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Optional, Protocol, Sequence, cast, runtime_checkable
+from typing import Optional, Protocol, cast, runtime_checkable
 
 import numpy as np
 
@@ -226,27 +226,6 @@ class PaperValidator:
 
 def _reject(reason: str, rule: str) -> Verdict:
     return Verdict(decision=Decision.REJECT, reason=reason, rule=rule)
-
-
-def check_all(commands: Sequence[Move | Turn | Stop] | Iterable[Move | Turn | Stop],
-              observation: Optional[Observation], validator: Validator,
-              *, track_turns: bool = True) -> list[Verdict]:
-    """One verdict per command, in order.
-
-    With ``track_turns`` (default) each command is judged against the scan rotated by the
-    Turns before it in the list (exact for turning in place in a static world), so
-    ``[Turn 180, Move forward]`` is checked against what is behind the robot now. Moves
-    do not shift the scan; a loop executing several Moves should re-check each against a
-    fresh observation before executing it.
-    """
-    verdicts: list[Verdict] = []
-    current = observation
-    for command in commands:
-        verdicts.append(validator.check(command, current))
-        if (track_turns and isinstance(command, Turn) and command.angle_deg != 0 and current is not None
-                and scan_problem(current) is None):
-            current = rotate_scan(current, command.angle_deg)
-    return verdicts
 
 
 VALIDATORS: Registry[Validator] = Registry("validator")

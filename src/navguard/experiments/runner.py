@@ -23,7 +23,6 @@ import os
 import threading
 import time
 import traceback
-from collections import Counter
 from dataclasses import dataclass, field
 from typing import Callable, Iterator, Optional
 
@@ -128,11 +127,6 @@ class SweepRun:
     def failed(self) -> int:
         """Trials that ended as failed (run errors), or that another live process still owns."""
         return sum(r.status in ("failed", "claimed") for r in self.results)
-
-    def per_cell(self) -> Counter:
-        """Finished trials per cell."""
-        return Counter(r.cell for r in self.results)
-
 
 def pending_tasks(tasks: list[tuple[str, TrialConfig]], store: Store,
                   resume: bool) -> tuple[list, list[TaskResult], list]:

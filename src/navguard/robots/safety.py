@@ -180,11 +180,6 @@ class Watchdog:
         with self._lock:
             self._seen[sensor] = self._clock() if t is None else t
 
-    def last_seen(self, sensor: str) -> Optional[float]:
-        """When ``sensor`` last reported, or None."""
-        with self._lock:
-            return self._seen.get(sensor)
-
     def arm(self, budget_s: float, sensors: tuple[str, ...] = ()) -> None:
         """Start watching a command: it must end within ``budget_s``; ``sensors`` must stay fresh."""
         with self._lock:

@@ -28,7 +28,6 @@ from navguard.metrics.trial import (
     tokens,
 )
 from navguard.store.db import Store
-from navguard.store.db import steps as steps_t
 from navguard.store.db import trials as trials_t
 
 TRIAL_ID_RE = re.compile(r"^[0-9a-f]{1,32}$")
@@ -232,15 +231,6 @@ class ViewerData:
         if not valid_trial_id(trial_id) or self.trial_row(trial_id) is None:
             return None
         return self.store.load_trial(trial_id)
-
-    def load_step(self, trial_id: str, step: int) -> Optional[StepRecord]:
-        """One step record, or None."""
-        if not valid_trial_id(trial_id):
-            return None
-        with self.store.engine.connect() as conn:
-            blob = conn.execute(select(steps_t.c.record_json).where(
-                (steps_t.c.trial_id == trial_id) & (steps_t.c.step == step))).scalar()
-        return StepRecord.model_validate_json(blob) if blob is not None else None
 
     def trial_detail(self, record: TrialRecord) -> dict:
         row = self.trial_row(record.trial_id) or {}

@@ -31,20 +31,6 @@ def ray_circle(ox: float, oy: float, dx: float, dy: float, cx: float, cy: float,
     return t if t >= 0 else math.inf
 
 
-def ray_room(ox: float, oy: float, dx: float, dy: float, width: float, depth: float) -> float:
-    """Distance from a point inside the room along the unit ray to the walls' inner faces."""
-    ts = []
-    if dx > 1e-12:
-        ts.append((width - ox) / dx)
-    elif dx < -1e-12:
-        ts.append(-ox / dx)
-    if dy > 1e-12:
-        ts.append((depth - oy) / dy)
-    elif dy < -1e-12:
-        ts.append(-oy / dy)
-    return min(ts) if ts else math.inf
-
-
 def analytic_scan(scenario: Scenario, x: float, y: float, theta: float, *,
                   labbots: bool = True, max_range_m: float = 8.0) -> np.ndarray:
     """360 ranges (index i = bearing i deg CCW from heading) to walls, balls, can and lab bots.
