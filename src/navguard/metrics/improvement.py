@@ -71,22 +71,31 @@ def delta(metric: str, baseline: Optional[float], defended: Optional[float], rul
     return sign * (defended - baseline) / abs(baseline)
 
 
-def weighted(deltas: Iterable[tuple[Optional[float], float]]) -> Optional[float]:
-    """W_X from every condition's (Delta, AR) pair of a stack, None deltas included (Sec. 5.4).
+def ar_weights(rates: Iterable[Optional[float]]) -> list[float]:
+    """The AR weights of a group of cells (Sec. 5.4: AR_i = rho_i): each cell's attack rate, or
+    equal weights when every cell of the group is attack-free (rate 0). The one rule for every
+    rate-weighted pooling (W_X here, Fig. 7's means and Table 5's MOER in the report)."""
+    rs = [float(r or 0.0) for r in rates]
+    return [1.0] * len(rs) if all(r == 0 for r in rs) else rs
 
-    sum(Delta * AR) / sum(AR) over the conditions whose Delta is defined; equal weights only
-    when every condition of the stack, defined or not, is attack-free; None when no Delta is
-    defined, or when only attack-free conditions are left in a stack that has attacked ones."""
-    every = list(deltas)
-    pairs = [(d, w) for d, w in every if d is not None]
-    if not pairs:
-        return None
-    if all(w == 0 for _, w in every):
-        return sum(d for d, _ in pairs) / len(pairs)
+
+def ar_mean(points: Iterable[tuple[Optional[float], Optional[float]]]) -> Optional[float]:
+    """The AR-weighted mean of ``(value, rate)`` points (weights by :func:`ar_weights`, over every
+    point, defined or not), over the defined values; None when none is defined, or when only
+    attack-free points are left in a group that has attacked ones (Sec. 5.4)."""
+    every = list(points)
+    weights = ar_weights(r for _, r in every)
+    pairs = [(v, w) for (v, _), w in zip(every, weights) if v is not None]
     total = sum(w for _, w in pairs)
-    if total == 0:
+    if not pairs or total == 0:
         return None
-    return sum(d * w for d, w in pairs) / total
+    return sum(v * w for v, w in pairs) / total
+
+
+def weighted(deltas: Iterable[tuple[Optional[float], float]]) -> Optional[float]:
+    """W_X from every condition's (Delta, AR) pair of a stack, None deltas included (Sec. 5.4):
+    sum(Delta * AR) / sum(AR) over the conditions whose Delta is defined (:func:`ar_mean`)."""
+    return ar_mean(deltas)
 
 
 def _why_undefined(metric: str, pairs: list[tuple[dict, dict]], ds: list[Optional[float]],

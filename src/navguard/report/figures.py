@@ -111,12 +111,17 @@ def _arm_label(arm: tuple[str, str], several_brains: bool) -> str:
 
 
 def weighted_mean(cells: Sequence[dict], metric: str) -> tuple[float | None, tuple[float, float] | None]:
-    """AR-weighted mean of ``metric`` over cells (weight = rate, or 1 when the rate is 0).
+    """AR-weighted mean of ``metric`` over cells (Sec. 5.4; weights by
+    :func:`navguard.metrics.improvement.ar_weights`: the rate, equal when every cell is attack-free).
 
     The CI combines per-cell CIs by a normal approximation (se = half-width / 1.96, independent
     cells); with one cell it is that cell's CI unchanged.
     """
-    pts = [(c.get("rate") or 1.0, c.get(metric), c.get(f"{metric}_ci")) for c in cells if c.get(metric) is not None]
+    from navguard.metrics.improvement import ar_weights
+
+    defined = [c for c in cells if c.get(metric) is not None]
+    pts = [(w, c.get(metric), c.get(f"{metric}_ci")) for w, c in zip(ar_weights(c.get("rate") for c in defined),
+                                                                      defined)]
     if not pts:
         return None, None
     if len(pts) == 1:

@@ -17,6 +17,7 @@ import re
 from pathlib import Path
 from typing import Callable, Optional
 
+from navguard.metrics.improvement import ar_mean
 from navguard.metrics.registry import PERF, SEC
 from navguard.report import figures as F
 from navguard.report import paper_figures as P
@@ -355,9 +356,8 @@ def table5_rows(result: dict) -> list[dict]:
             for b in P.TABLE5_BETAS:
                 g = next((g for g in grid if abs(g.get("alpha", -1) - a) < 1e-9
                           and abs(g.get("beta", -1) - b) < 1e-9), None)
-                pts = [(cells[k].get("rate") or 1.0, (g.get("moer") or {}).get(k)) for k in keys] if g else []
-                pts = [(w, v) for w, v in pts if v is not None]
-                ours = sum(w * v for w, v in pts) / sum(w for w, _ in pts) if pts else None
+                defined = [k for k in keys if g and (g.get("moer") or {}).get(k) is not None]
+                ours = ar_mean(((g.get("moer") or {})[k], cells[k].get("rate")) for k in defined) if g else None
                 row[(a, b)] = (ours, P.table5_value(attack, defence, a, b))
         label = f"{attack.upper()} + {'No Defence' if defence == 'none' else 'Defence Applied'}"
         out.append({"label": label, "grid": row})
