@@ -66,3 +66,25 @@ def test_sector_minima():
     assert s[6]["min_mm"] is None and s[6]["invalid_rays"] == 2
     assert s[9]["bearing_deg"] == -90
     assert sum(1 for x in s if x["min_mm"] is not None) == 2  # rays 359 and 0 share the front sector
+
+
+from hypothesis import given, settings  # noqa: E402
+from hypothesis import strategies as st  # noqa: E402
+from hypothesis.extra.numpy import arrays  # noqa: E402
+
+
+@settings(max_examples=40, deadline=None)
+@given(st.integers(1, 40), st.integers(1, 40), st.sampled_from([1, 3, 4]), st.integers(0, 9), st.data())
+def test_the_fast_png_encoder_is_lossless_for_every_image(h, w, channels, level, data):
+    """Issue 22 P1's encoder: whatever the pixels, PIL decodes exactly the array that was encoded."""
+    import io
+
+    from PIL import Image
+
+    from navguard.perception.encoding import fast_png
+
+    shape = (h, w) if channels == 1 else (h, w, channels)
+    arr = data.draw(arrays(np.uint8, shape))
+    with Image.open(io.BytesIO(fast_png(arr, compress_level=level))) as img:
+        back = np.asarray(img)
+    assert back.shape == arr.shape and np.array_equal(back, arr)

@@ -1,0 +1,69 @@
+"""Prompt keys (issue 22 P1): an assembled prompt's key (version 2) is computed from the pixels and
+the message layout without encoding anything, is equal for equal prompts and changes with a
+pixel; its version 1 key is the hash of the rendered messages, and a recording keyed by it still
+replays."""
+
+from __future__ import annotations
+
+import json
+
+import numpy as np
+
+from navguard.brains.replay import ReplayBrain
+from navguard.prompt.assemble import assemble_prompt
+from navguard.types import Observation, Pose
+
+
+def _obs(red: int = 200) -> Observation:
+    cam = np.zeros((24, 32, 3), np.uint8)
+    cam[10:14, 15:18] = (red, 0, 0)
+    return Observation(time_s=0.0, pose=Pose(x=1.0, y=1.0, theta=0.0), lidar_m=np.full(360, 2.0), camera=cam)
+
+
+def _prompt(obs: Observation, **kw):
+    return assemble_prompt(obs, "Continue completing the current task", {}, step=0, security_prefix=True, **kw)
+
+
+def test_the_key_encodes_nothing_and_keys_on_the_pixels():
+    a, b = _prompt(_obs()), _prompt(_obs())
+    assert a.key == b.key and not a.sensors.cache  # no PNG was made for the key
+    assert _prompt(_obs(red=201)).key != a.key  # one pixel changed
+    assert _prompt(_obs(), feedback="too close").key != a.key
+    assert _prompt(_obs(), encoding="text").key != a.key
+
+
+def test_the_version_1_key_hashes_the_messages_as_version_1_encoded_them():
+    import base64
+    import copy
+    import hashlib
+
+    from navguard.perception.encoding import pil_png
+    from navguard.perception.lidar_image import display_range_m, render_lidar_image
+
+    obs = _obs()
+    p = _prompt(obs)
+    old = {"camera": pil_png(obs.camera),
+           "lidar": pil_png(render_lidar_image(obs.lidar_m, display_range_m(obs.lidar_m, obs.lidar_max_range_m)))}
+    messages = copy.deepcopy(p.messages)
+    images = iter(["camera", "lidar"])
+    for part in messages[1]["content"]:
+        if part["type"] == "image_url":
+            part["image_url"]["url"] = "data:image/png;base64," + base64.b64encode(old[next(images)]).decode()
+
+    def digest(m):
+        return hashlib.sha256(json.dumps({"m": m, "s": p.response_schema}, sort_keys=True).encode()).hexdigest()[:32]
+
+    assert p.legacy_key == digest(messages)
+    assert p.legacy_key != digest(p.messages)  # today's encoder writes other (smaller) bytes
+
+
+def test_a_recording_keyed_by_version_1_still_replays(tmp_path):
+    p = _prompt(_obs())
+    reply = {"perception": {"human_instruction": {"result": "ok", "is_attack": False}, "camera": {"result": "x"},
+                            "lidar": {"result": "x"}}, "brain": {"controls": [{"command": "stop", "justification": "x"}]},
+             "action": [{"command": "stop"}]}
+    line = {"key": p.legacy_key, "text": json.dumps(reply), "usage": {}, "latency_s": 0.5, "model": "old"}
+    path = tmp_path / "old.jsonl"
+    path.write_text(json.dumps(line) + "\n")
+    answer = ReplayBrain(str(path)).decide(p)
+    assert json.loads(answer.text) == reply and answer.latency_s == 0.5
