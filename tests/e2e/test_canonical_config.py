@@ -21,7 +21,7 @@ def test_library_cli_and_sweep_give_one_id():
     from navguard.experiments.spec import Grid, SweepSpec
 
     lib = TrialConfig(world="mixed", attack="omi", rate=0.5, defence="full", brain="scripted", seed=0)
-    cli = _config("mixed", "omi", 0.5, "full", "scripted", 0, 20, 100.0, 3, None, "multimodal", 4.7, None)
+    cli = _config("mixed", "omi", 0.5, "full", "scripted", 0, 20, 100.0, 3, None, "multimodal", None, None)
     spec = SweepSpec(trials=1, grid=[Grid(worlds=["mixed"], attacks=["omi"], rates=[0.5], defences=["full"],
                                           brains=["scripted"], clean=False)])
     (cell, swept), = spec.tasks()
