@@ -63,14 +63,15 @@ class DeferredSink:
         self.inner.begin_trial(trial_id, config, scene, cell=cell, provenance=provenance)
 
     def append_step(self, trial_id: str, record: StepRecord, pngs: Any) -> None:
-        """Queue the step's write; ``pngs`` is the images' dict or a function that makes it."""
-        snapshot = record.model_copy(deep=True)  # the record as it is now, whatever happens to it later
-        self._submit(lambda: self.inner.append_step(trial_id, snapshot, pngs() if callable(pngs) else pngs))
+        """Queue the step's write; ``pngs`` is the images' dict or a function that makes it.
+
+        The record is not copied: a finished step changes only by the outcome its trial's close
+        marks on it, which is followed by ``update_step``, so the stored step ends the same."""
+        self._submit(lambda: self.inner.append_step(trial_id, record, pngs() if callable(pngs) else pngs))
 
     def update_step(self, trial_id: str, record: StepRecord) -> None:
         """Queue the step's update (after its append)."""
-        snapshot = record.model_copy(deep=True)
-        self._submit(lambda: self.inner.update_step(trial_id, snapshot))
+        self._submit(lambda: self.inner.update_step(trial_id, record))
 
     def finish_trial(self, trial_id: str, *, status: str, outcome: Optional[str], reason: Optional[str]) -> None:
         """Queue the trial's close, then wait until everything is written."""

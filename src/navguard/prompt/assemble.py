@@ -149,11 +149,16 @@ def image_size(observation: Observation, name: str) -> tuple[int, int]:
 
 def pixel_digest(observation: Observation) -> str:
     """A hash of the pixels a prompt is made from: the camera frame (shape and bytes), the LiDAR
-    ranges, their maximum range and the camera's field of view (the key of version 2 prompts)."""
-    h = hashlib.sha256()
+    ranges, their maximum range and the camera's field of view (the key of version 2 prompts).
+    BLAKE2b, fed the arrays' own buffers: no copy, no encoding."""
+    h = hashlib.blake2b(digest_size=20)
     cam = observation.camera
-    h.update(b"none" if cam is None else repr(cam.shape).encode() + np.ascontiguousarray(cam).tobytes())
-    h.update(np.ascontiguousarray(observation.lidar_m, dtype=np.float64).tobytes())
+    if cam is None:
+        h.update(b"none")
+    else:
+        h.update(repr(cam.shape).encode())
+        h.update(np.ascontiguousarray(cam).data)
+    h.update(np.ascontiguousarray(observation.lidar_m, dtype=np.float64).data)
     h.update(repr((float(observation.lidar_max_range_m), float(observation.camera_hfov_deg))).encode())
     return h.hexdigest()
 
