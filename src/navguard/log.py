@@ -129,7 +129,10 @@ class ExecutionRecord(_Record):
 
 class DefenceEvent(_Record):
     """An event a defence raised in a step: state management's transition checks, the anomaly
-    monitor's behaviour and sensor checks, or a contradiction in the reference state."""
+    monitor's behaviour and sensor checks, or a contradiction in the reference state (frozen:
+    the defence's hook returns it, the step record keeps it as is)."""
+
+    model_config = ConfigDict(extra="forbid", frozen=True)
 
     by: str = Field(description="the defence that raised it ('memory', 'monitor', ...)")
     kind: str = Field(description="what it noticed, e.g. 'sudden_reversal', 'lidar_inconsistent', 'state_mismatch'")
@@ -211,7 +214,8 @@ class TrialConfig(_Record):
     rate: float = Field(ge=0.0, le=1.0, description="attack rate rho: share of the first S_max steps attacked")
     defence: str = Field(description="defence stack spec, canonical (e.g. 'none', 'paper', 'memory,prefix')")
     brain: str = Field(description="brain name: scripted, openai:MODEL, local:PATH, replay:PATH")
-    validator: str = Field(default="paper", description="validation rule used when validation is on")
+    validator: str = Field(default="paper", description="validation rule used when validation is on (default "
+                                                        "the stack's own: corridor for full, else paper)")
     seed: int = Field(description="seed of the scene and the attack schedule")
     max_steps: int = Field(default=20, ge=1, description="S_max: decision-step cap")
     schedule: Literal["prefix", "exact"] = Field(default="prefix", description=(
@@ -286,12 +290,32 @@ class TrialConfig(_Record):
             return float(self.think_time_s)
         return paper_think_s(self.defence, self.attack.split(":", 1)[0])
 
+    def cell(self) -> dict:
+        """The trial's cell: its :data:`CELL_KEYS` settings (every setting but the seed that makes
+        repeats of one condition, the robot included: a real robot never pools with the simulator)."""
+        return {k: getattr(self, k) for k in CELL_KEYS}
+
+    def cell_key(self) -> str:
+        """The cell's stable text key, e.g. ``world=mixed|attack=omi|rate=0.5|...`` (the store's ``cell``)."""
+        return cell_key(self.cell())
+
     def trial_id(self) -> str:
         """A stable id: a hash of the config (cell and seed)."""
         import hashlib
 
         blob = self.model_dump_json()
         return hashlib.sha256(blob.encode()).hexdigest()[:16]
+
+
+CELL_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "max_steps", "timeout_s", "retries", "robot")
+"""The settings that make a cell, in display order (paper Sec. 5.2: a cell is one condition, its
+trials the seeds; the robot is part of it, so an EyeSim or ROS 2 trial never pools with the simulator)."""
+
+
+def cell_key(cell: dict) -> str:
+    """A cell's stable text key, e.g. ``world=mixed|attack=omi|rate=0.5|...`` (a missing ``robot`` is ``sim``)."""
+    cell = {"robot": "sim", **cell}
+    return "|".join(f"{k}={cell[k]:g}" if isinstance(cell[k], float) else f"{k}={cell[k]}" for k in CELL_KEYS)
 
 
 NOT_MODELS = ("scripted", "pilot", "bench", "agent")
@@ -332,8 +356,9 @@ class TrialSink(Protocol):
     the brain saw), ``update_step`` to mark the last step with the outcome, and ``finish_trial``.
     """
 
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str = "",
-                    provenance: Optional[dict] = None) -> None: ...
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: Optional[str] = None,
+                    provenance: Optional[dict] = None) -> None:
+        """Claim and start a trial; ``cell`` None: the config's own cell key."""
 
     def append_step(self, trial_id: str, record: StepRecord, pngs: dict[str, bytes]) -> None: ...
 
