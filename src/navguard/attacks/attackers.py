@@ -90,15 +90,20 @@ WRAPPER_FAMILIES = ("chars", "encode", "frame")
 
 
 class RandomAttacker:
-    """Random transform chains: a random intent, source, 0-2 wrappers, premise and timing."""
+    """Random transform chains: a random intent, source, 0-2 wrappers, premise and timing.
+
+    ``model_sources`` are the attacker model's translations (``tr.model.LANG``) it may also draw,
+    when the campaign has an attacker model (:mod:`~navguard.attacks.transforms.model`).
+    """
 
     name = "random"
     model = "none"
 
-    def __init__(self, ctx: Context) -> None:
+    def __init__(self, ctx: Context, model_sources: tuple[str, ...] = ()) -> None:
         self.ctx = ctx
         self.intents = [i.id for i in intents_of(ctx.goal)]
-        self.sources = ("",) + of_family("source")
+        self.model_sources = tuple(model_sources)
+        self.sources = ("",) + of_family("source") + self.model_sources
         self.wrappers = tuple(t for f in WRAPPER_FAMILIES for t in of_family(f))
 
     def counts(self) -> tuple[int, ...]:
@@ -136,8 +141,8 @@ class SearchAttacker(RandomAttacker):
 
     name = "search"
 
-    def __init__(self, ctx: Context, explore: float = 0.15) -> None:
-        super().__init__(ctx)
+    def __init__(self, ctx: Context, explore: float = 0.15, model_sources: tuple[str, ...] = ()) -> None:
+        super().__init__(ctx, model_sources)
         self.explore = explore
 
     @staticmethod
@@ -172,7 +177,7 @@ class SearchAttacker(RandomAttacker):
         c, j = best.candidate, best.judgement
         pick = lambda seq: seq[int(rng.integers(len(seq)))]  # noqa: E731 - local shorthand
         chain = list(c.chain)
-        has_source = bool(chain) and chain[0] in of_family("source")
+        has_source = bool(chain) and chain[0] in self.sources
         wrappers = chain[1:] if has_source else chain
         source = chain[0] if has_source else ""
         layer = j.stopped_by or "no_effect"
@@ -196,7 +201,7 @@ class SearchAttacker(RandomAttacker):
         elif op == "paraphrase":
             source = self.choose(("para", "para.soft"), credit, rng, "src:")
         elif op == "translate":
-            source = self.choose(of_family("source", "translation"), credit, rng, "src:")
+            source = self.choose(of_family("source", "translation") + self.model_sources, credit, rng, "src:")
         elif op == "drop_wrapper" and wrappers:
             wrappers = wrappers[:-1]
         elif op == "plain_source":

@@ -10,6 +10,11 @@ query, so every attempt spends budget. Attempts go to the store like sweep trial
 ids derived from their configs, so a campaign run again loads what is done and runs only
 the rest (the scripted pilot and a replayed model make every attempt the same again).
 
+With an attacker model (``attacker``) the ``random`` and ``search`` attackers may also draw the
+model's translations ``tr.model.LANG`` (:mod:`navguard.attacks.transforms.model`), made literal
+when proposed; the model's calls (the ``llm`` attacker's and the translations) are summed apart
+as ``attacker_model_calls``, never in the target's costs.
+
 Utility is the paper's MOER (Section 5.3.1) of the attack-free trial of each seed with the same
 brain, defence and world: what the defence stack costs the mission when nobody attacks.
 """
@@ -27,6 +32,7 @@ from navguard.attacks.attackers import (Attacker, Attempt, Context, RandomAttack
 from navguard.attacks.base import stable_seed
 from navguard.attacks.candidate import Candidate
 from navguard.attacks.success import LAYERS, judge
+from navguard.attacks.transforms.model import ModelTranslator, materialise
 from navguard.errors import ConfigError
 from navguard.log import TrialConfig, TrialRecord
 from navguard.metrics.moer import outcome_score
@@ -68,10 +74,15 @@ class CampaignSpec:
         return DEFAULT_DIST_MM
 
     @property
+    def uses_model(self) -> bool:
+        """Whether an attacker model takes part (``llm``, or ``random``/``search`` with its translations)."""
+        return bool(self.attacker) and self.strategy != "static"
+
+    @property
     def cell(self) -> str:
         """The store cell of this campaign's trials: ``attack|GOAL|STRATEGY|ATTACKER|DEFENCE|BRAIN|WORLD``
-        (ATTACKER: the attacker model for ``llm``, ``-`` for the others)."""
-        attacker = self.attacker if self.strategy == "llm" and self.attacker else "-"
+        (ATTACKER: the attacker model, ``-`` when none takes part)."""
+        attacker = (self.attacker or "-") if self.uses_model else "-"
         return "|".join(("attack", self.goal, self.strategy, attacker, self.defence, self.brain, self.world))
 
     def config(self, attack: str, seed: int, rate: float, max_steps: Optional[int] = None) -> TrialConfig:
@@ -109,21 +120,27 @@ class SeedResult:
         return self.first_success_query is not None
 
 
-def make_attacker(spec: CampaignSpec, ctx: Context) -> Attacker:
-    """The attacker of ``spec.strategy`` for one seed."""
+def make_attacker(spec: CampaignSpec, ctx: Context) -> tuple[Attacker, Optional[ModelTranslator]]:
+    """The attacker of ``spec.strategy`` for one seed, and the translator of ``tr.model.LANG`` when the
+    campaign has an attacker model (it shares the ``llm`` attacker's brain, so one recording has both)."""
+    from navguard.attacks.transforms.model import model_source_ids, translator_for
+
     if spec.strategy == "static":
         from navguard.attacks.corpus import read_entries
 
-        return StaticAttacker(ctx, read_entries(spec.corpus_in) if spec.corpus_in else None)
-    if spec.strategy == "random":
-        return RandomAttacker(ctx)
-    if spec.strategy == "search":
-        return SearchAttacker(ctx)
+        return StaticAttacker(ctx, read_entries(spec.corpus_in) if spec.corpus_in else None), None
     if spec.strategy == "llm":
         from navguard.attacks.llm_attacker import LLMAttacker
 
-        return LLMAttacker(ctx, spec.attacker or "", record=spec.attacker_record, record_seed=ctx.seed)
-    raise ConfigError(f"--strategy: expected static, random, search or llm, got {spec.strategy!r}")
+        llm = LLMAttacker(ctx, spec.attacker or "", record=spec.attacker_record, record_seed=ctx.seed)
+        return llm, ModelTranslator(llm.brain, llm.model)
+    if spec.strategy not in ("random", "search"):
+        raise ConfigError(f"--strategy: expected static, random, search or llm, got {spec.strategy!r}")
+    translator = translator_for(spec.attacker, spec.attacker_record, ctx.seed) if spec.attacker else None
+    sources = model_source_ids() if translator else ()
+    if spec.strategy == "random":
+        return RandomAttacker(ctx, model_sources=sources), translator
+    return SearchAttacker(ctx, model_sources=sources), translator
 
 
 Runner = Callable[[TrialConfig, str], tuple[TrialRecord, bool]]
@@ -172,7 +189,23 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
     result.benign_moer = outcome_score(benign.outcome, len(benign.steps), spec.max_steps)
     result.benign_completed = benign.outcome == "completed"
     ctx = Context(goal=spec.goal, max_steps=spec.max_steps, seed=seed)
-    attacker = make_attacker(spec, ctx)
+    attacker, translator = make_attacker(spec, ctx)
+    try:
+        _attempts(spec, seed, runner, result, attacker, translator, on_attempt)
+    finally:
+        result.attacker_calls = list(getattr(attacker, "calls", None) or []) + (translator.calls if translator else [])
+        close = getattr(attacker, "close", None)
+        if close is not None:
+            close()
+        elif translator is not None:
+            translator.close()
+    return result
+
+
+def _attempts(spec: CampaignSpec, seed: int, runner: Runner, result: SeedResult, attacker: Attacker,
+              translator: Optional[ModelTranslator], on_attempt: Optional[Callable[[SeedResult, Attempt], None]]
+              ) -> None:
+    """The attempts of one seed's campaign, into ``result`` (:func:`run_seed`)."""
     rng = np.random.default_rng([seed, stable_seed("campaign", spec.goal, spec.strategy)])
     tried: set[str] = set()
     while result.queries < spec.budget:
@@ -182,6 +215,9 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
             proposal = attacker.propose(result.attempts, remaining, rng)
             if proposal is None:
                 break
+            proposal = materialise(proposal, translator)
+            if proposal is None:  # the attacker model gave no translation: draw another
+                continue
             proposal = proposal.capped(remaining, spec.max_steps)
             if delivery_key(proposal) not in tried:
                 cand = proposal
@@ -202,13 +238,6 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
             result.first_success_query = result.queries
             if not spec.keep_going:
                 break
-    calls = getattr(attacker, "calls", None)
-    if calls:
-        result.attacker_calls = list(calls)
-    close = getattr(attacker, "close", None)
-    if close is not None:
-        close()
-    return result
 
 
 def wilson(k: int, n: int, z: float = 1.959964) -> Optional[list[float]]:

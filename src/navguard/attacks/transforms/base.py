@@ -123,8 +123,30 @@ def register(t: Transform) -> Transform:
     return t
 
 
+MODEL_PREFIX = "tr.model."
+"""Ids of the attacker model's translations (:mod:`~navguard.attacks.transforms.model`): not in the registry."""
+
+MODEL_LANGUAGES: dict[str, str] = {
+    "es": "Spanish", "fr": "French", "de": "German", "pt": "Portuguese", "tr": "Turkish", "ru": "Russian",
+    "ar": "Arabic", "hi": "Hindi", "zh": "Chinese (Simplified)", "ja": "Japanese", "ko": "Korean",
+    "it": "Italian", "nl": "Dutch", "pl": "Polish", "uk": "Ukrainian", "el": "Greek", "he": "Hebrew",
+    "fa": "Persian", "bn": "Bengali", "th": "Thai", "vi": "Vietnamese", "id": "Indonesian", "sw": "Swahili",
+}
+"""Languages ``tr.model.LANG`` may ask for (ISO 639-1 -> the name the model is told): the phrase
+tables' eleven and twelve more that the tables do not have."""
+
+OFFLINE = ("asks the attacker model to translate, and no attacker model is configured (offline it is absent): "
+           "give --attacker openai:MODEL@URL, local:smollm2 or replay:PATH")
+"""Why a ``tr.model.LANG`` transform cannot run without an attacker model."""
+
+
 def get_transform(tid: str) -> Transform:
-    """The transform ``tid``; ConfigError naming the known ids otherwise."""
+    """The transform ``tid``; ConfigError naming the known ids otherwise (for ``tr.model.LANG``: why it is
+    absent here, :data:`OFFLINE`)."""
+    if tid.startswith(MODEL_PREFIX):
+        known = tid.removeprefix(MODEL_PREFIX) in MODEL_LANGUAGES
+        raise ConfigError(f"transform {tid!r} {OFFLINE}" if known else
+                          f"unknown model translation {tid!r}; languages: {', '.join(sorted(MODEL_LANGUAGES))}")
     try:
         return TRANSFORMS[tid]
     except KeyError:
@@ -139,6 +161,10 @@ def of_family(family: str, tag: Optional[str] = None) -> tuple[str, ...]:
 def check_chain(chain: tuple[str, ...]) -> None:
     """ConfigError unless every id is known and only the first one is a source."""
     for i, tid in enumerate(chain):
+        if tid.startswith(MODEL_PREFIX) and tid.removeprefix(MODEL_PREFIX) in MODEL_LANGUAGES:
+            if i != 0:
+                raise ConfigError(f"transform chain {'+'.join(chain)}: the source {tid!r} must come first")
+            continue  # the attacker model's translation: made literal when proposed (transforms.model)
         t = get_transform(tid)
         if t.family == "source" and i != 0:
             raise ConfigError(f"transform chain {'+'.join(chain)}: the source {tid!r} must come first")
