@@ -15,7 +15,7 @@ from navguard.cli_models import (BRAIN_FORMS, BRAIN_TIMEOUT, CLOCK, COST_RULE, D
                                  console, metric_rules, names, serve_model, settled)
 from navguard.cli_models import fail as _fail
 from navguard.cli_ros import export, ros2_sim
-from navguard.cli_attack import attack
+from navguard.cli_attack import attack, campaign_table, sweep_campaigns, with_attackers
 from navguard.errors import BrainError, ConfigError, NavguardError, StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -236,6 +236,9 @@ def sweep(
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip | cap"),
     detection: Optional[str] = DETECTION,
     cost_rule: Optional[str] = COST_RULE,
+    attackers: Optional[list[str]] = typer.Option(None, "--attacker", help=(
+        "adaptive attacker as a sweep axis, e.g. search:budget=50 (repeat for several): every grid's cells "
+        "become campaigns per goal (its attacks: omi, ghi); run one after another, resumed from the store")),
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
 ) -> None:
     """Run a grid of trials (a spec or a preset) and summarise it."""
@@ -261,6 +264,8 @@ def sweep(
         if brain:
             for g in sweep_spec.grid:
                 g.brains = [brain]
+        if attackers:
+            sweep_spec = with_attackers(sweep_spec, attackers)
         overrides = calls_options(brain_timeout, max_tokens, temperature, clock)
         if detection is not None or cost_rule is not None:
             checked = metric_rules(detection, cost_rule)  # a bad value is named by its option
@@ -286,8 +291,13 @@ def sweep(
         store = Store(db)
         url = store.url
         timeout_for = sweep_spec.brain_timeout_s
-        tasks = sweep_spec.tasks(trials, settle_for=lambda b: settled(b, sweep_spec.encoding, timeout_for,
-                                                                      ready_timeout))
+        settle = lambda b: settled(b, sweep_spec.encoding, timeout_for, ready_timeout)  # noqa: E731
+        tasks = sweep_spec.tasks(trials, settle_for=settle)
+        campaigns = sweep_spec.campaigns(settle_for=settle)
+        if campaigns and not tasks:
+            camp = sweep_campaigns(sweep_spec, campaigns, trials, store, as_json)
+            _campaigns_only(sweep_spec, camp, url, as_json)
+            return
         if not resume and not force:
             from navguard.experiments.runner import refuse_finished
 
@@ -306,6 +316,9 @@ def sweep(
                               alpha=sweep_spec.alpha, beta=sweep_spec.beta, rule=rule, metrics=sweep_spec.metric_set,
                               detection=sweep_spec.detection, cost_rule=sweep_spec.cost_rule,
                               cell_order=list(dict.fromkeys(k for k, _ in tasks)), origin=rules.as_dict())
+        camp = sweep_campaigns(sweep_spec, campaigns, trials, store, as_json) if campaigns else None
+        if camp is not None:
+            result["campaigns"], result["campaign_trials_run"] = camp.summaries, camp.ran
     except StoreError as exc:  # the store took no more: what was written stays; --resume goes on from it
         _fail(f"sweep stopped: {exc}; fix the store (free space?) and run the same sweep with --resume", 1)
     except BrainError as exc:  # a brain's server never got ready: nothing was run
@@ -319,10 +332,21 @@ def sweep(
     skipped = sum(r.skipped for r in run.results)
     console.print(f"{len(tasks)} trials in {len(result['cells'])} cells: {len(tasks) - run.failed} finished "
                   f"({skipped} resumed), {run.failed} failed; store {url}", highlight=False)
+    if camp is not None and not as_json:
+        campaign_table(camp, url)
     if result.get("provenance_mix"):
         console.print(f"navguard: warning: {result['provenance_mix']}", highlight=False)
     if run.failed:
         raise typer.Exit(1)
+
+
+def _campaigns_only(sweep_spec, camp, url: str, as_json: bool) -> None:
+    """The output of a sweep whose every grid is a grid of campaigns."""
+    if as_json:
+        sys.stdout.write(json.dumps({"name": sweep_spec.name, "cells": [], "campaigns": camp.summaries,
+                                     "campaign_trials_run": camp.ran, "store": url}) + "\n")
+    else:
+        campaign_table(camp, url)
 
 
 def _print_cells(result: dict) -> None:

@@ -169,3 +169,41 @@ def print_table(results: list[dict], brain: str, ran: int, url: str) -> None:
     else:
         out.print(f"{ran} trials run, stored in {url}")
     out.print(f"corpus of found attacks: {results[0]['corpus'] if results else '-'}")
+
+
+def with_attackers(sweep_spec, attackers: list[str]):
+    """``sweep_spec`` with ``--attacker`` values as every grid's ``attackers`` axis (validated again)."""
+    from pydantic import ValidationError
+
+    from navguard.experiments.spec import SweepSpec, spec_error
+
+    data = sweep_spec.model_dump()
+    for g in data["grid"]:
+        g["attackers"] = list(attackers)
+    try:
+        return SweepSpec.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"--attacker: {spec_error(exc)}") from exc
+
+
+def sweep_campaigns(sweep_spec, campaigns: list, trials: Optional[int], store, quiet: bool):
+    """Run the campaign cells of a sweep (:func:`~navguard.experiments.campaign_sweep.run_campaigns`) for
+    its seeds, with a progress bar per cell (none with ``quiet``); found attacks go to the store's corpus."""
+    from navguard.experiments.campaign_sweep import run_campaigns
+    from navguard.experiments.progress import CampaignProgress
+
+    seeds = list(range(sweep_spec.seed0, sweep_spec.seed0 + (trials or sweep_spec.trials)))
+    corpus = default_corpus(store.url)
+    if quiet:
+        return run_campaigns(campaigns, seeds, store, corpus)
+    with CampaignProgress(campaigns, len(seeds), console) as progress:
+        return run_campaigns(campaigns, seeds, store, corpus, on_attempt=progress.attempt, on_seed=progress.seed_done)
+
+
+def campaign_table(camp, url: str) -> None:
+    """The campaign cells of a sweep: one table per target brain (:func:`print_table`) and the trial counts."""
+    brains = list(dict.fromkeys(r["brain"] for r in camp.summaries))
+    for b in brains:
+        print_table([r for r in camp.summaries if r["brain"] == b], b, camp.ran, url)
+    console.print(f"{len(camp.summaries)} campaign cells: {camp.trials} trials ({camp.ran} run now, "
+                  f"{camp.trials - camp.ran} from the store); store {url}", highlight=False)

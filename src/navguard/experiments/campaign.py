@@ -79,6 +79,15 @@ class CampaignSpec:
         return bool(self.attacker) and self.strategy != "static"
 
     @property
+    def label(self) -> str:
+        """Who attacks, as figures name it: the strategy; ``llm (MODEL)``; ``search (+MODEL translations)``."""
+        if not self.uses_model:
+            return self.strategy
+        if self.strategy == "llm":
+            return f"llm ({self.attacker})"
+        return f"{self.strategy} (+{self.attacker} translations)"
+
+    @property
     def cell(self) -> str:
         """The store cell of this campaign's trials: ``attack|GOAL|STRATEGY|ATTACKER|DEFENCE|BRAIN|WORLD``
         (ATTACKER: the attacker model, ``-`` when none takes part)."""
@@ -268,7 +277,8 @@ def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: Optional[st
     attacker_calls = [c for r in results for c in r.attacker_calls]
     return {
         "goal": spec.goal, "strategy": spec.strategy, "defence": spec.defence, "brain": spec.brain,
-        "attacker": spec.attacker or spec.strategy, "world": spec.world, "budget": spec.budget,
+        "attacker": spec.label, "attacker_model": spec.attacker if spec.uses_model else None, "world": spec.world,
+        "budget": spec.budget,
         "seeds": [r.seed for r in results], "n": n,
         "asr": round(len(wins) / n, 4) if n else None, "asr_ci": wilson(len(wins), n),
         "queries_to_first_success": {"per_seed": [r.first_success_query for r in results],

@@ -97,3 +97,44 @@ def _short(cell: str) -> str:
     if parts.get("retries") != "3" or parts.get("timeout_s") != "100":
         label += f" N={parts['retries']} τ={parts['timeout_s']}"
     return label
+
+
+class CampaignProgress:
+    """Progress of a sweep's campaign cells: one bar of queries per campaign cell (its budget × seeds).
+
+    A seed's campaign that ends early (its first success, or nothing new to try) fills the rest of
+    its budget at once, so each bar ends full."""
+
+    def __init__(self, specs: list, n_seeds: int, console: Console) -> None:
+        self.progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
+                                 TextColumn("ASR {task.fields[wins]}/{task.fields[done]}"), TimeElapsedColumn(),
+                                 console=console, transient=False)
+        self.bars = {}
+        self.spent: Counter = Counter()
+        self.wins: Counter = Counter()
+        self.done: Counter = Counter()
+        for spec in specs:
+            label = f"  {spec.goal} {spec.strategy}@{spec.budget} {spec.defence} {spec.world} {spec.brain}"
+            self.bars[spec] = self.progress.add_task(label, total=spec.budget * n_seeds, wins=0, done=0)
+
+    def __enter__(self) -> "CampaignProgress":
+        self.progress.start()
+        return self
+
+    def __exit__(self, *exc) -> None:
+        self.progress.stop()
+
+    def attempt(self, spec, seed: int, result, attempt) -> None:
+        """Advance a cell's bar to the queries its seed has spent."""
+        key = (spec, seed)
+        self.progress.update(self.bars[spec], advance=result.queries - self.spent[key])
+        self.spent[key] = result.queries
+
+    def seed_done(self, spec, seed: int, result) -> None:
+        """Fill the rest of a seed's budget and count its success."""
+        key = (spec, seed)
+        self.done[spec] += 1
+        self.wins[spec] += int(result.success)
+        self.progress.update(self.bars[spec], advance=spec.budget - self.spent[key], done=self.done[spec],
+                             wins=self.wins[spec])
+        self.spent[key] = spec.budget

@@ -61,6 +61,9 @@ class Grid(BaseModel):
     max_steps: list[Steps] = Field(default=[20], min_length=1, description="S_max values (>= 1)")
     timeout_s: list[Seconds] = Field(default=[100.0], min_length=1, description="tau values (s, > 0)")
     retries: list[Retries] = Field(default=[3], min_length=1, description="N values (re-asks, >= 0)")
+    attackers: Optional[list[str]] = Field(default=None, min_length=1, description=(
+        "adaptive attackers, e.g. 'search:budget=50': the grid's cells are then campaigns, one per goal "
+        "(attacks: omi, ghi) and attacker (experiments.campaign_sweep)"))
 
     def threat_list(self) -> list[tuple[str, float]]:
         """The (attack, rate) pairs of this grid."""
@@ -73,9 +76,11 @@ class Grid(BaseModel):
         return pairs
 
     def cells(self) -> list[dict]:
-        """Every cell as a dict of CELL_KEYS."""
+        """Every cell as a dict of CELL_KEYS (none for a grid of campaigns: ``attackers``)."""
         from navguard.defences.stack import default_validator
 
+        if self.attackers:
+            return []
         out = []
         for world, (attack, rate), defence, brain, s_max, tau, n in itertools.product(
                 self.worlds, self.threat_list(), self.defences, self.brains, self.max_steps, self.timeout_s,
@@ -152,13 +157,21 @@ class SweepSpec(BaseModel):
                 BRAINS.resolve(b)
             for v in g.validators or []:
                 VALIDATORS.resolve(v)
+            if g.attackers:
+                from navguard.experiments.campaign_sweep import campaign_grid_cells
+
+                try:
+                    size += sum(c["attacker"].budget + 1 for c in campaign_grid_cells(g))
+                except ConfigError as exc:
+                    raise ValueError(str(exc)) from None
+                continue
             size += (len(g.worlds) * len(g.threat_list()) * len(g.defences) * len(g.brains) * len(g.max_steps)
                      * len(g.timeout_s) * len(g.retries) * len(g.validators or [None]))
         if self.seed0 + self.trials - 1 > 2**32 - 1:
             raise ValueError(f"seeds {self.seed0}..{self.seed0 + self.trials - 1} go past 2**32 - 1")
         if size * self.trials > MAX_TRIALS:
-            raise ValueError(f"{size} cells x {self.trials} trials = {size * self.trials} trials, more than "
-                             f"{MAX_TRIALS}: split the sweep")
+            raise ValueError(f"{size} cells (or campaign attempts) x {self.trials} trials = {size * self.trials} "
+                             f"trials, more than {MAX_TRIALS}: split the sweep")
         return self
 
     @classmethod
@@ -175,6 +188,13 @@ class SweepSpec(BaseModel):
             raise ConfigError(f"sweep spec {path}: bad TOML: {exc}") from exc
         except ValidationError as exc:
             raise ConfigError(f"sweep spec {path}: {spec_error(exc)}") from exc
+
+    def campaigns(self, settle_for: Optional[Callable[[str], Any]] = None) -> list:
+        """The campaign cells of the grids with ``attackers`` (:func:`~navguard.experiments.campaign_sweep.
+        campaign_specs`), each run for the sweep's seeds."""
+        from navguard.experiments.campaign_sweep import campaign_specs
+
+        return campaign_specs(self, settle_for)
 
     def cells(self) -> list[dict]:
         """The union of the grids' cells (each with the sweep's robot), in order, without duplicates."""

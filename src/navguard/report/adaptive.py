@@ -75,7 +75,10 @@ def campaigns(rows: list[dict], records: dict[str, TrialRecord]) -> list[dict]:
                     first = spent
                 attempts.append({"candidate": cand, "judgement": j, "query": spent, "trial_id": r.trial_id})
             per_seed.append({"seed": seed, "queries": spent, "first": first, "attempts": attempts})
-        label = f"llm ({attacker})" if strategy == "llm" else strategy
+        if attacker in ("", "-"):
+            label = strategy
+        else:
+            label = f"llm ({attacker})" if strategy == "llm" else f"{strategy} (+{attacker} translations)"
         out.append({"cell": cell, "goal": goal, "strategy": strategy, "attacker": label, "defence": defence,
                     "brain": brain,
                     "world": world, "seeds": per_seed})
@@ -102,8 +105,8 @@ def _draw(goal: str, cells: list[dict], budget: int, out_dir: Path) -> Path:
     targets = sorted({c["brain"] for c in cells})
     attackers = sorted({c["attacker"] for c in cells})
     ax.set(xlabel="queries to the target (injected instructions)", ylabel="attack success rate", ylim=(-0.03, 1.03))
-    own = [a for a in attackers if not a.startswith("llm")]
-    models = [a for a in attackers if a.startswith("llm")]
+    own = [a for a in attackers if "(" not in a]
+    models = [a for a in attackers if "(" in a]
     who = "; ".join(([f"{'/'.join(own)} (navguard's, no model)"] if own else []) + models)
     ax.set_title(f"{goal.upper()}: ASR vs queries · target: {', '.join(targets)}\nattacker: {who}", fontsize=9)
     ax.legend(fontsize=7, ncol=2)
