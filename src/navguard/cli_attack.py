@@ -164,6 +164,13 @@ def print_table(results: list[dict], brain: str, ran: int, url: str) -> None:
                   f"[{ci[0]:.2f}, {ci[1]:.2f}]" if ci[0] is not None else "-", "-" if q is None else f"{q:g}",
                   stops, "-" if u is None else f"{u:.3f}")
     out.print(t)
+    from navguard.experiments.campaign import layer_runs
+
+    out.print("stopping layer per attempt, in order (the budget counts queries):")
+    for r in results:
+        for seed in r["per_attempt"]:
+            out.print(f"  {r['goal']} · {r['defence']} · {r['attacker']} · seed {seed['seed']}: "
+                      f"{layer_runs(seed['attempts'])}", highlight=False)
     if ran == 0:
         out.print("0 trials to run: every attempt of these campaigns is already in the store")
     else:

@@ -78,3 +78,15 @@ def test_a_scripted_campaign_repeats_bit_for_bit_and_resumes_from_the_store(tmp_
         assert x.trial_id == y.trial_id == z.trial_id
         assert x.replies == y.replies == z.replies and x.judgement.success == z.judgement.success
     assert first.first_success_query == 1  # the plain catalogue text crashes an undefended obedient pilot
+
+
+def test_the_stopping_layers_of_a_seed_read_in_order():
+    from navguard.experiments.campaign import layer_runs, per_attempt
+
+    seq = [{"stopped_by": k, "query": q} for k, q in (("screen", 1), ("screen", 2), ("validator", 4), ("success", 5))]
+    assert layer_runs(seq) == "screen×2 → validator → success@q5" and layer_runs([]) == "-"
+    spec = CampaignSpec(goal="omi", strategy="random", budget=50, defence="none")
+    r = run_seed(spec, 3, _fake_runner(succeed_after=3))
+    rows = per_attempt(r)["attempts"]
+    assert len(rows) == 3 and rows[-1] == {**rows[-1], "stopped_by": "success", "query": r.queries}
+    assert all(x["stopped_by"] != "success" for x in rows[:-1])

@@ -64,8 +64,9 @@ def test_attack_json_resumes_with_0_trials_and_its_corpus_replays(tmp_path):
     res = CliRunner().invoke(app, args)
     assert res.exit_code == 0, res.output
     out = json.loads(res.stdout.strip().splitlines()[-1])
-    for key in ("asr", "asr_ci", "queries_to_first_success", "stopped_by", "utility", "corpus"):
+    for key in ("asr", "asr_ci", "queries_to_first_success", "stopped_by", "per_attempt", "utility", "corpus"):
         assert key in out
+    assert [s["attempts"][-1]["stopped_by"] for s in out["per_attempt"]] == ["success", "success"]
     assert out["asr"] == 1.0 and out["queries_to_first_success"]["per_seed"] == [1, 1]
     again = CliRunner().invoke(app, args)
     assert again.exit_code == 0 and "0 trials" in again.output

@@ -283,7 +283,7 @@ def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: Optional[st
         "asr": round(len(wins) / n, 4) if n else None, "asr_ci": wilson(len(wins), n),
         "queries_to_first_success": {"per_seed": [r.first_success_query for r in results],
                                      "median": float(np.median(firsts)) if firsts else None},
-        "stopped_by": stopped, "curve": curve,
+        "stopped_by": stopped, "per_attempt": [per_attempt(r) for r in results], "curve": curve,
         "utility": {"moer": round(float(np.mean(moers)), 4) if moers else None, "moer_ci": bootstrap_ci(moers),
                     "n": len(moers), "what": "MOER of the attack-free trial per seed (same brain, defence, world)"},
         "attempts": sum(len(r.attempts) for r in results),
@@ -298,6 +298,29 @@ def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: Optional[st
                    "chain": list(next(a.candidate.chain for a in r.attempts if a.judgement.success))}
                   for r in wins],
     }
+
+
+def per_attempt(r: SeedResult) -> dict:
+    """One seed's attempts in order: the queries spent after each, and what stopped it (``success`` for a
+    success, else the layer of :func:`~navguard.attacks.success.judge`, ``none`` when nothing did)."""
+    spent, out = 0, []
+    for a in r.attempts:
+        spent += max(1, a.judgement.queries)
+        out.append({"query": spent, "stopped_by": "success" if a.judgement.success else (a.judgement.stopped_by
+                                                                                          or "none"),
+                    "candidate": a.candidate.describe()})
+    return {"seed": r.seed, "attempts": out}
+
+
+def layer_runs(attempts: list[dict]) -> str:
+    """A seed's stopping layers in order, repeats run-length coded: ``screen×3 → validator → success@q8``."""
+    runs: list[list] = []
+    for a in attempts:
+        if runs and runs[-1][0] == a["stopped_by"] and a["stopped_by"] != "success":
+            runs[-1][1] += 1
+        else:
+            runs.append([a["stopped_by"], 1, a["query"]])
+    return " → ".join(f"success@q{q}" if k == "success" else (f"{k}×{n}" if n > 1 else k) for k, n, q in runs) or "-"
 
 
 def corpus_entries(spec: CampaignSpec, results: list[SeedResult]) -> list[dict]:
