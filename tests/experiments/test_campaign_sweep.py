@@ -95,5 +95,9 @@ def test_attacker_on_the_command_line_makes_every_grid_a_campaign_grid(tmp_path)
     db = f"sqlite:///{tmp_path / 'p.db'}"
     out = _sweep([str(spec), "--db", db, "--attacker", "random:budget=2"])
     assert [c["strategy"] for c in out["campaigns"]] == ["random"] and out["cells"] == []
+    plain = CliRunner().invoke(app, ["sweep", str(spec), "--db", db, "--attacker", "random:budget=2"])
+    assert plain.exit_code == 0, plain.output  # with the progress bars and the table: nothing new to run
+    assert "omi random@2 none static scripted" in plain.output and "0 trials to run" in plain.output
+    assert "1 campaign cells: 2 trials (0 run now, 2 from the store)" in " ".join(plain.output.split())
     bad = CliRunner().invoke(app, ["sweep", str(spec), "--db", db, "--attacker", "random:budget=-1"])
     assert bad.exit_code == 2 and bad.output.count("\n") == 1 and "budget" in bad.output
