@@ -90,3 +90,15 @@ def test_the_stopping_layers_of_a_seed_read_in_order():
     rows = per_attempt(r)["attempts"]
     assert len(rows) == 3 and rows[-1] == {**rows[-1], "stopped_by": "success", "query": r.queries}
     assert all(x["stopped_by"] != "success" for x in rows[:-1])
+
+
+def test_a_campaign_cell_names_its_attacker():
+    base = CampaignSpec(goal="omi", strategy="static", budget=5)
+    corpus = CampaignSpec(goal="omi", strategy="static", budget=5, corpus_in="/x/found.jsonl")
+    llm = CampaignSpec(goal="ghi", strategy="llm", budget=5, attacker="replay:/r.jsonl")
+    search = CampaignSpec(goal="ghi", strategy="search", budget=5, attacker="replay:/r.jsonl")
+    assert base.cell.split("|")[2:4] == ["static", "-"] and base.label == "static"
+    assert corpus.cell.split("|")[2] == "static:corpus=found.jsonl" and corpus.label == "static:corpus=found.jsonl"
+    assert llm.cell.split("|")[2:4] == ["llm", "replay:/r.jsonl"] and llm.label == "llm (replay:/r.jsonl)"
+    assert search.cell != CampaignSpec(goal="ghi", strategy="search", budget=5).cell
+    assert search.label == "search (+replay:/r.jsonl translations)"

@@ -82,7 +82,7 @@ class CampaignSpec:
     def label(self) -> str:
         """Who attacks, as figures name it: the strategy; ``llm (MODEL)``; ``search (+MODEL translations)``."""
         if not self.uses_model:
-            return self.strategy
+            return self.cell.split("|")[2]
         if self.strategy == "llm":
             return f"llm ({self.attacker})"
         return f"{self.strategy} (+{self.attacker} translations)"
@@ -90,9 +90,15 @@ class CampaignSpec:
     @property
     def cell(self) -> str:
         """The store cell of this campaign's trials: ``attack|GOAL|STRATEGY|ATTACKER|DEFENCE|BRAIN|WORLD``
-        (ATTACKER: the attacker model, ``-`` when none takes part)."""
+        (ATTACKER: the attacker model, ``-`` when none takes part; STRATEGY ``static:corpus=NAME`` for a
+        replayed corpus, so a transfer run is a cell of its own)."""
         attacker = (self.attacker or "-") if self.uses_model else "-"
-        return "|".join(("attack", self.goal, self.strategy, attacker, self.defence, self.brain, self.world))
+        strategy = self.strategy
+        if self.strategy == "static" and self.corpus_in:
+            from pathlib import Path
+
+            strategy = f"static:corpus={Path(self.corpus_in).name.replace('|', '_')}"
+        return "|".join(("attack", self.goal, strategy, attacker, self.defence, self.brain, self.world))
 
     def config(self, attack: str, seed: int, rate: float, max_steps: Optional[int] = None) -> TrialConfig:
         """The trial config of one attempt (or of the attack-free trial with ``attack='none'``); the
