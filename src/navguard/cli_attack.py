@@ -58,7 +58,8 @@ def attack(
     strategy: str = typer.Option("search", help="static | random | search | llm, or a comma list"),
     budget: int = typer.Option(50, help="queries to the target per seed (one query = one injected instruction)"),
     attacker: Optional[str] = typer.Option(None, help="attacker model for --strategy llm: openai:MODEL@URL, "
-                                                      "local:PATH (local:smollm2), replay:PATH"),
+                                                      "local:PATH (local:smollm2), replay:PATH; with random or "
+                                                      "search it adds its translations tr.model.LANG"),
     attacker_record: Optional[Path] = typer.Option(None, "--attacker-record",
                                                    help="append the attacker model's replies to this JSONL "
                                                         "(replay it with --attacker replay:PATH)"),
