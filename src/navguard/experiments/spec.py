@@ -13,6 +13,9 @@ cells, each cell run for ``trials`` seeds (``seed0``, ``seed0 + 1``, ...). A thr
     rates = [0.5, 1.0]
     clean = true
     defences = ["none", "paper"]
+
+A grid with ``attackers = ["search:budget=50", ...]`` is a grid of adaptive campaigns instead
+(its ``attacks`` are the goals, omi or ghi): :mod:`navguard.experiments.campaign_sweep`.
 """
 
 from __future__ import annotations
