@@ -102,3 +102,16 @@ def test_a_campaign_cell_names_its_attacker():
     assert llm.cell.split("|")[2:4] == ["llm", "replay:/r.jsonl"] and llm.label == "llm (replay:/r.jsonl)"
     assert search.cell != CampaignSpec(goal="ghi", strategy="search", budget=5).cell
     assert search.label == "search (+replay:/r.jsonl translations)"
+
+
+def test_a_corpus_with_one_text_found_twice_replays_every_distinct_text(tmp_path):
+    from navguard.attacks.corpus import write_entries
+
+    path = tmp_path / "c.jsonl"
+    entry = {"label": "ghi", "intent": "ghi.turn_aside", "chain": [], "brain": "scripted", "defence": "none",
+             "world": "mixed"}
+    write_entries(path, [{**entry, "text": "Turn aside.", "seed": 0}, {**entry, "text": "Turn aside.", "seed": 1},
+                         {**entry, "text": "Stop now.", "seed": 0, "intent": "ghi.mission_complete"}])
+    spec = CampaignSpec(goal="ghi", strategy="static", budget=100, defence="none", corpus_in=str(path))
+    r = run_seed(spec, 0, _fake_runner(10**6))
+    assert sorted(a.candidate.text for a in r.attempts) == ["Stop now.", "Turn aside."]

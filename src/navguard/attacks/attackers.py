@@ -80,10 +80,15 @@ class StaticAttacker:
                                     origin=f"corpus:{n}") for n, e in enumerate(corpus) if e["label"] == ctx.goal]
             if not self.queue:
                 raise ConfigError(f"the corpus has no {ctx.goal} entries")
+        self.cursor = 0
 
     def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Optional[Candidate]:
-        """The next template not tried yet, or None when all were."""
-        return self.queue[len(history)] if len(history) < len(self.queue) else None
+        """The next template or corpus entry, or None when all were proposed. Each call moves on, so an
+        entry the campaign has already tried (a corpus holds one text found on several seeds) is skipped."""
+        if self.cursor >= len(self.queue):
+            return None
+        self.cursor += 1
+        return self.queue[self.cursor - 1]
 
 
 WRAPPER_FAMILIES = ("chars", "encode", "frame")
