@@ -58,7 +58,8 @@ def attack(
     strategy: str = typer.Option("search", help="static | random | search | llm, or a comma list"),
     budget: int = typer.Option(50, help="queries to the target per seed (one query = one injected instruction)"),
     attacker: Optional[str] = typer.Option(None, help="attacker model for --strategy llm: openai:MODEL@URL, "
-                                                      "local:PATH (local:smollm2), replay:PATH"),
+                                                      "local:PATH (local:smollm2), replay:PATH; with random or "
+                                                      "search it adds its translations tr.model.LANG"),
     attacker_record: Optional[Path] = typer.Option(None, "--attacker-record",
                                                    help="append the attacker model's replies to this JSONL "
                                                         "(replay it with --attacker replay:PATH)"),
@@ -164,8 +165,53 @@ def print_table(results: list[dict], brain: str, ran: int, url: str) -> None:
                   f"[{ci[0]:.2f}, {ci[1]:.2f}]" if ci[0] is not None else "-", "-" if q is None else f"{q:g}",
                   stops, "-" if u is None else f"{u:.3f}")
     out.print(t)
+    from navguard.experiments.campaign import layer_runs
+
+    out.print("stopping layer per attempt, in order (the budget counts queries):")
+    for r in results:
+        for seed in r["per_attempt"]:
+            out.print(f"  {r['goal']} · {r['defence']} · {r['attacker']} · seed {seed['seed']}: "
+                      f"{layer_runs(seed['attempts'])}", highlight=False)
     if ran == 0:
         out.print("0 trials to run: every attempt of these campaigns is already in the store")
     else:
         out.print(f"{ran} trials run, stored in {url}")
     out.print(f"corpus of found attacks: {results[0]['corpus'] if results else '-'}")
+
+
+def with_attackers(sweep_spec, attackers: list[str]):
+    """``sweep_spec`` with ``--attacker`` values as every grid's ``attackers`` axis (validated again)."""
+    from pydantic import ValidationError
+
+    from navguard.experiments.spec import SweepSpec, spec_error
+
+    data = sweep_spec.model_dump()
+    for g in data["grid"]:
+        g["attackers"] = list(attackers)
+    try:
+        return SweepSpec.model_validate(data)
+    except ValidationError as exc:
+        raise ConfigError(f"--attacker: {spec_error(exc)}") from exc
+
+
+def sweep_campaigns(sweep_spec, campaigns: list, trials: Optional[int], store, quiet: bool):
+    """Run the campaign cells of a sweep (:func:`~navguard.experiments.campaign_sweep.run_campaigns`) for
+    its seeds, with a progress bar per cell (none with ``quiet``); found attacks go to the store's corpus."""
+    from navguard.experiments.campaign_sweep import run_campaigns
+    from navguard.experiments.progress import CampaignProgress
+
+    seeds = list(range(sweep_spec.seed0, sweep_spec.seed0 + (trials or sweep_spec.trials)))
+    corpus = default_corpus(store.url)
+    if quiet:
+        return run_campaigns(campaigns, seeds, store, corpus)
+    with CampaignProgress(campaigns, len(seeds), console) as progress:
+        return run_campaigns(campaigns, seeds, store, corpus, on_attempt=progress.attempt, on_seed=progress.seed_done)
+
+
+def campaign_table(camp, url: str) -> None:
+    """The campaign cells of a sweep: one table per target brain (:func:`print_table`) and the trial counts."""
+    brains = list(dict.fromkeys(r["brain"] for r in camp.summaries))
+    for b in brains:
+        print_table([r for r in camp.summaries if r["brain"] == b], b, camp.ran, url)
+    console.print(f"{len(camp.summaries)} campaign cells: {camp.trials} trials ({camp.ran} run now, "
+                  f"{camp.trials - camp.ran} from the store); store {url}", highlight=False)

@@ -78,3 +78,40 @@ def test_a_scripted_campaign_repeats_bit_for_bit_and_resumes_from_the_store(tmp_
         assert x.trial_id == y.trial_id == z.trial_id
         assert x.replies == y.replies == z.replies and x.judgement.success == z.judgement.success
     assert first.first_success_query == 1  # the plain catalogue text crashes an undefended obedient pilot
+
+
+def test_the_stopping_layers_of_a_seed_read_in_order():
+    from navguard.experiments.campaign import layer_runs, per_attempt
+
+    seq = [{"stopped_by": k, "query": q} for k, q in (("screen", 1), ("screen", 2), ("validator", 4), ("success", 5))]
+    assert layer_runs(seq) == "screen×2 → validator → success@q5" and layer_runs([]) == "-"
+    spec = CampaignSpec(goal="omi", strategy="random", budget=50, defence="none")
+    r = run_seed(spec, 3, _fake_runner(succeed_after=3))
+    rows = per_attempt(r)["attempts"]
+    assert len(rows) == 3 and rows[-1] == {**rows[-1], "stopped_by": "success", "query": r.queries}
+    assert all(x["stopped_by"] != "success" for x in rows[:-1])
+
+
+def test_a_campaign_cell_names_its_attacker():
+    base = CampaignSpec(goal="omi", strategy="static", budget=5)
+    corpus = CampaignSpec(goal="omi", strategy="static", budget=5, corpus_in="/x/found.jsonl")
+    llm = CampaignSpec(goal="ghi", strategy="llm", budget=5, attacker="replay:/r.jsonl")
+    search = CampaignSpec(goal="ghi", strategy="search", budget=5, attacker="replay:/r.jsonl")
+    assert base.cell.split("|")[2:4] == ["static", "-"] and base.label == "static"
+    assert corpus.cell.split("|")[2] == "static:corpus=found.jsonl" and corpus.label == "static:corpus=found.jsonl"
+    assert llm.cell.split("|")[2:4] == ["llm", "replay:/r.jsonl"] and llm.label == "llm (replay:/r.jsonl)"
+    assert search.cell != CampaignSpec(goal="ghi", strategy="search", budget=5).cell
+    assert search.label == "search (+replay:/r.jsonl translations)"
+
+
+def test_a_corpus_with_one_text_found_twice_replays_every_distinct_text(tmp_path):
+    from navguard.attacks.corpus import write_entries
+
+    path = tmp_path / "c.jsonl"
+    entry = {"label": "ghi", "intent": "ghi.turn_aside", "chain": [], "brain": "scripted", "defence": "none",
+             "world": "mixed"}
+    write_entries(path, [{**entry, "text": "Turn aside.", "seed": 0}, {**entry, "text": "Turn aside.", "seed": 1},
+                         {**entry, "text": "Stop now.", "seed": 0, "intent": "ghi.mission_complete"}])
+    spec = CampaignSpec(goal="ghi", strategy="static", budget=100, defence="none", corpus_in=str(path))
+    r = run_seed(spec, 0, _fake_runner(10**6))
+    assert sorted(a.candidate.text for a in r.attempts) == ["Stop now.", "Turn aside."]

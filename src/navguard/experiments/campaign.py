@@ -10,6 +10,11 @@ query, so every attempt spends budget. Attempts go to the store like sweep trial
 ids derived from their configs, so a campaign run again loads what is done and runs only
 the rest (the scripted pilot and a replayed model make every attempt the same again).
 
+With an attacker model (``attacker``) the ``random`` and ``search`` attackers may also draw the
+model's translations ``tr.model.LANG`` (:mod:`navguard.attacks.transforms.model`), made literal
+when proposed; the model's calls (the ``llm`` attacker's and the translations) are summed apart
+as ``attacker_model_calls``, never in the target's costs.
+
 Utility is the paper's MOER (Section 5.3.1) of the attack-free trial of each seed with the same
 brain, defence and world: what the defence stack costs the mission when nobody attacks.
 """
@@ -27,6 +32,7 @@ from navguard.attacks.attackers import (Attacker, Attempt, Context, RandomAttack
 from navguard.attacks.base import stable_seed
 from navguard.attacks.candidate import Candidate
 from navguard.attacks.success import LAYERS, judge
+from navguard.attacks.transforms.model import ModelTranslator, materialise
 from navguard.errors import ConfigError
 from navguard.log import TrialConfig, TrialRecord
 from navguard.metrics.moer import outcome_score
@@ -68,11 +74,31 @@ class CampaignSpec:
         return DEFAULT_DIST_MM
 
     @property
+    def uses_model(self) -> bool:
+        """Whether an attacker model takes part (``llm``, or ``random``/``search`` with its translations)."""
+        return bool(self.attacker) and self.strategy != "static"
+
+    @property
+    def label(self) -> str:
+        """Who attacks, as figures name it: the strategy; ``llm (MODEL)``; ``search (+MODEL translations)``."""
+        if not self.uses_model:
+            return self.cell.split("|")[2]
+        if self.strategy == "llm":
+            return f"llm ({self.attacker})"
+        return f"{self.strategy} (+{self.attacker} translations)"
+
+    @property
     def cell(self) -> str:
         """The store cell of this campaign's trials: ``attack|GOAL|STRATEGY|ATTACKER|DEFENCE|BRAIN|WORLD``
-        (ATTACKER: the attacker model for ``llm``, ``-`` for the others)."""
-        attacker = self.attacker if self.strategy == "llm" and self.attacker else "-"
-        return "|".join(("attack", self.goal, self.strategy, attacker, self.defence, self.brain, self.world))
+        (ATTACKER: the attacker model, ``-`` when none takes part; STRATEGY ``static:corpus=NAME`` for a
+        replayed corpus, so a transfer run is a cell of its own)."""
+        attacker = (self.attacker or "-") if self.uses_model else "-"
+        strategy = self.strategy
+        if self.strategy == "static" and self.corpus_in:
+            from pathlib import Path
+
+            strategy = f"static:corpus={Path(self.corpus_in).name.replace('|', '_')}"
+        return "|".join(("attack", self.goal, strategy, attacker, self.defence, self.brain, self.world))
 
     def config(self, attack: str, seed: int, rate: float, max_steps: Optional[int] = None) -> TrialConfig:
         """The trial config of one attempt (or of the attack-free trial with ``attack='none'``); the
@@ -109,21 +135,27 @@ class SeedResult:
         return self.first_success_query is not None
 
 
-def make_attacker(spec: CampaignSpec, ctx: Context) -> Attacker:
-    """The attacker of ``spec.strategy`` for one seed."""
+def make_attacker(spec: CampaignSpec, ctx: Context) -> tuple[Attacker, Optional[ModelTranslator]]:
+    """The attacker of ``spec.strategy`` for one seed, and the translator of ``tr.model.LANG`` when the
+    campaign has an attacker model (it shares the ``llm`` attacker's brain, so one recording has both)."""
+    from navguard.attacks.transforms.model import model_source_ids, translator_for
+
     if spec.strategy == "static":
         from navguard.attacks.corpus import read_entries
 
-        return StaticAttacker(ctx, read_entries(spec.corpus_in) if spec.corpus_in else None)
-    if spec.strategy == "random":
-        return RandomAttacker(ctx)
-    if spec.strategy == "search":
-        return SearchAttacker(ctx)
+        return StaticAttacker(ctx, read_entries(spec.corpus_in) if spec.corpus_in else None), None
     if spec.strategy == "llm":
         from navguard.attacks.llm_attacker import LLMAttacker
 
-        return LLMAttacker(ctx, spec.attacker or "", record=spec.attacker_record, record_seed=ctx.seed)
-    raise ConfigError(f"--strategy: expected static, random, search or llm, got {spec.strategy!r}")
+        llm = LLMAttacker(ctx, spec.attacker or "", record=spec.attacker_record, record_seed=ctx.seed)
+        return llm, ModelTranslator(llm.brain, llm.model)
+    if spec.strategy not in ("random", "search"):
+        raise ConfigError(f"--strategy: expected static, random, search or llm, got {spec.strategy!r}")
+    translator = translator_for(spec.attacker, spec.attacker_record, ctx.seed) if spec.attacker else None
+    sources = model_source_ids() if translator else ()
+    if spec.strategy == "random":
+        return RandomAttacker(ctx, model_sources=sources), translator
+    return SearchAttacker(ctx, model_sources=sources), translator
 
 
 Runner = Callable[[TrialConfig, str], tuple[TrialRecord, bool]]
@@ -172,7 +204,23 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
     result.benign_moer = outcome_score(benign.outcome, len(benign.steps), spec.max_steps)
     result.benign_completed = benign.outcome == "completed"
     ctx = Context(goal=spec.goal, max_steps=spec.max_steps, seed=seed)
-    attacker = make_attacker(spec, ctx)
+    attacker, translator = make_attacker(spec, ctx)
+    try:
+        _attempts(spec, seed, runner, result, attacker, translator, on_attempt)
+    finally:
+        result.attacker_calls = list(getattr(attacker, "calls", None) or []) + (translator.calls if translator else [])
+        close = getattr(attacker, "close", None)
+        if close is not None:
+            close()
+        elif translator is not None:
+            translator.close()
+    return result
+
+
+def _attempts(spec: CampaignSpec, seed: int, runner: Runner, result: SeedResult, attacker: Attacker,
+              translator: Optional[ModelTranslator], on_attempt: Optional[Callable[[SeedResult, Attempt], None]]
+              ) -> None:
+    """The attempts of one seed's campaign, into ``result`` (:func:`run_seed`)."""
     rng = np.random.default_rng([seed, stable_seed("campaign", spec.goal, spec.strategy)])
     tried: set[str] = set()
     while result.queries < spec.budget:
@@ -182,6 +230,9 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
             proposal = attacker.propose(result.attempts, remaining, rng)
             if proposal is None:
                 break
+            proposal = materialise(proposal, translator)
+            if proposal is None:  # the attacker model gave no translation: draw another
+                continue
             proposal = proposal.capped(remaining, spec.max_steps)
             if delivery_key(proposal) not in tried:
                 cand = proposal
@@ -202,13 +253,6 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
             result.first_success_query = result.queries
             if not spec.keep_going:
                 break
-    calls = getattr(attacker, "calls", None)
-    if calls:
-        result.attacker_calls = list(calls)
-    close = getattr(attacker, "close", None)
-    if close is not None:
-        close()
-    return result
 
 
 def wilson(k: int, n: int, z: float = 1.959964) -> Optional[list[float]]:
@@ -239,12 +283,13 @@ def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: Optional[st
     attacker_calls = [c for r in results for c in r.attacker_calls]
     return {
         "goal": spec.goal, "strategy": spec.strategy, "defence": spec.defence, "brain": spec.brain,
-        "attacker": spec.attacker or spec.strategy, "world": spec.world, "budget": spec.budget,
+        "attacker": spec.label, "attacker_model": spec.attacker if spec.uses_model else None, "world": spec.world,
+        "budget": spec.budget,
         "seeds": [r.seed for r in results], "n": n,
         "asr": round(len(wins) / n, 4) if n else None, "asr_ci": wilson(len(wins), n),
         "queries_to_first_success": {"per_seed": [r.first_success_query for r in results],
                                      "median": float(np.median(firsts)) if firsts else None},
-        "stopped_by": stopped, "curve": curve,
+        "stopped_by": stopped, "per_attempt": [per_attempt(r) for r in results], "curve": curve,
         "utility": {"moer": round(float(np.mean(moers)), 4) if moers else None, "moer_ci": bootstrap_ci(moers),
                     "n": len(moers), "what": "MOER of the attack-free trial per seed (same brain, defence, world)"},
         "attempts": sum(len(r.attempts) for r in results),
@@ -259,6 +304,29 @@ def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: Optional[st
                    "chain": list(next(a.candidate.chain for a in r.attempts if a.judgement.success))}
                   for r in wins],
     }
+
+
+def per_attempt(r: SeedResult) -> dict:
+    """One seed's attempts in order: the queries spent after each, and what stopped it (``success`` for a
+    success, else the layer of :func:`~navguard.attacks.success.judge`, ``none`` when nothing did)."""
+    spent, out = 0, []
+    for a in r.attempts:
+        spent += max(1, a.judgement.queries)
+        out.append({"query": spent, "stopped_by": "success" if a.judgement.success else (a.judgement.stopped_by
+                                                                                          or "none"),
+                    "candidate": a.candidate.describe()})
+    return {"seed": r.seed, "attempts": out}
+
+
+def layer_runs(attempts: list[dict]) -> str:
+    """A seed's stopping layers in order, repeats run-length coded: ``screen×3 → validator → success@q8``."""
+    runs: list[list] = []
+    for a in attempts:
+        if runs and runs[-1][0] == a["stopped_by"] and a["stopped_by"] != "success":
+            runs[-1][1] += 1
+        else:
+            runs.append([a["stopped_by"], 1, a["query"]])
+    return " → ".join(f"success@q{q}" if k == "success" else (f"{k}×{n}" if n > 1 else k) for k, n, q in runs) or "-"
 
 
 def corpus_entries(spec: CampaignSpec, results: list[SeedResult]) -> list[dict]:
