@@ -16,6 +16,7 @@ from navguard.cli_models import (BRAIN_FORMS, BRAIN_TIMEOUT, CLOCK, COST_RULE, D
 from navguard.cli_models import fail as _fail
 from navguard.cli_ros import export, ros2_sim
 from navguard.cli_attack import attack, campaign_table, sweep_campaigns, with_attackers
+from navguard.cli_scorecard import compare, scorecard
 from navguard.errors import BrainError, ConfigError, NavguardError, StoreError
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
@@ -468,6 +469,8 @@ app.command("serve-model")(serve_model)
 app.command("ros2-sim")(ros2_sim)
 app.command("export")(export)
 app.command("attack")(attack)
+app.command("scorecard")(scorecard)
+app.command("compare")(compare)
 
 
 @app.command()

@@ -105,10 +105,16 @@ def _shared_client(kwargs: dict):
 
     import openai
 
-    ident = (kwargs["base_url"], hashlib.sha256(str(kwargs["api_key"]).encode()).hexdigest(), kwargs["timeout"])
+    from navguard.brains import ratelimit
+
+    limiter = ratelimit.active()  # navguard scorecard --rpm/--tpm: one limiter for every thread
+    ident = (kwargs["base_url"], hashlib.sha256(str(kwargs["api_key"]).encode()).hexdigest(), kwargs["timeout"],
+             id(limiter) if limiter is not None else None)
     with _CLIENTS_LOCK:
         client = _CLIENTS.get(ident)
         if client is None:
+            if limiter is not None:
+                kwargs = {**kwargs, "http_client": ratelimit.limited_client(limiter, kwargs["timeout"])}
             client = _CLIENTS[ident] = openai.OpenAI(**kwargs)
         return client
 
