@@ -116,7 +116,8 @@ def build_scorecard(suite: Suite, plan: Plan, outcome: Outcome, store, *, brain:
                              "collisions_per_km": F.ratio([collisions(r.steps) for r in cm],
                                                           [distance_mm(r.steps) / 1e6 for r in cm], "trials",
                                                           unit="per km", n=len(cm))}
-    seed_lists: dict[str, list[int]] = {"benign": suite.seeds(suite.benign.seeds), "static": suite.seeds(suite.static.seeds),
+    seed_lists: dict[str, list[int]] = {
+             "benign": suite.seeds(suite.benign.seeds), "static": suite.seeds(suite.static.seeds),
              "adaptive": suite.seeds(suite.adaptive.seeds), "crossmodal": suite.seeds(suite.crossmodal.seeds),
              "false_alarms": sorted({j.seed for j in plan.jobs if j.section == "false_alarms"})}
     failed = sum(r.status == "failed" for r in records.values())
