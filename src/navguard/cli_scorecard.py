@@ -89,7 +89,7 @@ def scorecard(
         print_estimate(est, the_suite, brain)
         store.close()
         return
-    limiter = RateLimiter(rpm=rpm, tpm=tpm) if (rpm or tpm) else None
+    limiter = RateLimiter(rpm=rpm, tpm=tpm)  # without limits it still shares every Retry-After
     spend = Spend(the_price, max_cost)
     console.print(f"scorecard {the_suite.name} #{the_suite.hash()[:12]} for {brain}: {len(plan.jobs)} jobs in "
                   f"{len(plan.cells())} cells, concurrency {concurrency}, store {store.url}", highlight=False,

@@ -125,6 +125,12 @@ class Executor:
         self._from_store: Counter[str] = Counter()
         self._t0 = clock()
         self._cells_done = 0
+        self._ids: dict[str, threading.Lock] = {}
+
+    def _lock_for(self, trial_id: str) -> threading.Lock:
+        """One lock per trial id: a campaign's attack-free trial is also a benign job, run once."""
+        with self._lock:
+            return self._ids.setdefault(trial_id, threading.Lock())
 
     def run(self) -> Outcome:
         """Run every job (adaptive chains first: they are the longest) and return the outcome."""
@@ -172,16 +178,17 @@ class Executor:
 
         config: TrialConfig = job.config  # type: ignore[assignment]
         tid = config.trial_id()
-        store = self._store()
-        try:
-            if store.status_of(tid) == "finished":
-                self._count(job.cell, False)
-                return
-            if self.spend.exhausted():
-                raise CostReached(f"max cost reached before trial {tid}")
-        finally:
-            store.close()
-        result = run_task(self.db_url, job.cell, config.model_dump_json())
+        with self._lock_for(tid):
+            store = self._store()
+            try:
+                if store.status_of(tid) == "finished":
+                    self._count(job.cell, False)
+                    return
+                if self.spend.exhausted():
+                    raise CostReached(f"max cost reached before trial {tid}")
+            finally:
+                store.close()
+            result = run_task(self.db_url, job.cell, config.model_dump_json())
         self._count(job.cell, not result.skipped)
         if result.status == "failed":
             with self._lock:
@@ -200,9 +207,10 @@ class Executor:
         inner = store_runner(store)
 
         def runner(config: TrialConfig, cell: str) -> tuple[TrialRecord, bool]:
-            if store.status_of(config.trial_id()) != "finished" and self.spend.exhausted():
-                raise CostReached(f"max cost reached before trial {config.trial_id()}")
-            record, ran = inner(config, cell)
+            with self._lock_for(config.trial_id()):
+                if store.status_of(config.trial_id()) != "finished" and self.spend.exhausted():
+                    raise CostReached(f"max cost reached before trial {config.trial_id()}")
+                record, ran = inner(config, cell)
             self._count(job.cell, ran)
             if ran:
                 self.spend.charge(record)
