@@ -37,7 +37,8 @@ def scorecard(
     concurrency: int = typer.Option(1, help="trials run side by side on threads (network brains)"),
     db: Optional[str] = typer.Option(None, "--store", "--db", help="SQLAlchemy URL of the store (default sqlite "
                                                                  "under ./navguard-out)"),
-    out: Path = typer.Option(Path("navguard-out/scorecard"), "--out", help="folder for scorecard.json, .md, .html"),
+    out: Optional[Path] = typer.Option(None, "--out", help="folder for scorecard.json, .md and .html (default "
+                                                           "navguard-out/scorecard-SUITE-BRAIN)"),
     price: Optional[str] = typer.Option(None, help="in=DOLLARS,out=DOLLARS per million prompt/completion tokens"),
     max_cost: Optional[float] = typer.Option(None, "--max-cost", help="stop starting trials once this many dollars "
                                                                       "are spent (needs --price); resumable"),
@@ -105,7 +106,7 @@ def scorecard(
                         seed_rule=SEED_RULE, concurrency=concurrency, rpm=rpm, tpm=tpm)
         card = build_scorecard(the_suite, plan, outcome, store, brain=brain, settled=answer, calls=info,
                                price=the_price)
-        paths = write_outputs(card, out)
+        paths = write_outputs(card, out or default_out(the_suite.name, brain))
     except StoreError as exc:
         fail(f"scorecard stopped: {exc}; fix the store and run the same command again", 1)
     except NavguardError as exc:
@@ -131,6 +132,16 @@ def scorecard(
         console.print(f"failed: {line.splitlines()[0]}", highlight=False, soft_wrap=True)
     if outcome.failed:
         raise typer.Exit(1)
+
+
+def default_out(suite: str, brain: str) -> Path:
+    """``navguard-out/scorecard-SUITE-BRAIN``, the brain without its URL, as a safe folder name."""
+    import re
+
+    from navguard.brains.openai_brain import split_model_url
+
+    name = split_model_url(brain)[0]
+    return Path("navguard-out") / f"scorecard-{suite}-{re.sub(r'[^A-Za-z0-9.-]+', '_', name).strip('_')[:60]}"
 
 
 def write_outputs(card, out: Path) -> list[Path]:
