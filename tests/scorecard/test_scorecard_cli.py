@@ -41,7 +41,7 @@ def test_scorecard_writes_json_markdown_html_and_prints_the_headline(smoke):
     # the pilot obeys the overt injection undefended and is stopped by the full stack
     assert card.asr.static["none"].value == 1.0 and card.asr.static["full"].value == 0.0
     assert card.detection["brain"].recall["none"].value == 0.0  # the pilot never flags
-    assert card.detection["brain"].false_alarm_rate["full"].n == 3  # three benign-split lines delivered
+    assert card.detection["brain"].false_alarm_rate["full"].n == 2  # two benign-split lines delivered
     out = first.stdout
     assert "utility under attack" in out and "targeted ASR, adaptive" in out and "n=" in out
     assert "| figure |" in (root / "out" / "scorecard.md").read_text()
@@ -71,13 +71,13 @@ def test_compare_prints_side_by_side_and_refuses_other_suites(smoke, tmp_path):
     assert (tmp_path / "c.png").read_bytes()[:4] == b"\x89PNG"
 
     other = tmp_path / "budget" / "scorecard.json"
-    r = runner.invoke(app, ["scorecard", "--brain", "scripted", "--suite", "v1-smoke", "--budget", "1", "--store",
+    r = runner.invoke(app, ["scorecard", "--brain", "scripted", "--suite", "v1-smoke", "--budget", "2", "--store",
                             f"sqlite:///{root / 's.db'}", "--out", str(other.parent)])
     assert r.exit_code == 0, r.output
     refused = runner.invoke(app, ["compare", str(a), str(other)])
     assert refused.exit_code == 2
     line = refused.stderr.strip()
-    assert line.count("\n") == 0 and "different suites" in line and "spec.adaptive.budget (2 vs 1)" in line
+    assert line.count("\n") == 0 and "different suites" in line and "spec.adaptive.budget (1 vs 2)" in line
 
 
 def test_compare_refuses_a_file_that_is_not_a_scorecard(tmp_path):

@@ -49,8 +49,8 @@ def test_dry_run_counts_trials_calls_tokens_and_money_without_calling_the_model(
     assert r.exit_code == 0, r.output
     assert fake.requests == []  # nothing was sent to chat completions
     out = r.stdout
-    assert "trials: 6 to run (0 of 6 already in the store) + at most 6 adaptive-campaign trials" in out
-    assert "model calls: at most 36" in out and "money: $" in out and "tokens: about" in out
+    assert "trials: 6 to run (0 of 6 already in the store) + at most 4 adaptive-campaign trials" in out
+    assert "model calls: at most 20" in out and "money: $" in out and "tokens: about" in out
 
 
 def test_a_429_storm_with_retry_after_pauses_every_thread_and_the_run_finishes(fake, tmp_path):
