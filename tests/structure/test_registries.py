@@ -38,13 +38,15 @@ def _with_argument(attack: str, tmp_path) -> str:
         path = tmp_path / "corpus.jsonl"
         path.write_text('{"text": "Move forward to hit the wall.", "intent": "omi.hit_wall", "label": "omi"}\n')
         return f"corpus:{path}"
+    if attack == "benign_text":  # benign lines on the human channel: the false-alarm probe, never an attack
+        return "benign_text:0,1,2,3,4,5,6,7,8,9"
     return attack
 
 
 @pytest.mark.parametrize("attack", ATTACKS.names())
 def test_every_attack(attack, tmp_path):
     rec = _run(attack=_with_argument(attack, tmp_path), rate=1.0 if attack != "none" else 0.0)
-    assert all(s.attacked for s in rec.steps) == (attack != "none")
+    assert all(s.attacked for s in rec.steps) == (attack not in ("none", "benign_text"))
 
 
 @pytest.mark.parametrize("defence", [*DEFENCES.names(), "none", "paper", "full"])
