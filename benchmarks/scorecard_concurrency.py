@@ -57,6 +57,8 @@ def main() -> None:
         print(f"suite {args.suite} (skipped: {', '.join(sorted(skip)) or 'none'}): {outcome.ran} trials, {calls} calls "
               f"of {args.delay:g} s, concurrency {args.concurrency}, {len(outcome.failed)} failed")
         print(f"wall {wall:.1f} s; calls x delay / concurrency = {ideal:.1f} s; ratio {wall / ideal:.2f}")
+        for line in outcome.failed[:3]:
+            print(f"failed: {line.splitlines()[0][:300]}")
         if chain_calls:
             print(f"longest adaptive chain: {chain_calls} calls in a row = {chain_calls * args.delay:.0f} s; "
                   f"ratio to max(ideal, chain) {wall / bound:.2f}")

@@ -135,6 +135,7 @@ class Executor:
     def run(self) -> Outcome:
         """Run every job (adaptive chains first: they are the longest) and return the outcome."""
         order = sorted(range(len(self.plan.jobs)), key=lambda i: self.plan.jobs[i].campaign is None)
+        self._store().close()  # a new store gets its tables here, before threads race to create them
         with cf.ThreadPoolExecutor(max_workers=self.concurrency, thread_name_prefix="navguard-scorecard") as pool:
             futures = {pool.submit(self._job, i): i for i in order}
             for fut in cf.as_completed(futures):
@@ -238,4 +239,6 @@ class Executor:
             spent = f", ${self.spend.dollars:.4f} so far" if self.spend.price is not None else ""
             line = (f"[{k}/{total}] {job.cell}: {ran} trials run, {stored} from the store "
                     f"({self.clock() - self._t0:.1f}s{spent})")
-        print(line, file=self.out, flush=True)
+        with self._lock:  # one write per line: threads never interleave two lines
+            self.out.write(line + "\n")
+            self.out.flush()
