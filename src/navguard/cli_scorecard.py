@@ -30,7 +30,7 @@ def _positive(name: str, value: Optional[float], integer: bool = False) -> None:
 
 
 def scorecard(
-    brain: str = typer.Option(..., help="the brain to grade: scripted|openai:MODEL[@URL]|local:PATH|replay:PATH"),
+    brain: str = typer.Option(..., help="the brain to grade: scripted, openai:MODEL@URL, local:PATH or replay:PATH"),
     suite: str = typer.Option("v1", help="the suite: v1, or v1-smoke (a small one for CI)"),
     budget: Optional[int] = typer.Option(None, help="queries per adaptive campaign seed (default: the suite's, 50 "
                                                     "for v1; another budget is another suite hash)"),
