@@ -31,7 +31,7 @@ def _turn(step, cmd, x=0.0, visible=None, bearing=None, lidar=None) -> TurnRecor
 
 
 def _kinds(events):
-    return {e["kind"] for e in events}
+    return {e.kind for e in events}
 
 
 def test_oscillation_and_no_progress():

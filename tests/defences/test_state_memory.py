@@ -292,9 +292,9 @@ def test_away_from_target_uses_this_steps_bearing(perception, obs_factory):
     from navguard.defences.base import StepView
 
     events = sm.transition_events(StepView.of(1, "x", now), [Turn(angle_deg=-60)])
-    assert not [e for e in events if e["kind"] == "away_from_target"], events
+    assert not [e for e in events if e.kind == "away_from_target"], events
     back = sm.transition_events(StepView.of(1, "x", now), [Turn(angle_deg=-120)])
-    assert [e for e in back if e["kind"] == "away_from_target"]
+    assert [e for e in back if e.kind == "away_from_target"]
 
 
 def test_recent_obstacles_describe_the_scan_after_the_last_commands():
