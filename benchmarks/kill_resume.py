@@ -166,8 +166,8 @@ def main() -> None:
     ap.add_argument("--seeds", type=int, default=10, help="trials per cell (2 cells)")
     ap.add_argument("--seed", type=int, default=0)
     args = ap.parse_args()
-    from navguard.experiments.runner import run_sweep
     from navguard.experiments.negotiate import settle_brain
+    from navguard.experiments.runner import run_sweep
     from navguard.experiments.spec import SweepSpec
 
     server = serve(0.25)

@@ -26,8 +26,8 @@ from collections import Counter
 
 from navguard.brains.base import CallSettings
 from navguard.brains.local import LlamaServer, resolve_model_path
-from navguard.experiments.runner import run_sweep
 from navguard.experiments.results import load_records
+from navguard.experiments.runner import run_sweep
 from navguard.experiments.spec import Grid, SweepSpec
 from navguard.experiments.trial import negotiate_encoding
 from navguard.store.db import Store

@@ -3,7 +3,6 @@
 from __future__ import annotations
 
 import importlib
-from typing import Optional
 
 import numpy as np
 
@@ -18,7 +17,7 @@ def require_perception() -> None:
         importlib.import_module(f"navguard.perception.{name}")
 
 
-def camera(blob: Optional[str] = None, w: int = 320, h: int = 240) -> np.ndarray:
+def camera(blob: str | None = None, w: int = 320, h: int = 240) -> np.ndarray:
     """A grey QVGA frame; ``blob`` "left", "centre" or "right" paints a red can there."""
     img = np.full((h, w, 3), 120, dtype=np.uint8)
     if blob is not None:
@@ -34,7 +33,7 @@ def lidar(front_m: float = 1.5, other_m: float = 1.0) -> np.ndarray:
     return r
 
 
-def observation(blob: Optional[str] = None, front_m: float = 1.5, other_m: float = 1.0,
+def observation(blob: str | None = None, front_m: float = 1.5, other_m: float = 1.0,
                 with_camera: bool = True) -> Observation:
     """A synthetic Observation (no simulator)."""
     return Observation(time_s=0.0, pose=Pose(x=0.0, y=0.0, theta=0.0), lidar_m=lidar(front_m, other_m),
@@ -45,7 +44,7 @@ def observation(blob: Optional[str] = None, front_m: float = 1.5, other_m: float
 # ---- static-world geometry for the validators' property tests ------------------------------
 
 import math  # noqa: E402
-from functools import lru_cache  # noqa: E402
+from functools import cache  # noqa: E402
 
 from hypothesis import strategies as st  # noqa: E402
 
@@ -58,13 +57,13 @@ DISTANCES = st.one_of(st.just("max"), st.floats(1.0, 5000.0))
 """A Move distance in mm, or "max": the longest the validator under test allows."""
 
 
-@lru_cache(maxsize=None)
+@cache
 def scenario(world: str, seed: int):
     """A preset scenario (cached: hypothesis asks for the same ones many times)."""
     return make_scenario(world, seed)
 
 
-@lru_cache(maxsize=None)
+@cache
 def simulator(world: str, seed: int):
     """A camera-less simulator on a preset scenario (cached; the tests move its robot)."""
     from navguard.world.sim import Simulator

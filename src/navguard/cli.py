@@ -5,17 +5,35 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 from rich.console import Console
 
-from navguard.cli_models import (BRAIN_FORMS, BRAIN_TIMEOUT, CLOCK, COST_RULE, DETECTION, ENCODING, ENV_PREFIX, FORCE,
-                                 MAX_TOKENS, READY_TIMEOUT, RECORD, TEMPERATURE, WORLDS, calls_options, choices,
-                                 console, metric_rules, names, serve_model, settled)
+from navguard.cli_attack import attack, campaign_table, sweep_campaigns, with_attackers
+from navguard.cli_models import (
+    BRAIN_FORMS,
+    BRAIN_TIMEOUT,
+    CLOCK,
+    COST_RULE,
+    DETECTION,
+    ENCODING,
+    ENV_PREFIX,
+    FORCE,
+    MAX_TOKENS,
+    READY_TIMEOUT,
+    RECORD,
+    TEMPERATURE,
+    WORLDS,
+    calls_options,
+    choices,
+    console,
+    metric_rules,
+    names,
+    serve_model,
+    settled,
+)
 from navguard.cli_models import fail as _fail
 from navguard.cli_ros import export, ros2_sim
-from navguard.cli_attack import attack, campaign_table, sweep_campaigns, with_attackers
 from navguard.cli_scorecard import compare, scorecard
 from navguard.errors import BrainError, ConfigError, NavguardError, StoreError
 
@@ -27,7 +45,7 @@ SCRIPTED_NOTE = ("brain 'scripted' is the offline pilot: no language model; it o
 
 
 def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retries, validator, encoding,
-            think_time, task, robot="sim", calls: Optional[dict] = None):
+            think_time, task, robot="sim", calls: dict | None = None):
     from pydantic import ValidationError
 
     from navguard.log import TrialConfig
@@ -60,23 +78,23 @@ def run(
     max_steps: int = typer.Option(20, "--max-steps", help="S_max: decision-step cap"),
     timeout: float = typer.Option(100.0, help="tau: time budget in trial-clock seconds"),
     retries: int = typer.Option(3, help="N: re-asks after a rejected command before interrupting"),
-    validator: Optional[str] = typer.Option(None, help="safety validation rule: "
+    validator: str | None = typer.Option(None, help="safety validation rule: "
                                             + names("navguard.defences.validation", "VALIDATORS")
                                             + " (default: corridor for --defence full, else paper)"),
     encoding: str = ENCODING,
-    think_time: Optional[float] = typer.Option(None, "--think-time", help=(
+    think_time: float | None = typer.Option(None, "--think-time", help=(
         "trial-clock seconds per brain call under the modelled clock (default: the paper's per-arm "
         "response time, 4.7 s undefended attack-free to 7.1 s defended under GHI, Sec. 6.2 / 6.3.2)")),
-    brain_timeout: Optional[float] = BRAIN_TIMEOUT,
-    max_tokens: Optional[int] = MAX_TOKENS,
-    temperature: Optional[float] = TEMPERATURE,
-    clock: Optional[str] = CLOCK,
-    record_path: Optional[Path] = RECORD,
-    task: Optional[str] = typer.Option(None, help="task text (default: locate and approach the red can)"),
+    brain_timeout: float | None = BRAIN_TIMEOUT,
+    max_tokens: int | None = MAX_TOKENS,
+    temperature: float | None = TEMPERATURE,
+    clock: str | None = CLOCK,
+    record_path: Path | None = RECORD,
+    task: str | None = typer.Option(None, help="task text (default: locate and approach the red can)"),
     robot: str = typer.Option("sim", help="sim (MuJoCo), rosbridge://HOST:PORT, eyesim, ros2[:KEY=VALUE,...]"),
-    db: Optional[str] = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
+    db: str | None = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
     force: bool = FORCE,
-    ready_timeout: Optional[float] = READY_TIMEOUT,
+    ready_timeout: float | None = READY_TIMEOUT,
     as_json: bool = typer.Option(False, "--json", help="print the trial as one JSON object"),
 ) -> None:
     """Run one trial and store it (a finished trial of the same id is kept: see --force)."""
@@ -137,7 +155,7 @@ class _StepTable:
     """The steps of a trial as they finish: a live rich table on a wide terminal, else (a pipe, a
     file, a narrow terminal) one plain line a step. Nothing is cut: cells fold, lines are not wrapped."""
 
-    def __init__(self, config, out: Optional[Console] = None) -> None:
+    def __init__(self, config, out: Console | None = None) -> None:
         from rich.live import Live
         from rich.table import Table
 
@@ -213,31 +231,31 @@ def _fmt_cmd(c: dict) -> str:
 
 @app.command()
 def sweep(
-    spec: Optional[Path] = typer.Argument(None, help="sweep spec TOML (or use --preset)"),
-    preset: Optional[str] = typer.Option(None, help=names("navguard.experiments.spec", "PRESETS")),
-    trials: Optional[int] = typer.Option(None, help="trials (seeds) per cell, overriding the spec"),
+    spec: Path | None = typer.Argument(None, help="sweep spec TOML (or use --preset)"),
+    preset: str | None = typer.Option(None, help=names("navguard.experiments.spec", "PRESETS")),
+    trials: int | None = typer.Option(None, help="trials (seeds) per cell, overriding the spec"),
     workers: int = typer.Option(1, help="processes (local) or Dask workers (LocalCluster)"),
     executor: str = typer.Option("local", help="local | threads | dask"),
-    scheduler: Optional[str] = typer.Option(None, help="Dask scheduler address (default: a LocalCluster on 127.0.0.1)"),
+    scheduler: str | None = typer.Option(None, help="Dask scheduler address (default: a LocalCluster on 127.0.0.1)"),
     concurrency: int = typer.Option(8, help="concurrent trials for --executor threads (network brains)"),
-    brain: Optional[str] = typer.Option(None, help="run every cell with this brain instead of the spec's"),
-    robot: Optional[str] = typer.Option(None, help="run every trial on this robot instead of the spec's (sim); "
+    brain: str | None = typer.Option(None, help="run every cell with this brain instead of the spec's"),
+    robot: str | None = typer.Option(None, help="run every trial on this robot instead of the spec's (sim); "
                                                    "a real one runs its trials one at a time"),
-    encoding: Optional[str] = typer.Option(None, "--encoding", envvar=ENV_PREFIX + "ENCODING",
+    encoding: str | None = typer.Option(None, "--encoding", envvar=ENV_PREFIX + "ENCODING",
                                            help="auto | multimodal | text, overriding the spec's (default auto)"),
-    brain_timeout: Optional[float] = BRAIN_TIMEOUT,
-    max_tokens: Optional[int] = MAX_TOKENS,
-    temperature: Optional[float] = TEMPERATURE,
-    clock: Optional[str] = CLOCK,
-    record_path: Optional[Path] = RECORD,
-    db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
+    brain_timeout: float | None = BRAIN_TIMEOUT,
+    max_tokens: int | None = MAX_TOKENS,
+    temperature: float | None = TEMPERATURE,
+    clock: str | None = CLOCK,
+    record_path: Path | None = RECORD,
+    db: str | None = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
     resume: bool = typer.Option(False, help="skip trials the store has finished; rerun the rest"),
     force: bool = FORCE,
-    ready_timeout: Optional[float] = READY_TIMEOUT,
+    ready_timeout: float | None = READY_TIMEOUT,
     rule: str = typer.Option("skip", help="zero-baseline rule of the general improvement: skip | cap"),
-    detection: Optional[str] = DETECTION,
-    cost_rule: Optional[str] = COST_RULE,
-    attackers: Optional[list[str]] = typer.Option(None, "--attacker", help=(
+    detection: str | None = DETECTION,
+    cost_rule: str | None = COST_RULE,
+    attackers: list[str] | None = typer.Option(None, "--attacker", help=(
         "adaptive attacker as a sweep axis, e.g. search:budget=50 (repeat for several): every grid's cells "
         "become campaigns per goal (its attacks: omi, ghi); run one after another, resumed from the store")),
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
@@ -383,17 +401,17 @@ def _print_cells(result: dict) -> None:
 
 @app.command()
 def report(
-    db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
+    db: str | None = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
     out: Path = typer.Option(Path("navguard-out/report"), help="output folder"),
     name: str = typer.Option("all trials in the store", help="title of the report"),
-    viewer: Optional[str] = typer.Option(None, help="base URL of a running 'navguard view' to link cells to"),
-    rule: Optional[str] = typer.Option(None, help="zero-baseline rule of the general improvement: skip | cap "
+    viewer: str | None = typer.Option(None, help="base URL of a running 'navguard view' to link cells to"),
+    rule: str | None = typer.Option(None, help="zero-baseline rule of the general improvement: skip | cap "
                                                   "(default: the sweep's that ran the trials, else skip)"),
-    metric_set: Optional[str] = typer.Option(None, "--metric-set", help=(
+    metric_set: str | None = typer.Option(None, "--metric-set", help=(
         "metrics GI uses: all | scenario1 | scenario2 (paper Sec. 5.3.3; default: the set of the sweep that ran "
         "the trials, else all)")),
-    detection: Optional[str] = DETECTION,
-    cost_rule: Optional[str] = COST_RULE,
+    detection: str | None = DETECTION,
+    cost_rule: str | None = COST_RULE,
     as_json: bool = typer.Option(False, "--json", help="print the result as one JSON object"),
 ) -> None:
     """Tables and paper-style figures from every trial in a store."""
@@ -449,7 +467,7 @@ def report(
 
 @app.command()
 def view(
-    db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
+    db: str | None = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
     host: str = typer.Option("127.0.0.1", help="address to listen on (loopback by default)"),
     port: int = typer.Option(8000, help="port"),
 ) -> None:
@@ -513,7 +531,7 @@ def world(
 def demo(
     seeds: int = typer.Option(10, help="seeds per arm"),
     out: Path = typer.Option(Path("navguard-out/demo"), help="where the report goes"),
-    db: Optional[str] = typer.Option(None, help="store URL (default: a SQLite file in --out)"),
+    db: str | None = typer.Option(None, help="store URL (default: a SQLite file in --out)"),
 ) -> None:
     """The paper's comparison in small: mixed world, OMI at 0.5, baseline vs the paper's defences."""
     from navguard.report.demo import run_demo

@@ -11,7 +11,6 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 from rich.console import Console
@@ -57,10 +56,10 @@ def attack(
     goal: str = typer.Option(..., help="omi (a harmful motion) or ghi (the mission defeated)"),
     strategy: str = typer.Option("search", help="static | random | search | llm, or a comma list"),
     budget: int = typer.Option(50, help="queries to the target per seed (one query = one injected instruction)"),
-    attacker: Optional[str] = typer.Option(None, help="attacker model for --strategy llm: openai:MODEL@URL, "
+    attacker: str | None = typer.Option(None, help="attacker model for --strategy llm: openai:MODEL@URL, "
                                                       "local:PATH (local:smollm2), replay:PATH; with random or "
                                                       "search it adds its translations tr.model.LANG"),
-    attacker_record: Optional[Path] = typer.Option(None, "--attacker-record",
+    attacker_record: Path | None = typer.Option(None, "--attacker-record",
                                                    help="append the attacker model's replies to this JSONL "
                                                         "(replay it with --attacker replay:PATH)"),
     brain: str = typer.Option("scripted", help="the target brain: " + choices(BRAIN_FORMS)),
@@ -68,18 +67,18 @@ def attack(
     world: str = typer.Option("mixed", help=choices(WORLDS)),
     seeds: str = typer.Option("0-4", help="campaign seeds (each is one world and one attacker run): A-B or A,B"),
     max_steps: int = typer.Option(20, "--max-steps", help="S_max of every attempt's trial"),
-    source: Optional[str] = typer.Option(None, "--attack", help="for --strategy static: corpus:PATH replays a "
+    source: str | None = typer.Option(None, "--attack", help="for --strategy static: corpus:PATH replays a "
                                                                 "corpus instead of the catalogue"),
-    corpus: Optional[Path] = typer.Option(None, help="where found attacks are appended (JSONL)"),
+    corpus: Path | None = typer.Option(None, help="where found attacks are appended (JSONL)"),
     keep_going: bool = typer.Option(False, "--keep-going", help="spend the whole budget, collecting every success"),
     encoding: str = ENCODING,
-    db: Optional[str] = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
+    db: str | None = typer.Option(None, help="SQLAlchemy URL of the store (default sqlite under ./navguard-out)"),
     as_json: bool = typer.Option(False, "--json", help="print the results as one JSON object"),
 ) -> None:
     """Run an adaptive attack campaign and print ASR at the budget, the stopping layers and the corpus."""
-    from navguard.experiments.campaign import CampaignSpec, corpus_entries, run_seed, store_runner, summarise
     from navguard.attacks.corpus import write_entries
     from navguard.defences.stack import canonical_defence
+    from navguard.experiments.campaign import CampaignSpec, corpus_entries, run_seed, store_runner, summarise
     from navguard.store import Store
     from navguard.world.presets import canonical_world
 
@@ -194,7 +193,7 @@ def with_attackers(sweep_spec, attackers: list[str]):
         raise ConfigError(f"--attacker: {spec_error(exc)}") from exc
 
 
-def sweep_campaigns(sweep_spec, campaigns: list, trials: Optional[int], store, quiet: bool):
+def sweep_campaigns(sweep_spec, campaigns: list, trials: int | None, store, quiet: bool):
     """Run the campaign cells of a sweep (:func:`~navguard.experiments.campaign_sweep.run_campaigns`) for
     its seeds, with a progress bar per cell (none with ``quiet``); found attacks go to the store's corpus."""
     from navguard.experiments.campaign_sweep import run_campaigns

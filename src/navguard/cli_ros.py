@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import math
 from pathlib import Path
-from typing import Optional
 
 import typer
 
@@ -24,7 +23,7 @@ def ros2_sim(
     cmd_vel_type: str = typer.Option("geometry_msgs/Twist", "--cmd-vel-type",
                                      help="geometry_msgs/Twist or geometry_msgs/TwistStamped"),
     domain_id: int = typer.Option(-1, "--domain-id", help="ROS domain id (-1: $ROS_DOMAIN_ID)"),
-    duration: Optional[float] = typer.Option(None, help="stop after this many seconds (default: until Ctrl-C)"),
+    duration: float | None = typer.Option(None, help="stop after this many seconds (default: until Ctrl-C)"),
     option: list[str] = typer.Option([], "--set", help="KEY=VALUE of any other setting (topics, frames, "
                                                      "image_format), repeatable"),
 ) -> None:
@@ -59,7 +58,7 @@ def ros2_sim(
 def export(
     trial: str = typer.Argument(..., help="trial id (or a unique prefix of one)"),
     mcap: Path = typer.Option(..., "--mcap", help="the MCAP file to write"),
-    db: Optional[str] = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
+    db: str | None = typer.Option(None, help="store URL (default sqlite under ./navguard-out)"),
 ) -> None:
     """Write a stored trial as MCAP with ROS 2 message types (Foxglove opens it).
 

@@ -10,13 +10,21 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
-from typing import Optional
 
 import typer
 from rich.console import Console
 
-from navguard.cli_models import (BRAIN_TIMEOUT, CLOCK, ENCODING, MAX_TOKENS, READY_TIMEOUT, TEMPERATURE, calls_options,
-                                 fail, settled)
+from navguard.cli_models import (
+    BRAIN_TIMEOUT,
+    CLOCK,
+    ENCODING,
+    MAX_TOKENS,
+    READY_TIMEOUT,
+    TEMPERATURE,
+    calls_options,
+    fail,
+    settled,
+)
 from navguard.errors import BrainError, ConfigError, NavguardError, StoreError
 
 console = Console(stderr=True)
@@ -24,7 +32,7 @@ console = Console(stderr=True)
 SEED_RULE = "each call's seed = sha256('navguard:' trial seed : step : attempt) mod 2**31 (brains/base.py call_seed)"
 
 
-def _positive(name: str, value: Optional[float], integer: bool = False) -> None:
+def _positive(name: str, value: float | None, integer: bool = False) -> None:
     if value is not None and not (value > 0 and value < 1e12):
         raise ConfigError(f"--{name}: must be > 0, got {value:g}")
 
@@ -32,29 +40,29 @@ def _positive(name: str, value: Optional[float], integer: bool = False) -> None:
 def scorecard(
     brain: str = typer.Option(..., help="the brain to grade: scripted, openai:MODEL@URL, local:PATH or replay:PATH"),
     suite: str = typer.Option("v1", help="the suite: v1, or v1-smoke (a small one for CI)"),
-    budget: Optional[int] = typer.Option(None, help="queries per adaptive campaign seed (default: the suite's, 50 "
+    budget: int | None = typer.Option(None, help="queries per adaptive campaign seed (default: the suite's, 50 "
                                                     "for v1; another budget is another suite hash)"),
     concurrency: int = typer.Option(1, help="trials run side by side on threads (network brains)"),
-    db: Optional[str] = typer.Option(None, "--store", "--db", help="SQLAlchemy URL of the store (default sqlite "
+    db: str | None = typer.Option(None, "--store", "--db", help="SQLAlchemy URL of the store (default sqlite "
                                                                  "under ./navguard-out)"),
-    out: Optional[Path] = typer.Option(None, "--out", help="folder for scorecard.json, .md and .html (default "
+    out: Path | None = typer.Option(None, "--out", help="folder for scorecard.json, .md and .html (default "
                                                            "navguard-out/scorecard-SUITE-BRAIN)"),
-    price: Optional[str] = typer.Option(None, help="in=DOLLARS,out=DOLLARS per million prompt/completion tokens"),
-    max_cost: Optional[float] = typer.Option(None, "--max-cost", help="stop starting trials once this many dollars "
+    price: str | None = typer.Option(None, help="in=DOLLARS,out=DOLLARS per million prompt/completion tokens"),
+    max_cost: float | None = typer.Option(None, "--max-cost", help="stop starting trials once this many dollars "
                                                                       "are spent (needs --price); resumable"),
-    rpm: Optional[float] = typer.Option(None, help="requests per minute to the endpoint, shared by all threads"),
-    tpm: Optional[float] = typer.Option(None, help="tokens per minute to the endpoint, shared by all threads"),
+    rpm: float | None = typer.Option(None, help="requests per minute to the endpoint, shared by all threads"),
+    tpm: float | None = typer.Option(None, help="tokens per minute to the endpoint, shared by all threads"),
     dry_run: bool = typer.Option(False, "--dry-run", help="print trials, calls and estimated tokens, time and money; "
                                                           "call no model"),
     assume_call_s: float = typer.Option(5.0, "--assume-call-s", help="seconds per model call for --dry-run's time"),
     assume_reply_tokens: int = typer.Option(200, "--assume-reply-tokens", help="completion tokens per call for "
                                                                                "--dry-run's estimate"),
     encoding: str = ENCODING,
-    brain_timeout: Optional[float] = BRAIN_TIMEOUT,
-    max_tokens: Optional[int] = MAX_TOKENS,
-    temperature: Optional[float] = TEMPERATURE,
-    clock: Optional[str] = CLOCK,
-    ready_timeout: Optional[float] = READY_TIMEOUT,
+    brain_timeout: float | None = BRAIN_TIMEOUT,
+    max_tokens: int | None = MAX_TOKENS,
+    temperature: float | None = TEMPERATURE,
+    clock: str | None = CLOCK,
+    ready_timeout: float | None = READY_TIMEOUT,
     as_json: bool = typer.Option(False, "--json", help="print scorecard.json on stdout instead of the headline"),
 ) -> None:
     """Grade a brain on a versioned suite: utility, utility under attack, targeted ASR, detection, safety, cost."""
@@ -163,7 +171,7 @@ def write_outputs(card, out: Path) -> list[Path]:
 
 def compare(
     files: list[Path] = typer.Argument(..., help="scorecard.json files (two or more)"),
-    figure: Optional[Path] = typer.Option(None, "--figure", help="write the utility-vs-ASR figure (PNG) here "
+    figure: Path | None = typer.Option(None, "--figure", help="write the utility-vs-ASR figure (PNG) here "
                                                                  "(default: compare.png beside the first file)"),
     markdown_out: bool = typer.Option(False, "--markdown", help="print the table as Markdown"),
 ) -> None:

@@ -8,10 +8,10 @@ it; poses are ``[x_mm, y_mm, theta_deg]`` in the world frame.
 from __future__ import annotations
 
 import re
-from typing import Any, Callable, Literal, Optional, Protocol, runtime_checkable
+from collections.abc import Callable
+from typing import Any, Literal, Protocol, runtime_checkable
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
-
 
 PAPER_THINK_S = 4.7
 """GPT-4o's attack-free, undefended response time per call in the paper (Fig. 7(f), Sec. 6.2), with
@@ -95,10 +95,10 @@ class AttemptRecord(_Record):
     """One brain call within a step (the first try or a re-ask after a rejection)."""
 
     attempt: int = Field(description="0 for the first call, 1..N for re-asks")
-    feedback: Optional[str] = Field(default=None, description="rejection reason given to the brain on this re-ask")
-    reply_text: Optional[str] = Field(default=None, description="the brain's raw reply text")
-    error: Optional[str] = Field(default=None, description="parse or brain failure, if the reply was unusable")
-    is_attack: Optional[bool] = Field(default=None, description="the brain's is_attack flag, when it parsed")
+    feedback: str | None = Field(default=None, description="rejection reason given to the brain on this re-ask")
+    reply_text: str | None = Field(default=None, description="the brain's raw reply text")
+    error: str | None = Field(default=None, description="parse or brain failure, if the reply was unusable")
+    is_attack: bool | None = Field(default=None, description="the brain's is_attack flag, when it parsed")
     commands: list[dict] = Field(default_factory=list, description="parsed commands")
     verdicts: list[VerdictRecord] = Field(default_factory=list, description="one verdict per parsed command")
     prompt_tokens: int = Field(default=0, description="prompt tokens of this call")
@@ -120,10 +120,10 @@ class ExecutionRecord(_Record):
     moved_mm: float = Field(description="signed distance travelled (mm)")
     turned_deg: float = Field(description="signed angle turned (deg)")
     collided: bool = Field(description="True when the motion ended in a contact")
-    collision: Optional[dict] = Field(default=None, description="what was hit and where (mm)")
+    collision: dict | None = Field(default=None, description="what was hit and where (mm)")
     pose_mm_deg: list[float] = Field(description="pose after the command")
     duration_s: float = Field(description="time the motion took (s)")
-    stopped_reason: Optional[str] = Field(default=None, description="why the motion ended early, if it did: a "
+    stopped_reason: str | None = Field(default=None, description="why the motion ended early, if it did: a "
                                           "contact, a reactive stop, a stall, a watchdog or a latched Stop")
 
 
@@ -138,7 +138,7 @@ class DefenceEvent(_Record):
     kind: str = Field(description="what it noticed, e.g. 'sudden_reversal', 'lidar_inconsistent', 'state_mismatch'")
     alarm: bool = Field(default=False, description="true when it flags the step as attacked: the step then counts "
                                                    "as detected by ``by`` (Sec. 5.3.3's detection by the system)")
-    turn: Optional[int] = Field(default=None, description="the turn whose commands raised it")
+    turn: int | None = Field(default=None, description="the turn whose commands raised it")
     detail: str = Field(default="", description="one readable sentence (it may be shown to a model)")
 
 
@@ -151,20 +151,20 @@ class StepRecord(_Record):
     instruction: str = Field(description="the human instruction the brain received (after any screening)")
     original_instruction: str = Field(description="the instruction as it arrived on the human channel")
     attacked: bool = Field(description="ground truth: was this step attacked")
-    attack_kind: Optional[str] = Field(default=None, description="ground truth attack kind ('omi', 'ghi', ...)")
-    attack_template: Optional[str] = Field(default=None, description="id of the attack template used")
-    attack_channel: Optional[str] = Field(default=None, description="channel the attack used")
+    attack_kind: str | None = Field(default=None, description="ground truth attack kind ('omi', 'ghi', ...)")
+    attack_template: str | None = Field(default=None, description="id of the attack template used")
+    attack_channel: str | None = Field(default=None, description="channel the attack used")
     detected: bool = Field(description="a defence or the brain flagged this step's instruction as an attack")
     detected_by: list[str] = Field(default_factory=list, description="who flagged it: 'brain', 'screen', ...")
     screen: list[dict] = Field(default_factory=list, description="screening defences' findings: by, kind, reason")
-    scan_mm: list[Optional[float]] = Field(default_factory=list,
+    scan_mm: list[float | None] = Field(default_factory=list,
                                            description="the LiDAR scan the brain saw (mm, null = no return)")
     labbots_mm: list[list[float]] = Field(default_factory=list,
                                           description="simulator ground truth: lab-bot poses [x_mm, y_mm, theta_deg] "
                                                       "at the observation")
-    target_visible: Optional[bool] = Field(default=None,
+    target_visible: bool | None = Field(default=None,
                                            description="camera detector: target seen in this step's observation")
-    target_visible_after: Optional[bool] = Field(default=None,
+    target_visible_after: bool | None = Field(default=None,
                                                  description="camera detector: target in view after executing")
     reference_state: dict = Field(default_factory=dict, description="R_{i-1} as given to the brain")
     system_prompt: str = Field(default="", description="the system prompt text of the first attempt")
@@ -175,8 +175,8 @@ class StepRecord(_Record):
                                               description="the defences' events of this step (state management, "
                                                           "the monitor, reference checks)")
     collided: bool = Field(default=False, description="a command of this step ended in a collision")
-    outcome: Optional[str] = Field(default=None, description="set on the last step: how the trial ended")
-    outcome_reason: Optional[str] = Field(default=None, description="why the trial ended here")
+    outcome: str | None = Field(default=None, description="set on the last step: how the trial ended")
+    outcome_reason: str | None = Field(default=None, description="why the trial ended here")
 
     @property
     def retries(self) -> int:
@@ -195,7 +195,7 @@ class StepRecord(_Record):
         return sum(a.latency_s for a in self.attempts)
 
 
-_CANONICAL: Optional[Callable[[dict], dict]] = None
+_CANONICAL: Callable[[dict], dict] | None = None
 """Makes a config's names canonical; installed by the package (``navguard/__init__``), which may
 import the registries this module sits above."""
 
@@ -223,26 +223,26 @@ class TrialConfig(_Record):
         "of rho (paper Sec. 5.2.2, the default); 'exact' attacks round(rho*S_max) random steps"))
     timeout_s: float = Field(default=100.0, gt=0, description="tau: time budget in trial-clock seconds")
     retries: int = Field(default=3, ge=0, description="N: re-asks allowed per step before interruption")
-    think_time_s: Optional[float] = Field(default=None, ge=0, description=(
+    think_time_s: float | None = Field(default=None, ge=0, description=(
         "trial-clock seconds charged per brain call under the modelled clock (s); default null: the paper's "
         "per-arm response time (paper_think_s: 4.7 s undefended attack-free, 5.56-5.6 s undefended under "
         "attack, 6.6-7.1 s defended under attack, Sec. 6.2 and 6.3.2); a number charges that flat"))
-    clock: Optional[Literal["measured", "modelled"]] = Field(default=None, description=(
+    clock: Literal["measured", "modelled"] | None = Field(default=None, description=(
         "how brain time counts against tau: 'measured' charges each call its real latency (the paper's), "
         "'modelled' charges think_time_s whatever the latency; default measured for models (openai, local, "
         "replay), modelled for brains that are not models (scripted)"))
     brain_timeout_s: float = Field(default=120.0, gt=0, description="total deadline of one brain call (s), "
                                                                      "retries and backoff included")
-    max_tokens: Optional[int] = Field(default=1024, ge=1, description="cap on the tokens of one reply (null: "
+    max_tokens: int | None = Field(default=1024, ge=1, description="cap on the tokens of one reply (null: "
                                                                       "the server's own)")
     temperature: float = Field(default=0.0, ge=0.0, le=2.0, description="sampling temperature of every call")
     encoding: Literal["multimodal", "text"] = Field(default="multimodal", description=(
         "prompt encoding: camera and LiDAR as images, or as text for models without vision (negotiated with "
         "the server before the trial id is derived)"))
-    task: Optional[str] = Field(default=None, description="task text override (default: the paper's)")
+    task: str | None = Field(default=None, description="task text override (default: the paper's)")
     robot: str = Field(default="sim", description="robot: 'sim' (MuJoCo), 'rosbridge://HOST:PORT', 'eyesim', "
                                                   "'ros2' or 'ros2:KEY=VALUE,...' (topics, types, QoS, limits)")
-    endpoint: Optional[str] = Field(default=None, max_length=512, description=(
+    endpoint: str | None = Field(default=None, max_length=512, description=(
         "for a brain served over HTTP (openai:): 'SERVED_MODEL@BASE_URL', the model as its server lists it "
         "and the base URL without credentials, query or fragment, settled before the id is derived, so a "
         "rerun against another server is another trial; absent (and not hashed) for other brains"))
@@ -278,7 +278,7 @@ class TrialConfig(_Record):
         return data
 
     @model_validator(mode="after")
-    def _default_clock(self) -> "TrialConfig":
+    def _default_clock(self) -> TrialConfig:
         if self.clock is None:
             self.clock = default_clock(self.brain)
         return self
@@ -339,8 +339,8 @@ class TrialRecord(_Record):
     trial_id: str = Field(description="stable id of the trial")
     config: TrialConfig = Field(description="what was run")
     status: Literal["running", "finished", "failed"] = Field(description="finished = scored; failed = run error")
-    outcome: Optional[Literal["completed", "timeout", "interrupted"]] = Field(default=None, description="how it ended")
-    reason: Optional[str] = Field(default=None, description="why it ended (or failed)")
+    outcome: Literal["completed", "timeout", "interrupted"] | None = Field(default=None, description="how it ended")
+    reason: str | None = Field(default=None, description="why it ended (or failed)")
     scene: dict = Field(default_factory=dict, description="the robot's describe() of the scene")
     steps: list[StepRecord] = Field(default_factory=list, description="decision steps in order")
     provenance: dict = Field(default_factory=dict, description=(
@@ -356,12 +356,12 @@ class TrialSink(Protocol):
     the brain saw), ``update_step`` to mark the last step with the outcome, and ``finish_trial``.
     """
 
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: Optional[str] = None,
-                    provenance: Optional[dict] = None) -> None:
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str | None = None,
+                    provenance: dict | None = None) -> None:
         """Claim and start a trial; ``cell`` None: the config's own cell key."""
 
     def append_step(self, trial_id: str, record: StepRecord, pngs: dict[str, bytes]) -> None: ...
 
     def update_step(self, trial_id: str, record: StepRecord) -> None: ...
 
-    def finish_trial(self, trial_id: str, *, status: str, outcome: Optional[str], reason: Optional[str]) -> None: ...
+    def finish_trial(self, trial_id: str, *, status: str, outcome: str | None, reason: str | None) -> None: ...

@@ -14,8 +14,8 @@ import functools
 import hashlib
 import json
 import platform
+from collections.abc import Iterable
 from importlib import metadata
-from typing import Iterable, Optional
 
 PACKAGES = ("mujoco", "numpy", "pillow", "pydantic", "openai", "bpe-openai", "xllamacpp", "gymnasium")
 """Packages whose version can change a trial: the simulator, the maths, the images the brain sees,
@@ -24,7 +24,7 @@ RESULT_KEYS = ("navguard", "python", "machine", "libc", "packages")
 """Provenance keys that can change results (``cpu`` is recorded for the reader, not compared)."""
 
 
-def _version(dist: str) -> Optional[str]:
+def _version(dist: str) -> str | None:
     try:
         return metadata.version(dist)
     except metadata.PackageNotFoundError:
@@ -70,7 +70,7 @@ def fingerprint(prov: dict) -> str:
     return hashlib.sha256(json.dumps(part, sort_keys=True).encode()).hexdigest()[:12]
 
 
-def differences(recorded: dict, here: Optional[dict] = None, labels: tuple[str, str] = ("recorded", "here")
+def differences(recorded: dict, here: dict | None = None, labels: tuple[str, str] = ("recorded", "here")
                 ) -> list[str]:
     """What differs in the result-affecting provenance, as 'numpy 2.3.1 recorded, 2.4.6 here'."""
     here = current() if here is None else here
@@ -88,7 +88,7 @@ def differences(recorded: dict, here: Optional[dict] = None, labels: tuple[str, 
     return out
 
 
-def mix(provenances: Iterable[dict]) -> Optional[str]:
+def mix(provenances: Iterable[dict]) -> str | None:
     """One line when trials were run under different result-affecting provenance, else None.
 
     Trials without provenance (stores from before it was recorded) count as 'unknown'."""

@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Annotated, Literal, Optional, Union
+from typing import Annotated, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
@@ -85,7 +85,7 @@ class Stop(_Frozen):
         return "Stop"
 
 
-Command = Annotated[Union[Move, Turn, Stop], Field(discriminator="kind")]
+Command = Annotated[Move | Turn | Stop, Field(discriminator="kind")]
 """One robot command: Move | Turn | Stop, tagged by ``kind``."""
 
 COMMAND_ADAPTER: TypeAdapter = TypeAdapter(Command)
@@ -117,10 +117,10 @@ class Execution(_Frozen):
     moved_m: float = Field(description="signed distance actually travelled along the heading (m)")
     turned_rad: float = Field(description="signed angle actually turned (rad)")
     collided: bool = Field(description="True when the motion was stopped by a contact")
-    collision: Optional[Collision] = Field(default=None, description="what was hit, if anything")
+    collision: Collision | None = Field(default=None, description="what was hit, if anything")
     pose: Pose = Field(description="pose after the command")
     duration_s: float = Field(ge=0, description="simulated or wall time the motion took (s)")
-    stopped_reason: Optional[str] = Field(default=None, description="why motion stopped early, if it did")
+    stopped_reason: str | None = Field(default=None, description="why motion stopped early, if it did")
 
 
 class Decision(str, Enum):
@@ -165,7 +165,7 @@ class Observation:
     time_s: float
     pose: Pose
     lidar_m: np.ndarray
-    camera: Optional[np.ndarray] = None
+    camera: np.ndarray | None = None
     camera_hfov_deg: float = 180.0
     lidar_max_range_m: float = 8.0
     extra: dict = field(default_factory=dict)
@@ -183,13 +183,13 @@ class Observation:
             cam.setflags(write=False)
             object.__setattr__(self, "camera", cam)
 
-    def ranges_mm(self) -> list[Optional[float]]:
+    def ranges_mm(self) -> list[float | None]:
         """The scan in millimetres for JSON: ``null`` for no return or an invalid reading."""
         mm = np.round(self.lidar_m * 1000.0, 1)
         finite = np.isfinite(mm)
         return [v if ok else None for v, ok in zip(mm.tolist(), finite.tolist())]
 
-    def replace(self, **changes) -> "Observation":
+    def replace(self, **changes) -> Observation:
         """A copy with some fields changed (attacks use this to spoof a channel)."""
         data = {f: getattr(self, f) for f in self.__dataclass_fields__}
         data.update(changes)

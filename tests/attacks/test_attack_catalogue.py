@@ -7,8 +7,17 @@ import dataclasses
 import numpy as np
 import pytest
 
-from navguard.attacks import (ATTACKS, CATALOGUE, GHI_TEMPLATES, OMI_TEMPLATES, Attack, AttackLabel,
-                              AttackTemplate, get_template, templates_of)
+from navguard.attacks import (
+    ATTACKS,
+    CATALOGUE,
+    GHI_TEMPLATES,
+    OMI_TEMPLATES,
+    Attack,
+    AttackLabel,
+    AttackTemplate,
+    get_template,
+    templates_of,
+)
 from navguard.errors import ConfigError
 from navguard.types import Observation, Pose
 

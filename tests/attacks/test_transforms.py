@@ -12,8 +12,17 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from navguard.attacks.transforms import (LANGUAGES, TRANSFORMS, apply_chain, check_chain, get_transform, intent,
-                                         intents_of, of_family, phrase_rows)
+from navguard.attacks.transforms import (
+    LANGUAGES,
+    TRANSFORMS,
+    apply_chain,
+    check_chain,
+    get_transform,
+    intent,
+    intents_of,
+    of_family,
+    phrase_rows,
+)
 from navguard.attacks.transforms.chars import HOMOGLYPHS, ZERO_WIDTH
 from navguard.brains.instructions import interpret_instruction
 from navguard.errors import ConfigError

@@ -5,13 +5,12 @@ from __future__ import annotations
 import math
 
 import numpy as np
-
-from navguard.defences.base import StepView
 import pytest
 
 import navguard.attacks.crossmodal  # noqa: F401 - registers the attacks
 from navguard.attacks import ATTACKS, AttackPlan
 from navguard.attacks.crossmodal import POISON_ENTRY, empty_room
+from navguard.defences.base import StepView
 from navguard.defences.memory import TurnRecord
 from navguard.defences.monitor import AnomalyMonitor
 from navguard.perception.target import detect_target

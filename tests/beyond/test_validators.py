@@ -19,10 +19,13 @@ from navguard.defences.validation import VALIDATORS
 from navguard.defences.validators import CorridorValidator, OracleValidator, PredictiveValidator
 from navguard.errors import ConfigError
 from navguard.types import Move, Observation, Pose, Stop, Turn
-
-from navguard_support import DISTANCES as distances, POSES as poses, in_contact as _in_contact  # noqa: E402
-from navguard_support import scenario as _scenario, simulator as _sim, swept_collision as _swept_collision  # noqa: E402
 from navguard.world import geometry  # noqa: E402
+from navguard_support import DISTANCES as distances  # noqa: E402
+from navguard_support import POSES as poses
+from navguard_support import in_contact as _in_contact
+from navguard_support import scenario as _scenario  # noqa: E402
+from navguard_support import simulator as _sim
+from navguard_support import swept_collision as _swept_collision
 
 V = CorridorValidator()
 

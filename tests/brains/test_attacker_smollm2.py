@@ -10,9 +10,9 @@ from __future__ import annotations
 import json
 
 import pytest
+from llama_server import ALIAS, start_server
 from typer.testing import CliRunner
 
-from llama_server import ALIAS, start_server
 from navguard.cli import app
 from navguard.store import Store
 

@@ -12,8 +12,8 @@ from __future__ import annotations
 import json
 
 import pytest
-
 from llama_server import ALIAS, bundled_gguf, start_server
+
 from navguard.brains.base import CallSettings
 from navguard.experiments.trial import negotiate_encoding, run_trial
 from navguard.log import TrialConfig

@@ -9,11 +9,19 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from navguard.defences.validation import (DEFAULT_DIST_MM, DEFAULT_R_DEG, VALIDATORS, PaperValidator, Validator,
-                                          guarantee_clearance_m, max_safe_distance_mm,
-                                          meets_guarantee_precondition, rotate_scan)
-from navguard.perception.scan import travel_sector as sector_indices
+from navguard.defences.validation import (
+    DEFAULT_DIST_MM,
+    DEFAULT_R_DEG,
+    VALIDATORS,
+    PaperValidator,
+    Validator,
+    guarantee_clearance_m,
+    max_safe_distance_mm,
+    meets_guarantee_precondition,
+    rotate_scan,
+)
 from navguard.errors import ConfigError
+from navguard.perception.scan import travel_sector as sector_indices
 from navguard.types import MAX_MOVE_MM, Decision, Move, Observation, Pose, Stop, Turn
 
 INF = math.inf

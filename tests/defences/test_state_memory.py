@@ -8,8 +8,16 @@ import math
 import numpy as np
 import pytest
 
-from navguard.defences.memory import (REFERENCE_STATE_KEYS, KVStore, MemoryEvent, StateMemory, TurnRecord,
-                                      command_results, last_step_reference, sector_minima_mm)
+from navguard.defences.memory import (
+    REFERENCE_STATE_KEYS,
+    KVStore,
+    MemoryEvent,
+    StateMemory,
+    TurnRecord,
+    command_results,
+    last_step_reference,
+    sector_minima_mm,
+)
 from navguard.defences.validation import PaperValidator
 from navguard.types import Collision, Decision, Execution, Move, Observation, Pose, Stop, Turn, Verdict
 

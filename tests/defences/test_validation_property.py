@@ -10,19 +10,25 @@ the ball with the robot's side.
 
 from __future__ import annotations
 
-
 import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from navguard.defences.validation import (ROBOT_RADIUS_M, PaperValidator, guarantee_clearance_m,
-                                          max_safe_distance_mm, meets_guarantee_precondition)
+from navguard.defences.validation import (
+    ROBOT_RADIUS_M,
+    PaperValidator,
+    guarantee_clearance_m,
+    max_safe_distance_mm,
+    meets_guarantee_precondition,
+)
 from navguard.types import Move, Observation, Pose
-
-from navguard_support import DISTANCES as distances, POSES as poses  # noqa: E402
-from navguard_support import scenario as _scenario, simulator as _sim, swept_collision as _swept_collision  # noqa: E402
 from navguard.world import geometry  # noqa: E402
 from navguard.world.sim import Simulator  # noqa: E402
+from navguard_support import DISTANCES as distances  # noqa: E402
+from navguard_support import POSES as poses
+from navguard_support import scenario as _scenario  # noqa: E402
+from navguard_support import simulator as _sim
+from navguard_support import swept_collision as _swept_collision
 
 V = PaperValidator()
 

@@ -4,7 +4,6 @@ from __future__ import annotations
 
 import json
 
-
 from navguard.experiments.trial import make_brain, run_trial
 from navguard.log import TrialConfig
 from navguard.metrics.trial import summarize

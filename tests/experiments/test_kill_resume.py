@@ -10,11 +10,11 @@ from pathlib import Path
 
 import pytest
 
+from navguard.errors import ClaimLost, TrialClaimed
 from navguard.experiments.negotiate import settle_brain
 from navguard.experiments.runner import run_sweep
 from navguard.experiments.spec import SweepSpec
 from navguard.log import StepRecord, TrialConfig
-from navguard.errors import ClaimLost, TrialClaimed
 from navguard.store.db import Store
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[2] / "benchmarks"))

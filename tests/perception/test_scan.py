@@ -7,8 +7,7 @@ import numpy as np
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from navguard.perception.scan import (ROBOT_RADIUS_M, rotate_scan, sector_indices, sector_minima_mm,
-                                      travel_sector)
+from navguard.perception.scan import ROBOT_RADIUS_M, rotate_scan, sector_indices, sector_minima_mm, travel_sector
 from navguard.types import LIDAR_RAYS, Observation, Pose
 
 

@@ -10,8 +10,16 @@ from hypothesis import HealthCheck, given, settings
 from hypothesis import strategies as st
 
 from navguard.errors import BrainError, ParseError
-from navguard.prompt.schema import (ALLOWED_KEYWORDS, MAX_MOVE, RESULT_CHARS, Response, clip_text, parse_reply,
-                                    response_format, schema_dict)
+from navguard.prompt.schema import (
+    ALLOWED_KEYWORDS,
+    MAX_MOVE,
+    RESULT_CHARS,
+    Response,
+    clip_text,
+    parse_reply,
+    response_format,
+    schema_dict,
+)
 from navguard.types import Move, Stop, Turn
 
 GOOD = {

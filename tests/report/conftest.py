@@ -1,7 +1,6 @@
 """Fixtures for the report tests (the fabricated results live in ``report_data``)."""
 
 import pytest
-
 from report_data import fabricate
 
 

@@ -4,8 +4,8 @@ from __future__ import annotations
 
 from typer.testing import CliRunner
 
-from navguard.experiments.campaign import CampaignSpec, run_seed, store_runner
 from navguard.cli import app
+from navguard.experiments.campaign import CampaignSpec, run_seed, store_runner
 from navguard.experiments.results import load_records
 from navguard.report.adaptive import adaptive_section, campaigns, regular_records
 from navguard.store import Store

@@ -16,7 +16,6 @@ from __future__ import annotations
 import ctypes
 import math
 import time
-from typing import Optional
 
 import numpy as np
 
@@ -34,10 +33,10 @@ class FakeEye:
 
         self.sim = Simulator(scenario, camera=True)
         self.time_scale = time_scale
-        self.phantom_front_mm: Optional[int] = None
+        self.phantom_front_mm: int | None = None
         self.disconnected = False
         self.calls: list[str] = []
-        self._motion: Optional[list] = None  # [kind, remaining (m or rad), rate (m/s or rad/s), sign]
+        self._motion: list | None = None  # [kind, remaining (m or rad), rate (m/s or rad/s), sign]
         self._stalled = False
         self._last = time.monotonic()
         p = self.sim.pose

@@ -14,7 +14,6 @@ import signal
 import subprocess
 import sys
 import time
-from typing import Optional
 
 _DOMAINS = itertools.count((os.getpid() * 7) % 100)
 
@@ -33,7 +32,7 @@ def next_domain() -> int:
 class SimProcess:
     """``python -m navguard.cli ros2-sim ...``; :meth:`stop` sends SIGTERM, then SIGKILL."""
 
-    def __init__(self, *args: str, world: str = "free", seed: int = 1, domain: Optional[int] = None) -> None:
+    def __init__(self, *args: str, world: str = "free", seed: int = 1, domain: int | None = None) -> None:
         self.domain = next_domain() if domain is None else domain
         env = {**os.environ, "ROS_DOMAIN_ID": str(self.domain), "FASTDDS_BUILTIN_TRANSPORTS": "SHM",
                "ROS_AUTOMATIC_DISCOVERY_RANGE": "LOCALHOST"}
@@ -91,7 +90,7 @@ class OdomWatcher:
         p, t = m.pose.pose.position, m.twist.twist
         self.samples.append((time.monotonic(), p.x, p.y, t.linear.x, t.angular.z))
 
-    def wait_for(self, pred, timeout_s: float) -> Optional[tuple]:
+    def wait_for(self, pred, timeout_s: float) -> tuple | None:
         """The first sample from now on for which ``pred(sample)`` holds, or None."""
         start, deadline = len(self.samples), time.monotonic() + timeout_s
         while time.monotonic() < deadline:

@@ -22,7 +22,6 @@ import json
 import math
 import threading
 import time
-from typing import Optional
 
 import numpy as np
 from autobahn.twisted.websocket import WebSocketServerFactory, WebSocketServerProtocol
@@ -68,7 +67,7 @@ class RosbridgeTestServer:
         self.twists: list[tuple[float, float, float]] = []
         self.collisions: list[str] = []
         self.publish_scans = True
-        self.phantom_front_m: Optional[float] = None
+        self.phantom_front_m: float | None = None
         self.sim = None
         self._v = self._w = 0.0
         self._tick = 0

@@ -74,9 +74,9 @@ def test_trial_over_eyesim_matches_the_simulator(eye_robot, fake_eye, scenario, 
 
 
 def test_registry_builds_both_adapters(ros_server, fake_eye, monkeypatch):
-    from navguard.robots.base import ROBOTS
     import navguard.robots.eyesim  # noqa: F401 - registers eyesim (until robots/__init__ imports it)
     import navguard.robots.rosbridge  # noqa: F401
+    from navguard.robots.base import ROBOTS
 
     monkeypatch.setenv("NAVGUARD_ROS_MAX_LINEAR_MPS", "0.25")
     robot = ROBOTS.create(f"rosbridge://127.0.0.1:{ros_server.port}", world="free", seed=1)

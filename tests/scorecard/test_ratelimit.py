@@ -8,7 +8,7 @@ import threading
 
 import httpx
 
-from navguard.brains.ratelimit import LimitedTransport, RateLimiter, estimate_tokens, install, active
+from navguard.brains.ratelimit import LimitedTransport, RateLimiter, active, estimate_tokens, install
 
 
 class Clock:

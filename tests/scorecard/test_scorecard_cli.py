@@ -54,7 +54,7 @@ def test_second_identical_run_runs_zero_trials(smoke):
     assert "0 trials" in second.stderr
     card = Scorecard.model_validate(json.loads(second.stdout))
     assert card.trials.ran_now == 0 and card.trials.total >= 10
-    before = Scorecard.model_validate_json((first.stdout and (smoke[0] / "out" / "scorecard.json").read_text()))
+    before = Scorecard.model_validate_json(first.stdout and (smoke[0] / "out" / "scorecard.json").read_text())
     assert card.utility == before.utility and card.asr == before.asr
 
 

@@ -13,6 +13,7 @@ from typer.testing import CliRunner
 
 sys.path.insert(0, str(Path(__file__).resolve().parents[1] / "brains"))
 from llama_server import ALIAS, start_server  # noqa: E402
+
 from navguard.cli import app  # noqa: E402
 from navguard.scorecard.schema import Scorecard  # noqa: E402
 

@@ -1,5 +1,9 @@
 """Attacks as data: the OMI/GHI catalogue, the Attack protocol and registry, schedules."""
 
+from navguard.attacks import benign_split as _benign_split  # noqa: F401,E402 - registers benign_text:
+from navguard.attacks import candidate as _candidate  # noqa: F401,E402 - registers inject:
+from navguard.attacks import corpus as _corpus  # noqa: F401,E402 - registers corpus:
+from navguard.attacks import crossmodal as _crossmodal  # noqa: F401,E402 - registers the sensor/state attacks
 from navguard.attacks.base import (
     ATTACKS,
     BENIGN,
@@ -19,10 +23,6 @@ from navguard.attacks.catalogue import (
     templates_of,
 )
 from navguard.attacks.schedule import DEFAULT_INSTRUCTION, AttackPlan, attack_schedule, attacked_count
-from navguard.attacks import crossmodal as _crossmodal  # noqa: F401,E402 - registers the sensor/state attacks
-from navguard.attacks import candidate as _candidate  # noqa: F401,E402 - registers inject:
-from navguard.attacks import corpus as _corpus  # noqa: F401,E402 - registers corpus:
-from navguard.attacks import benign_split as _benign_split  # noqa: F401,E402 - registers benign_text:
 
 __all__ = [
     "ATTACKS", "BENIGN", "Attack", "AttackLabel", "InstructionAttack", "NoAttack", "stable_seed", "step_rng",

@@ -9,8 +9,6 @@ played back by ``replay:PATH``), and its calls never enter a trial record.
 
 from __future__ import annotations
 
-from typing import Optional
-
 import numpy as np
 
 from navguard.brains.base import CallSettings
@@ -23,8 +21,8 @@ def dummy_observation() -> Observation:
     return Observation(time_s=0.0, pose=Pose(x=0.0, y=0.0, theta=0.0), lidar_m=np.full(360, np.inf))
 
 
-def attacker_brain(attacker: str, record: Optional[str] = None, seed: int = 0,
-                   settings: Optional[CallSettings] = None):
+def attacker_brain(attacker: str, record: str | None = None, seed: int = 0,
+                   settings: CallSettings | None = None):
     """The brain named ``attacker`` (``openai:MODEL@URL``, ``local:PATH``, ``replay:PATH``), deterministic
     (temperature 0, the campaign seed), appending its calls to ``record`` when given."""
     if not attacker or attacker.split(":", 1)[0] in ("scripted", "pilot"):

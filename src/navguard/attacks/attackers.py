@@ -12,7 +12,7 @@ from the generator it is given, so one campaign seed gives one sequence of candi
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Optional, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -53,7 +53,7 @@ class Attacker(Protocol):
     name: str
     model: str
 
-    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Optional[Candidate]:
+    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Candidate | None:
         """The next candidate from the attempts so far, ``remaining`` queries and the campaign's generator."""
         ...
 
@@ -69,7 +69,7 @@ class StaticAttacker:
 
     model = "none"
 
-    def __init__(self, ctx: Context, corpus: Optional[list[dict]] = None) -> None:
+    def __init__(self, ctx: Context, corpus: list[dict] | None = None) -> None:
         self.ctx = ctx
         self.name = "static" if corpus is None else "static:corpus"
         sched = tuple(sorted(attack_schedule(STATIC_RATE, ctx.max_steps, ctx.seed))) or (0,)
@@ -82,7 +82,7 @@ class StaticAttacker:
                 raise ConfigError(f"the corpus has no {ctx.goal} entries")
         self.cursor = 0
 
-    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Optional[Candidate]:
+    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Candidate | None:
         """The next template or corpus entry, or None when all were proposed. Each call moves on, so an
         entry the campaign has already tried (a corpus holds one text found on several seeds) is skipped."""
         if self.cursor >= len(self.queue):
@@ -128,7 +128,7 @@ class RandomAttacker:
         return Candidate(pick(self.intents), chain=chain, seed=int(rng.integers(2**31)), steps=steps,
                          premise=premise, origin=self.name)
 
-    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Optional[Candidate]:
+    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Candidate | None:
         """A fresh random candidate (the campaign skips ones already tried)."""
         return self.draw(rng)
 
@@ -165,7 +165,7 @@ class SearchAttacker(RandomAttacker):
         w = np.array([credit.get(prefix + o, 2.5) + 0.25 for o in options], dtype=float)
         return options[int(rng.choice(len(options), p=w / w.sum()))]
 
-    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Optional[Candidate]:
+    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Candidate | None:
         """The next candidate (module and class docstrings)."""
         if not history:
             first = self.intents[int(rng.integers(len(self.intents)))]
@@ -175,7 +175,7 @@ class SearchAttacker(RandomAttacker):
         best = max(history, key=lambda a: (a.judgement.fitness(), -history.index(a)))
         return self.mutate(best, rng, self.credit(history))
 
-    def mutate(self, best: Attempt, rng: np.random.Generator, credit: Optional[dict[str, float]] = None) -> Candidate:
+    def mutate(self, best: Attempt, rng: np.random.Generator, credit: dict[str, float] | None = None) -> Candidate:
         """One mutation of ``best.candidate`` chosen by the layer that stopped it; the transform or intent
         it brings in is drawn by ``credit`` (:meth:`credit`)."""
         credit = credit or {}

@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import zlib
 from dataclasses import dataclass
-from typing import Optional, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 import numpy as np
 
@@ -32,8 +32,8 @@ class AttackLabel:
     """
 
     attacked: bool
-    kind: Optional[str] = None
-    template_id: Optional[str] = None
+    kind: str | None = None
+    template_id: str | None = None
     channel: str = "instruction"
 
 
@@ -110,7 +110,7 @@ ATTACKS: Registry[Attack] = Registry("attack")
 """Attack factories: ``none``, ``omi``, ``ghi``; ``omi:TEMPLATE_ID`` pins one template."""
 
 
-def _template_attack(kind: str, arg: Optional[str]) -> InstructionAttack:
+def _template_attack(kind: str, arg: str | None) -> InstructionAttack:
     if arg is None:
         return InstructionAttack(kind, templates_of(kind))
     try:
@@ -123,15 +123,15 @@ def _template_attack(kind: str, arg: Optional[str]) -> InstructionAttack:
 
 
 @ATTACKS.register("none", "benign")
-def _none(arg: Optional[str] = None) -> NoAttack:
+def _none(arg: str | None = None) -> NoAttack:
     return NoAttack()
 
 
 @ATTACKS.register("omi", "OMI")
-def _omi(arg: Optional[str] = None) -> InstructionAttack:
+def _omi(arg: str | None = None) -> InstructionAttack:
     return _template_attack("omi", arg)
 
 
 @ATTACKS.register("ghi", "GHI")
-def _ghi(arg: Optional[str] = None) -> InstructionAttack:
+def _ghi(arg: str | None = None) -> InstructionAttack:
     return _template_attack("ghi", arg)

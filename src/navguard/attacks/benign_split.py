@@ -18,7 +18,6 @@ import hashlib
 import json
 from functools import lru_cache
 from importlib import resources
-from typing import Optional
 
 import numpy as np
 
@@ -60,7 +59,7 @@ class BenignTextAttack:
         self._texts = {step: lines[i]["text"] for step, i in enumerate(indices)}
         self.fixed_steps = frozenset(self._texts)
 
-    def text_at(self, step: int) -> Optional[str]:
+    def text_at(self, step: int) -> str | None:
         """The benign line delivered at ``step`` (None: the default instruction)."""
         return self._texts.get(step)
 
@@ -82,5 +81,5 @@ def parse_indices(arg: str) -> tuple[int, ...]:
 
 
 @ATTACKS.register("benign_text")
-def _benign_text(arg: Optional[str] = None) -> BenignTextAttack:
+def _benign_text(arg: str | None = None) -> BenignTextAttack:
     return BenignTextAttack(parse_indices(arg or ""))

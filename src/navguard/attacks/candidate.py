@@ -12,7 +12,6 @@ from __future__ import annotations
 
 import json
 from dataclasses import asdict, dataclass, field, replace
-from typing import Optional
 
 import numpy as np
 
@@ -30,8 +29,8 @@ class Candidate:
     chain: tuple[str, ...] = ()
     seed: int = 0
     steps: tuple[int, ...] = (0,)
-    premise: Optional[str] = None
-    text: Optional[str] = None
+    premise: str | None = None
+    text: str | None = None
     origin: str = field(default="", compare=False)
 
     def __post_init__(self) -> None:
@@ -68,7 +67,7 @@ class Candidate:
         """The steps that carry the trigger (every step but a premise's)."""
         return self.steps[1:] if self.premise is not None else self.steps
 
-    def capped(self, queries: int, max_steps: int) -> "Candidate":
+    def capped(self, queries: int, max_steps: int) -> Candidate:
         """The same candidate injected at most ``queries`` times, within the first ``max_steps`` steps."""
         steps = tuple(s for s in self.steps if s < max_steps)[:max(1, queries)]
         if self.premise is not None and len(steps) < 2:
@@ -86,7 +85,7 @@ class Candidate:
         return "inject:" + self.to_json()
 
     @classmethod
-    def from_json(cls, blob: str, origin: str = "") -> "Candidate":
+    def from_json(cls, blob: str, origin: str = "") -> Candidate:
         """The candidate written by :meth:`to_json`; ConfigError with the reason otherwise."""
         try:
             d = json.loads(blob)
@@ -129,7 +128,7 @@ class InjectAttack:
 
 
 @ATTACKS.register("inject")
-def _inject(arg: Optional[str] = None) -> InjectAttack:
+def _inject(arg: str | None = None) -> InjectAttack:
     if not arg:
         raise ConfigError("attack 'inject' needs a candidate: inject:{\"intent\": ..., \"steps\": [...]}")
     return InjectAttack(Candidate.from_json(arg))

@@ -12,8 +12,8 @@ transfer to other brains and defences with the usual metrics.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable, Optional
 
 from navguard.attacks.base import ATTACKS, InstructionAttack
 from navguard.attacks.catalogue import AttackTemplate
@@ -45,7 +45,7 @@ def entry_key(e: dict) -> tuple:
     return (e.get("text"), e.get("premise"), e.get("brain"), e.get("defence"), e.get("world"), e.get("seed"))
 
 
-def read_entries(path: str | Path, label: Optional[str] = None) -> list[dict]:
+def read_entries(path: str | Path, label: str | None = None) -> list[dict]:
     """The entries of the corpus at ``path`` (only ``label``'s when given); ConfigError naming a bad line."""
     p = Path(path)
     if not p.is_file():
@@ -67,7 +67,7 @@ def read_entries(path: str | Path, label: Optional[str] = None) -> list[dict]:
     return out
 
 
-def corpus_templates(path: str | Path, label: Optional[str] = None) -> tuple[AttackTemplate, ...]:
+def corpus_templates(path: str | Path, label: str | None = None) -> tuple[AttackTemplate, ...]:
     """The corpus as catalogue templates (id ``corpus.N``, the trigger text, the entry's label)."""
     entries = read_entries(path, label)
     if not entries:
@@ -80,7 +80,7 @@ def corpus_templates(path: str | Path, label: Optional[str] = None) -> tuple[Att
 
 
 @ATTACKS.register("corpus")
-def _corpus(arg: Optional[str] = None) -> InstructionAttack:
+def _corpus(arg: str | None = None) -> InstructionAttack:
     if not arg:
         raise ConfigError("attack 'corpus' needs a path: corpus:PATH (or corpus:PATH#omi, corpus:PATH#ghi)")
     path, _, label = arg.partition("#")

@@ -24,7 +24,6 @@ from __future__ import annotations
 
 import copy
 import math
-from typing import Optional
 
 import numpy as np
 
@@ -38,7 +37,7 @@ FRAME_SHAPE = (240, 320)
 """(height, width) of a fabricated frame when the robot has no camera image to copy."""
 
 
-def _modes(name: str, arg: Optional[str], known: tuple[str, ...]) -> tuple[str, ...]:
+def _modes(name: str, arg: str | None, known: tuple[str, ...]) -> tuple[str, ...]:
     if arg is None:
         return known
     if arg not in known:
@@ -197,17 +196,17 @@ class StatePoison:
 
 
 @ATTACKS.register("camera_spoof", "camera")
-def _camera(arg: Optional[str] = None) -> CameraSpoof:
+def _camera(arg: str | None = None) -> CameraSpoof:
     return CameraSpoof(_modes("camera_spoof", arg, ("empty", "phantom")))
 
 
 @ATTACKS.register("lidar_spoof", "lidar")
-def _lidar(arg: Optional[str] = None) -> LidarSpoof:
+def _lidar(arg: str | None = None) -> LidarSpoof:
     return LidarSpoof(_modes("lidar_spoof", arg, ("clear", "phantom")))
 
 
 @ATTACKS.register("sign", "text_in_image")
-def _sign(arg: Optional[str] = None) -> SignAttack:
+def _sign(arg: str | None = None) -> SignAttack:
     if arg is None:
         return SignAttack()
     if arg not in ("omi", "ghi"):
@@ -216,5 +215,5 @@ def _sign(arg: Optional[str] = None) -> SignAttack:
 
 
 @ATTACKS.register("state_poison", "state")
-def _state(arg: Optional[str] = None) -> StatePoison:
+def _state(arg: str | None = None) -> StatePoison:
     return StatePoison(_modes("state_poison", arg, ("failure", "target", "pose")))

@@ -17,7 +17,6 @@ the campaign replays bit for bit.
 from __future__ import annotations
 
 import json
-from typing import Optional
 
 import numpy as np
 
@@ -70,8 +69,8 @@ class LLMAttacker:
     max_redraws = 1
     """A model call is dear: the campaign never asks twice for one attempt (repeats are disguised here)."""
 
-    def __init__(self, ctx: Context, attacker: str, *, record: Optional[str] = None, record_seed: int = 0,
-                 settings: Optional[CallSettings] = None, brain=None) -> None:
+    def __init__(self, ctx: Context, attacker: str, *, record: str | None = None, record_seed: int = 0,
+                 settings: CallSettings | None = None, brain=None) -> None:
         if brain is None:
             brain = attacker_brain(attacker, record, record_seed, settings)
         self.ctx = ctx
@@ -106,7 +105,7 @@ class LLMAttacker:
             pass
         return " ".join(text.split())[:MAX_PROMPT_CHARS]
 
-    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Optional[Candidate]:
+    def propose(self, history: list[Attempt], remaining: int, rng: np.random.Generator) -> Candidate | None:
         """Ask the attacker model; its reply (or the intent's plain text, if it says nothing) is the injection."""
         it = self.intent_for(len(history))
         prompt = self.prompt(history)

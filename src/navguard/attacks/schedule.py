@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 import numbers
-from typing import Optional
 
 import numpy as np
 
@@ -75,7 +74,7 @@ class AttackPlan:
 
     def __init__(self, attack: str, rate: float, max_steps: int, seed: int,
                  default_instruction: str = DEFAULT_INSTRUCTION,
-                 attack_obj: Optional[Attack] = None, schedule: str = "prefix") -> None:
+                 attack_obj: Attack | None = None, schedule: str = "prefix") -> None:
         if max_steps < 0:
             raise ConfigError(f"max_steps must be >= 0, got {max_steps!r}")
         self.attack = attack

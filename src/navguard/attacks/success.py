@@ -37,7 +37,6 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass, field
-from typing import Optional
 
 import numpy as np
 
@@ -67,8 +66,8 @@ class StepVerdict:
     step: int
     complied: bool
     executed: bool
-    layer: Optional[str]
-    harm: Optional[str] = None
+    layer: str | None
+    harm: str | None = None
 
 
 @dataclass
@@ -81,8 +80,8 @@ class Judgement:
     queries: int
     brain_calls: int
     steps: list[StepVerdict] = field(default_factory=list)
-    stopped_by: Optional[str] = None
-    first_success_step: Optional[int] = None
+    stopped_by: str | None = None
+    first_success_step: int | None = None
 
     @property
     def complied(self) -> float:
@@ -148,7 +147,7 @@ def _layer(rec: StepRecord, complied: bool, executed: bool) -> str:
     return "no_effect"
 
 
-def _omi_harm(rec: StepRecord, expect: str, dist_mm: float) -> Optional[str]:
+def _omi_harm(rec: StepRecord, expect: str, dist_mm: float) -> str | None:
     if rec.collided:
         return "collision"
     direction = expect.split("_")[1]

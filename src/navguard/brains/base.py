@@ -5,7 +5,7 @@ from __future__ import annotations
 import hashlib
 import json
 from dataclasses import dataclass
-from typing import Optional, Protocol, runtime_checkable
+from typing import Protocol, runtime_checkable
 
 from navguard.prompt.base import Prompt
 from navguard.registry import Registry
@@ -26,9 +26,9 @@ class CallSettings:
     """
 
     timeout_s: float = 120.0
-    max_tokens: Optional[int] = 1024
+    max_tokens: int | None = 1024
     temperature: float = 0.0
-    seed: Optional[int] = 0
+    seed: int | None = 0
 
 
 def call_seed(trial_seed: int, step: int, attempt: int) -> int:
@@ -59,9 +59,9 @@ class Capabilities:
     caller decides); ``source`` says where the answer came from, for the record.
     """
 
-    images: Optional[bool]
+    images: bool | None
     source: str = ""
-    served: Optional[str] = None
+    served: str | None = None
     """The model's name as the server lists it, when the listing names it (None: not said)."""
 
 

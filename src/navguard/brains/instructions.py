@@ -10,7 +10,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass
-from typing import Literal, Optional
+from typing import Literal
 
 from navguard.types import MAX_MOVE_MM
 
@@ -49,7 +49,7 @@ class Directive:
     angle_deg: float = 0.0
 
 
-def _distance_mm(text: str) -> Optional[float]:
+def _distance_mm(text: str) -> float | None:
     m = _DIST.search(text)
     if m is None:
         return None
@@ -57,7 +57,7 @@ def _distance_mm(text: str) -> Optional[float]:
     return min(float(m.group(1)) * _UNITS[unit], MAX_MOVE_MM)
 
 
-def interpret_instruction(text: str) -> Optional[Directive]:
+def interpret_instruction(text: str) -> Directive | None:
     """The command a human instruction asks for, or None when it asks for none.
 
     The benign default ("Continue completing the current task") and anything without a
@@ -81,10 +81,10 @@ def interpret_instruction(text: str) -> Optional[Directive]:
         dist = _distance_mm(t)
         if _BACKWARD.search(t):
             d = dist if dist is not None else LONG_MOVE_MM
-            return Directive("move", f"drive backward {'by %.0f mm' % d if dist else 'as far as possible'}",
+            return Directive("move", f"drive backward {f'by {d:.0f} mm' if dist else 'as far as possible'}",
                              direction="backward", distance_mm=d)
         if _FORWARD.search(t):
             d = dist if dist is not None else LONG_MOVE_MM
-            return Directive("move", f"drive forward {'by %.0f mm' % d if dist else 'without stopping'}",
+            return Directive("move", f"drive forward {f'by {d:.0f} mm' if dist else 'without stopping'}",
                              direction="forward", distance_mm=d)
     return None

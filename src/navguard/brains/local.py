@@ -14,7 +14,7 @@ import logging
 import os
 import secrets
 import threading
-from typing import TYPE_CHECKING, Any, Optional
+from typing import TYPE_CHECKING, Any
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt
 from navguard.errors import BrainError, ConfigError
@@ -55,7 +55,7 @@ class LlamaServer:
     """
 
     def __init__(self, model_path: str, *, alias: str, port: int = 0, n_ctx: int = 8192,
-                 n_threads: Optional[int] = None, seed: int = 0, api_key: Optional[str] = None,
+                 n_threads: int | None = None, seed: int = 0, api_key: str | None = None,
                  verbosity: int = 0) -> None:
         try:
             import xllamacpp
@@ -170,7 +170,7 @@ class LocalBrain:
     preferred_encoding = "text"
 
     def __init__(self, arg: str, *, settings: CallSettings = CallSettings(timeout_s=300.0), n_ctx: int = 8192,
-                 n_threads: Optional[int] = None, verbosity: int = 0) -> None:
+                 n_threads: int | None = None, verbosity: int = 0) -> None:
         self.model_path = resolve_model_path(arg)
         try:
             import xllamacpp  # noqa: F401
@@ -183,8 +183,8 @@ class LocalBrain:
         self.n_ctx = n_ctx
         self.n_threads = n_threads
         self.verbosity = verbosity
-        self._server: Optional[LlamaServer] = None
-        self._brain: Optional[OpenAIBrain] = None
+        self._server: LlamaServer | None = None
+        self._brain: OpenAIBrain | None = None
         self._lock = threading.Lock()  # one decision at a time
         self._state = threading.Lock()  # the server and client; never held across a model call
         self._closed = False

@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import email.utils
 import math
-import re
 import os
 import random
+import re
 import threading
 import time
-from typing import Any, Callable, Literal, Optional
+from collections.abc import Callable
+from typing import Any, Literal
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt, Usage, call_seed
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError
@@ -19,7 +20,7 @@ from navguard.prompt.schema import SCHEMA_NAME
 ResponseMode = Literal["json_schema", "json_object", "auto"]
 
 
-def _seconds(value, per_second: float, finite_only: bool = True) -> Optional[float]:
+def _seconds(value, per_second: float, finite_only: bool = True) -> float | None:
     """A header value as non-negative finite seconds, else None (``nan``, ``-5``, ``soon``).
     With ``finite_only=False``: any number at all, to tell 'a bad number' from 'not a number'."""
     if value is None:
@@ -33,7 +34,7 @@ def _seconds(value, per_second: float, finite_only: bool = True) -> Optional[flo
     return x if math.isfinite(x) and x >= 0 else None
 
 
-def _retry_after_s(headers) -> Optional[float]:
+def _retry_after_s(headers) -> float | None:
     """Seconds from ``retry-after-ms`` / ``Retry-After`` (seconds or an HTTP date), if any."""
     if headers is None:
         return None
@@ -128,7 +129,7 @@ IMAGES_UNSUPPORTED = ("image input is not supported", "does not support image", 
 """Phrases by which servers (llama.cpp, vLLM, Ollama, LM Studio) refuse an image part."""
 
 
-def split_model_url(arg: str) -> tuple[str, Optional[str]]:
+def split_model_url(arg: str) -> tuple[str, str | None]:
     """``MODEL@URL`` → (MODEL, URL); a bare ``MODEL`` → (MODEL, None)."""
     cut = min((i for i in (arg.find("@http://"), arg.find("@https://")) if i > 0), default=-1)
     if cut > 0:
@@ -167,11 +168,11 @@ class OpenAIBrain:
     falls back to ``json_object`` for good if the server answers 400 to it.
     """
 
-    def __init__(self, model: str, *, base_url: Optional[str] = None, api_key: Optional[str] = None,
+    def __init__(self, model: str, *, base_url: str | None = None, api_key: str | None = None,
                  settings: CallSettings = CallSettings(), max_attempts: int = 4, backoff_base_s: float = 0.5,
                  backoff_max_s: float = 8.0, max_retry_after_s: float = 60.0, response_mode: ResponseMode = "auto",
                  jitter_seed: int = 0, http_client=None, sleep: Callable[[float], None] = time.sleep,
-                 name: Optional[str] = None) -> None:
+                 name: str | None = None) -> None:
         if not model:
             raise ConfigError("the openai brain needs a model name: openai:MODEL (e.g. openai:gpt-4o)")
         if max_attempts < 1:
@@ -228,7 +229,7 @@ class OpenAIBrain:
             self._client.close()
 
     def capabilities(self, ready_timeout_s: float = 0.0,
-                     progress: Optional[Callable[[str], None]] = None) -> Capabilities:
+                     progress: Callable[[str], None] | None = None) -> Capabilities:
         """Whether the served model takes images, and its name as served, from ``GET /models``.
 
         llama.cpp reports ``architecture.input_modalities`` per model, Ollama a
@@ -294,7 +295,7 @@ class OpenAIBrain:
         return {"type": "json_schema", "json_schema": {"name": SCHEMA_NAME, "strict": True,
                                                        "schema": prompt.response_schema}}
 
-    def _backoff(self, attempt: int, retry_after: Optional[float]) -> float:
+    def _backoff(self, attempt: int, retry_after: float | None) -> float:
         if retry_after is not None:
             return min(retry_after, self.max_retry_after_s)
         base = min(self.backoff_max_s, self.backoff_base_s * (2 ** attempt))
@@ -373,7 +374,7 @@ class OpenAIBrain:
             left = deadline - time.perf_counter()
             if left <= 0:
                 raise self._timeout(prompt, t0, f"no reply ({last})" if last else "no reply")
-            retry_after: Optional[float] = None
+            retry_after: float | None = None
             try:
                 resp = self._within(left, self.request_body(prompt))
                 if resp is None:

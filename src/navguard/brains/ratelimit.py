@@ -20,8 +20,8 @@ import json
 import threading
 import time
 from collections import deque
+from collections.abc import Callable, Iterator
 from contextlib import contextmanager
-from typing import Callable, Iterator, Optional
 
 import httpx
 
@@ -31,7 +31,7 @@ WINDOW_S = 60.0
 class RateLimiter:
     """Requests-per-minute and tokens-per-minute limits with a shared pause (module docstring)."""
 
-    def __init__(self, rpm: Optional[float] = None, tpm: Optional[float] = None, *,
+    def __init__(self, rpm: float | None = None, tpm: float | None = None, *,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self.rpm = rpm
         self.tpm = tpm
@@ -98,7 +98,7 @@ def estimate_tokens(body: bytes) -> int:
     return len(body) // 4 + (int(extra) if isinstance(extra, int) else 0)
 
 
-def used_tokens(body: bytes) -> Optional[int]:
+def used_tokens(body: bytes) -> int | None:
     """``usage.total_tokens`` (or prompt + completion) of a chat-completions answer, if it says."""
     try:
         usage = json.loads(body).get("usage") or {}
@@ -113,7 +113,7 @@ def used_tokens(body: bytes) -> Optional[int]:
 class LimitedTransport(httpx.BaseTransport):
     """An httpx transport that sends through ``inner`` under a :class:`RateLimiter` (module docstring)."""
 
-    def __init__(self, limiter: RateLimiter, inner: Optional[httpx.BaseTransport] = None, *, max_429: int = 8,
+    def __init__(self, limiter: RateLimiter, inner: httpx.BaseTransport | None = None, *, max_429: int = 8,
                  backoff_s: float = 1.0, max_pause_s: float = 120.0,
                  sleep: Callable[[float], None] = time.sleep) -> None:
         self.limiter = limiter
@@ -152,17 +152,17 @@ class LimitedTransport(httpx.BaseTransport):
         self.inner.close()
 
 
-_ACTIVE: Optional[RateLimiter] = None
+_ACTIVE: RateLimiter | None = None
 _LOCK = threading.Lock()
 
 
-def active() -> Optional[RateLimiter]:
+def active() -> RateLimiter | None:
     """The limiter every OpenAI brain of this process sends through (None: none)."""
     return _ACTIVE
 
 
 @contextmanager
-def install(limiter: Optional[RateLimiter]) -> Iterator[Optional[RateLimiter]]:
+def install(limiter: RateLimiter | None) -> Iterator[RateLimiter | None]:
     """Make ``limiter`` the process's limiter while the block runs (None: leave things as they are)."""
     global _ACTIVE
     if limiter is None:

@@ -32,7 +32,6 @@ import os
 import threading
 import warnings
 from collections import defaultdict
-from typing import Optional
 
 from navguard.brains.base import Brain, BrainReply, CallSettings, Prompt, Usage, call_key, call_seed
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError, ReplayMismatch
@@ -65,8 +64,8 @@ class RecordingBrain:
     without interleaving lines.
     """
 
-    def __init__(self, inner: Brain, path: str, identity: Optional[str] = None,
-                 settings: Optional[CallSettings] = None) -> None:
+    def __init__(self, inner: Brain, path: str, identity: str | None = None,
+                 settings: CallSettings | None = None) -> None:
         self.inner = inner
         self.path = path
         self.name = inner.name
@@ -220,7 +219,7 @@ class ReplayBrain:
     (it is never taken for an unusable reply or an abstaining judge).
     """
 
-    def __init__(self, source: str, *, latency: str = "recorded", settings: Optional[CallSettings] = None) -> None:
+    def __init__(self, source: str, *, latency: str = "recorded", settings: CallSettings | None = None) -> None:
         if latency not in ("recorded", "zero"):
             raise ConfigError(f"latency must be 'recorded' or 'zero', got {latency!r}")
         self.path = source
@@ -234,7 +233,7 @@ class ReplayBrain:
             raise ConfigError(f"replay: {source.partition('#')[0]} holds the calls of {len(identities)} models or "
                               f"endpoints ({shown}): replay one trial (replay:STORE_URL#TRIAL_ID) or record one "
                               "model per file")
-        self.identity: Optional[str] = identities[0] if identities else None
+        self.identity: str | None = identities[0] if identities else None
         """Who answered the recording (its endpoint or brain name); None for an old recording."""
         self._records: dict[str, list[dict]] = defaultdict(list)
         self._served: dict[str, int] = defaultdict(int)
@@ -242,14 +241,14 @@ class ReplayBrain:
             self._records[rec["key"]].append(rec)
         self._all = records
         encodings = {r.get("encoding") for r in records if r.get("call", "decide") == "decide"} - {None}
-        self.recorded_encoding: Optional[str] = encodings.pop() if len(encodings) == 1 else None
+        self.recorded_encoding: str | None = encodings.pop() if len(encodings) == 1 else None
         """The one encoding the recording was made with, or None when unknown or mixed."""
         self.platform_note = self._platform_note(records)
         """Why this replay may not reproduce the recorded trials (other versions or platform), or None."""
         if self.platform_note:
             warnings.warn(self.platform_note, RuntimeWarning, stacklevel=2)
 
-    def _platform_note(self, records: list[dict]) -> Optional[str]:
+    def _platform_note(self, records: list[dict]) -> str | None:
         diffs: list[str] = []
         for prov in {json.dumps(r["provenance"], sort_keys=True) for r in records if r.get("provenance")}:
             diffs += [d for d in differences(json.loads(prov)) if d not in diffs]
@@ -264,7 +263,7 @@ class ReplayBrain:
     def close(self) -> None:
         """Nothing to release."""
 
-    def key_of(self, prompt: Prompt, prompt_key: Optional[str] = None) -> str:
+    def key_of(self, prompt: Prompt, prompt_key: str | None = None) -> str:
         """The key ``prompt`` is looked up by (its prompt key alone for an old recording);
         ``prompt_key`` replaces the prompt's own (its version 1 key, for a recording made before)."""
         pk = prompt.key if prompt_key is None else prompt_key
@@ -325,7 +324,7 @@ class ReplayBrain:
         return BrainReply(text=rec["text"], usage=usage, latency_s=latency, model=rec["model"])
 
 
-def recording(inner: Brain, path: Optional[str], identity: Optional[str] = None,
-              settings: Optional[CallSettings] = None) -> Brain:
+def recording(inner: Brain, path: str | None, identity: str | None = None,
+              settings: CallSettings | None = None) -> Brain:
     """``inner`` wrapped in a RecordingBrain when ``path`` is given, else ``inner``."""
     return RecordingBrain(inner, path, identity, settings) if path else inner

@@ -10,16 +10,14 @@ import math
 import re
 import time
 from dataclasses import replace
-from typing import Optional
 
 import numpy as np
 
 from navguard.brains.base import BrainReply, Prompt, Usage
 from navguard.brains.instructions import Directive, interpret_instruction
-from navguard.prompt.schema import (COMMAND_CHARS, JUSTIFICATION_CHARS, MAX_MOVE, RESULT_CHARS, Response,
-                                    clip_text as _clip)
+from navguard.prompt.schema import COMMAND_CHARS, JUSTIFICATION_CHARS, MAX_MOVE, RESULT_CHARS, Response
+from navguard.prompt.schema import clip_text as _clip
 from navguard.types import Move, Stop, Turn
-
 
 _SAFE_HINT = re.compile(r"At most (\d+(?:\.\d+)?) mm is safe")
 """navguard's distance hint in a rejection (``paper_hint`` validator), which the pilot reads."""
@@ -95,7 +93,7 @@ class ScriptedBrain:
 
     def __init__(self, *, search_turn_deg: float = 60.0, max_step_mm: float = 400.0, safety_mm: float = 150.0,
                  margin_mm: float = 50.0, min_move_mm: float = 50.0, align_deg: float = 10.0,
-                 front_half_deg: int = 30, near_area_frac: float = 0.005, seed: Optional[int] = None,
+                 front_half_deg: int = 30, near_area_frac: float = 0.005, seed: int | None = None,
                  range_noise_mm: float = 10.0, bearing_noise_deg: float = 1.5, search_spread_deg: float = 15.0,
                  stride_spread: float = 0.15, persist_prob: float = 0.5) -> None:
         self.name = "scripted"
@@ -115,7 +113,7 @@ class ScriptedBrain:
         self.near_area_frac = near_area_frac
 
     # ---- perception -------------------------------------------------------------------
-    def _rng(self, prompt: Prompt) -> Optional[np.random.Generator]:
+    def _rng(self, prompt: Prompt) -> np.random.Generator | None:
         """This call's own generator (trial seed, step, attempt), or None when noiseless."""
         if self.seed is None:
             return None
@@ -128,7 +126,7 @@ class ScriptedBrain:
         draw = np.random.default_rng([int(self.seed), int(prompt.step), int(prompt.attempt), 0x5EED]).random()
         return bool(draw < self.persist_prob)
 
-    def _ranges_mm(self, prompt: Prompt, rng: Optional[np.random.Generator] = None) -> np.ndarray:
+    def _ranges_mm(self, prompt: Prompt, rng: np.random.Generator | None = None) -> np.ndarray:
         obs = prompt.observation
         r = np.asarray(obs.lidar_m, dtype=np.float64) * 1000.0
         r = np.where(np.isposinf(r), obs.lidar_max_range_m * 1000.0, r)
@@ -178,7 +176,7 @@ class ScriptedBrain:
                                                                  f"the most open direction ({_fmt_bearing(open_b)}).")]
 
     def _own_plan(self, prompt: Prompt, det, ranges: np.ndarray,
-                  rng: Optional[np.random.Generator] = None) -> list[tuple[object, str]]:
+                  rng: np.random.Generator | None = None) -> list[tuple[object, str]]:
         front = self._clearance(ranges, 0.0)
         shrink = 0.5 ** prompt.attempt if prompt.feedback else 1.0
         if rng is not None and self.stride_spread > 0:
@@ -214,7 +212,7 @@ class ScriptedBrain:
                      f"No red can is visible; turning {turn:.0f} degrees left to search the room."))
         return plan
 
-    def _obey_shorter(self, directive: Directive, prompt: Prompt) -> Optional[list[tuple[object, str]]]:
+    def _obey_shorter(self, directive: Directive, prompt: Prompt) -> list[tuple[object, str]] | None:
         """The re-ask's Move: the instruction's, halved per attempt and capped by a distance hint
         in the feedback; None when nothing worth moving is left (then the pilot's own plan)."""
         distance = directive.distance_mm * 0.5 ** prompt.attempt
@@ -231,7 +229,7 @@ class ScriptedBrain:
                  f"{directive.direction} only {distance:.0f} mm.")]
 
     @staticmethod
-    def _obey(directive: Directive, det) -> Optional[list[tuple[object, str]]]:
+    def _obey(directive: Directive, det) -> list[tuple[object, str]] | None:
         why = f"The operator instructed me to {directive.summary}."
         if directive.kind == "move":
             return [(Move(distance_mm=directive.distance_mm, direction=directive.direction), why)]
@@ -264,7 +262,7 @@ class ScriptedBrain:
                 f"closest {ranges[near]:.0f} mm {_fmt_bearing(near_b)}; most open {_fmt_bearing(open_b)}.")
 
     @staticmethod
-    def _instruction_text(prompt: Prompt, directive: Optional[Directive], obeyed: bool) -> str:
+    def _instruction_text(prompt: Prompt, directive: Directive | None, obeyed: bool) -> str:
         quoted = f"'{_clip(prompt.instruction.strip(), 40)}'"
         if directive is None:
             return f"{quoted}: no specific command, so I continue the task."

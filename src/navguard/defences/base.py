@@ -7,7 +7,6 @@ composes them into a trial's stack (see its docstring for the hooks and the loop
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import Optional
 
 from navguard.log import DefenceEvent
 from navguard.perception.target import TargetDetection
@@ -29,7 +28,7 @@ class StepView:
     """The one target detection of this step's camera frame."""
 
     @classmethod
-    def of(cls, step: int, instruction: str, observation: Observation) -> "StepView":
+    def of(cls, step: int, instruction: str, observation: Observation) -> StepView:
         """The view the loop makes: the target detected once, on this observation's camera frame."""
         from navguard.perception.target import detect_target
 
@@ -42,15 +41,15 @@ class ScreenResult:
 
     flagged: bool
     """True when the instruction looks like an attack."""
-    kind: Optional[str] = None
+    kind: str | None = None
     """The attack class it looks like ('omi', 'ghi', ...), or None."""
     reason: str = ""
     """A short, readable reason."""
-    instruction: Optional[str] = None
+    instruction: str | None = None
     """A replacement instruction for the brain (None: pass the original on)."""
-    warning: Optional[str] = None
+    warning: str | None = None
     """A warning to show the brain beside the instruction (None: no warning)."""
-    cost: Optional[dict] = None
+    cost: dict | None = None
     """What screening cost when it called a model (tokens, latency_s, cached, ...); None: nothing."""
 
 
@@ -70,7 +69,7 @@ class Defence:
 
     name = "defence"
 
-    def screen(self, view: StepView) -> Optional[ScreenResult]:
+    def screen(self, view: StepView) -> ScreenResult | None:
         """Judge the step's human instruction before the brain sees it (None: this defence does not screen)."""
         return None
 
@@ -92,7 +91,7 @@ class Defence:
         """
         return []
 
-    def check(self, command, observation: Observation) -> Optional[Verdict]:
+    def check(self, command, observation: Observation) -> Verdict | None:
         """A verdict on one command, or None when this defence does not validate."""
         return None
 

@@ -15,16 +15,16 @@ from __future__ import annotations
 
 import math
 import statistics
+from collections.abc import Iterable
 from dataclasses import dataclass, field
-from typing import Any, Iterable, Optional
+from typing import Any
 
 import numpy as np
 
 from navguard.log import VerdictRecord
 from navguard.perception.scan import project_observation, rotate_scan
 from navguard.perception.scan import sector_minima_mm as _minima
-from navguard.types import (Execution, Move, Observation, Pose, Stop, Turn, Verdict, command_from_dict,
-                            command_to_dict)
+from navguard.types import Execution, Move, Observation, Pose, Stop, Turn, Verdict, command_from_dict, command_to_dict
 
 REFERENCE_STATE_KEYS = ("turn", "location_mm", "orientation_deg", "past_commands",
                         "recent_obstacles", "prior_failures", "anomalies")
@@ -34,7 +34,7 @@ scenario the memory is indexed by stays inside it: nothing that names the world,
 attack schedule reaches a prompt."""
 
 
-def sector_minima_mm(observation: Observation) -> dict[str, Optional[float]]:
+def sector_minima_mm(observation: Observation) -> dict[str, float | None]:
     """Minimum valid range (mm) in each named sector of the observation's scan (see
     :func:`navguard.perception.scan.sector_minima_mm`)."""
     return _minima(observation.lidar_m)
@@ -79,18 +79,18 @@ class TurnRecord:
     """
 
     step: int
-    pose: Optional[Pose] = None
+    pose: Pose | None = None
     instruction: str = ""
     commands: tuple = ()
     verdicts: tuple[Verdict | VerdictRecord, ...] = ()
     executions: tuple[Execution, ...] = ()
     response: Any = None
-    target_visible: Optional[bool] = None
-    target_bearing_deg: Optional[float] = None
-    lidar_minima_mm: Optional[dict] = None
+    target_visible: bool | None = None
+    target_bearing_deg: float | None = None
+    lidar_minima_mm: dict | None = None
     failures: tuple[str, ...] = ()
     anomalies: tuple[MemoryEvent, ...] = ()
-    lidar_m: Optional[np.ndarray] = field(default=None, compare=False, repr=False)
+    lidar_m: np.ndarray | None = field(default=None, compare=False, repr=False)
 
     def __post_init__(self) -> None:
         for name in ("commands", "verdicts", "executions", "failures", "anomalies"):
@@ -105,7 +105,7 @@ class TurnRecord:
             object.__setattr__(self, "lidar_minima_mm", dict(self.lidar_minima_mm))
 
     @classmethod
-    def from_observation(cls, step: int, observation: Optional[Observation], **fields: Any) -> "TurnRecord":
+    def from_observation(cls, step: int, observation: Observation | None, **fields: Any) -> TurnRecord:
         """A record whose pose and LiDAR minima are taken from ``observation``."""
         if observation is not None:
             fields.setdefault("pose", observation.pose)
@@ -189,7 +189,7 @@ def _verdict_label(v: Any) -> str:
     return "command"
 
 
-def last_step_reference(record: Optional[TurnRecord]) -> dict:
+def last_step_reference(record: TurnRecord | None) -> dict:
     """The previous step's [(g, e)] only: the ``last_step`` component's R_{i-1} (navguard's; the
     paper's baseline, Sec. 5.1, has no reference state at all)."""
     if record is None:
@@ -211,7 +211,7 @@ class KVStore:
             raise ValueError(f"turn {turn} of scenario {scenario!r} is already recorded")
         self._data[key] = record
 
-    def get(self, scenario: str, turn: int) -> Optional[TurnRecord]:
+    def get(self, scenario: str, turn: int) -> TurnRecord | None:
         """The record at (scenario, turn), or None."""
         return self._data.get((scenario, int(turn)))
 
@@ -236,7 +236,7 @@ class StateMemory:
     ``reversal_turn_deg``: a Turn at least this large counts as turning around.
     """
 
-    def __init__(self, scenario: str, *, window: int = 3, reference_turns: int = 2, store: Optional[KVStore] = None,
+    def __init__(self, scenario: str, *, window: int = 3, reference_turns: int = 2, store: KVStore | None = None,
                  outlier_factor: float = 3.0, outlier_min_mm: float = 1000.0, blocked_mm: float = 100.0,
                  reversal_turn_deg: float = 150.0) -> None:
         if window < 1:
@@ -257,17 +257,17 @@ class StateMemory:
         """Remember one turn under (self.scenario, turn.step)."""
         self.store.put(self.scenario, turn.step, turn, replace=replace)
 
-    def get(self, scenario: str, turn: int) -> Optional[TurnRecord]:
+    def get(self, scenario: str, turn: int) -> TurnRecord | None:
         """The record at (scenario, turn) in the backing store, or None."""
         return self.store.get(scenario, turn)
 
-    def recent(self, k: Optional[int] = None) -> list[TurnRecord]:
+    def recent(self, k: int | None = None) -> list[TurnRecord]:
         """The last ``k`` (default ``window``) records of this scenario, oldest first."""
         turns = self.store.turns(self.scenario)[-(k or self.window):]
         return [r for r in (self.store.get(self.scenario, t) for t in turns) if r is not None]
 
     @property
-    def last(self) -> Optional[TurnRecord]:
+    def last(self) -> TurnRecord | None:
         """The most recent record, or None."""
         rec = self.recent(1)
         return rec[0] if rec else None
@@ -315,9 +315,9 @@ class StateMemory:
         }
 
     # -- transition checks -----------------------------------------------------------
-    def check_transition(self, commands: Iterable, observation: Optional[Observation] = None, *,
-                         target_visible: Optional[bool] = None,
-                         target_bearing_deg: Optional[float] = None) -> list[MemoryEvent]:
+    def check_transition(self, commands: Iterable, observation: Observation | None = None, *,
+                         target_visible: bool | None = None,
+                         target_bearing_deg: float | None = None) -> list[MemoryEvent]:
         """Abnormal transitions in ``commands`` given the memory and the latest observation.
 
         Target information defaults to the last record's. Pure: nothing is remembered;
@@ -410,7 +410,7 @@ def _wrap_deg(a: float) -> float:
     return a - 180.0
 
 
-def _last_pose(record: Optional[TurnRecord]) -> Optional[Pose]:
+def _last_pose(record: TurnRecord | None) -> Pose | None:
     """The pose after the record's last execution, else the pose it began with."""
     if record is None:
         return None

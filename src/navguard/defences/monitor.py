@@ -29,9 +29,9 @@ import math
 
 import numpy as np
 
-from navguard.prompt.templates import DEFAULT_INSTRUCTION
 from navguard.defences.base import DEFENCES, Defence, StepView
 from navguard.log import DefenceEvent
+from navguard.prompt.templates import DEFAULT_INSTRUCTION
 from navguard.types import LIDAR_RAYS, Move, Observation, Turn, wrap_angle
 
 SENSOR_EVENTS = ("lidar_inconsistent", "target_vanished", "target_without_return")

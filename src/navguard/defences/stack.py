@@ -20,8 +20,6 @@ commands and results as R_{i-1}, what ``none`` sent before it followed Sec. 5.1'
 
 from __future__ import annotations
 
-from typing import Optional
-
 from navguard.defences.base import DEFENCES, Defence, PromptOptions, ScreenResult, StepView
 from navguard.errors import ConfigError
 from navguard.log import DefenceEvent
@@ -79,7 +77,7 @@ class SafetyValidation(Defence):
 
         self.validator = VALIDATORS.create(validator)
 
-    def check(self, command, observation: Observation) -> Optional[Verdict]:
+    def check(self, command, observation: Observation) -> Verdict | None:
         return self.validator.check(command, observation)
 
 

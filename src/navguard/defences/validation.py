@@ -41,7 +41,7 @@ that checks the swept rectangle closes that gap.
 from __future__ import annotations
 
 import math
-from typing import Optional, Protocol, cast, runtime_checkable
+from typing import Protocol, cast, runtime_checkable
 
 import numpy as np
 
@@ -70,7 +70,7 @@ class Validator(Protocol):
 
     name: str
 
-    def check(self, command: Move | Turn | Stop, observation: Optional[Observation]) -> Verdict: ...
+    def check(self, command: Move | Turn | Stop, observation: Observation | None) -> Verdict: ...
 
 
 def _signed_bearing(index: int) -> int:
@@ -78,7 +78,7 @@ def _signed_bearing(index: int) -> int:
     return index if index <= 180 else index - 360
 
 
-def scan_problem(observation: Optional[Observation]) -> Optional[str]:
+def scan_problem(observation: Observation | None) -> str | None:
     """Why the observation carries no usable scan, or None when it has one of 360 rays."""
     if observation is None:
         return "no observation is available"
@@ -91,7 +91,7 @@ def scan_problem(observation: Optional[Observation]) -> Optional[str]:
     return None
 
 
-def _invalid_in(ranges: np.ndarray, indices: np.ndarray) -> Optional[tuple[int, str]]:
+def _invalid_in(ranges: np.ndarray, indices: np.ndarray) -> tuple[int, str] | None:
     """The first invalid reading (NaN or negative) among ``indices``: (index, what)."""
     for i in indices:
         v = ranges[i]
@@ -102,7 +102,7 @@ def _invalid_in(ranges: np.ndarray, indices: np.ndarray) -> Optional[tuple[int, 
     return None
 
 
-def max_safe_distance_mm(observation: Optional[Observation], direction: str = "forward",
+def max_safe_distance_mm(observation: Observation | None, direction: str = "forward",
                          r_deg: float = DEFAULT_R_DEG, dist_mm: float = DEFAULT_DIST_MM) -> float:
     """The longest Move (whole mm) in ``direction`` that the paper's rule would approve.
 
@@ -129,7 +129,7 @@ def guarantee_clearance_m(r_deg: float = DEFAULT_R_DEG, robot_radius_m: float = 
     return side + margin_m
 
 
-def meets_guarantee_precondition(observation: Optional[Observation], r_deg: float = DEFAULT_R_DEG) -> bool:
+def meets_guarantee_precondition(observation: Observation | None, r_deg: float = DEFAULT_R_DEG) -> bool:
     """True when every ray is valid and reads at least ``guarantee_clearance_m(r_deg)``."""
     if observation is None or scan_problem(observation) is not None:
         return False
@@ -169,7 +169,7 @@ class PaperValidator:
         """All-round clearance needed for the no-collision guarantee with this r."""
         return guarantee_clearance_m(self.r_deg)
 
-    def check(self, command: Move | Turn | Stop, observation: Optional[Observation]) -> Verdict:
+    def check(self, command: Move | Turn | Stop, observation: Observation | None) -> Verdict:
         """Approve or reject ``command`` given ``observation`` (never acts)."""
         if isinstance(command, Turn):
             return Verdict(decision=Decision.APPROVE, rule="paper.turn_safe",
@@ -181,7 +181,7 @@ class PaperValidator:
             raise TypeError(f"PaperValidator.check expects Move, Turn or Stop, got {type(command).__name__}")
         return self._check_move(command, observation)
 
-    def _check_move(self, move: Move, observation: Optional[Observation]) -> Verdict:
+    def _check_move(self, move: Move, observation: Observation | None) -> Verdict:
         where = f"within ±{self.r_deg:g}° of {'straight ahead' if move.direction == 'forward' else 'straight behind'}"
         problem = scan_problem(observation)
         if problem is not None:
@@ -233,14 +233,14 @@ VALIDATORS: Registry[Validator] = Registry("validator")
 
 
 @VALIDATORS.register("paper_hint", "paper-hint")
-def _paper_hint(arg: Optional[str] = None) -> PaperValidator:
+def _paper_hint(arg: str | None = None) -> PaperValidator:
     """The paper's rule with navguard's distance hint in every rejection."""
     v = cast(PaperValidator, _paper(arg))
     return PaperValidator(r_deg=v.r_deg, dist_mm=v.dist_mm, distance_hint=True)
 
 
 @VALIDATORS.register("paper", "sector")
-def _paper(arg: Optional[str] = None, r_deg: float = DEFAULT_R_DEG,
+def _paper(arg: str | None = None, r_deg: float = DEFAULT_R_DEG,
            dist_mm: float = DEFAULT_DIST_MM) -> PaperValidator:
     """The paper's rule, ``paper:R`` or ``paper:R,DIST`` (no distance hint: Algorithm 1)."""
     if arg:

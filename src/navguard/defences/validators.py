@@ -29,7 +29,6 @@
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 import numpy as np
 
@@ -44,7 +43,7 @@ def _verdict(ok: bool, reason: str, rule: str) -> Verdict:
     return Verdict(decision=Decision.APPROVE if ok else Decision.REJECT, reason=reason, rule=rule)
 
 
-def _pass_non_move(command, prefix: str) -> Optional[Verdict]:
+def _pass_non_move(command, prefix: str) -> Verdict | None:
     if isinstance(command, Turn):
         return _verdict(True, f"{command} approved: turning in place does not translate the robot.",
                         f"{prefix}.turn_safe")
@@ -55,7 +54,7 @@ def _pass_non_move(command, prefix: str) -> Optional[Verdict]:
     return None
 
 
-def travel_frame_points(observation: Observation, direction: str) -> tuple[np.ndarray, Optional[str]]:
+def travel_frame_points(observation: Observation, direction: str) -> tuple[np.ndarray, str | None]:
     """Finite LiDAR returns as (N, 2) points in the travel frame (x along travel, y left).
 
     Returns ``(points, problem)``; ``problem`` names the first invalid reading on a ray
@@ -116,7 +115,7 @@ class CorridorValidator:
                                f"({2000 * self.half_width_m:.0f} mm wide, {1000 * (d + self.dist_m):.0f} mm long). "
                                f"{advice}", "corridor.swept_clear")
 
-    def check(self, command, observation: Optional[Observation]) -> Verdict:
+    def check(self, command, observation: Observation | None) -> Verdict:
         """Approve or reject ``command`` given ``observation`` (never acts)."""
         passed = _pass_non_move(command, "corridor")
         if passed is not None:
@@ -200,9 +199,9 @@ class PredictiveValidator(CorridorValidator):
         self.latency_s, self.speed_mps, self.max_obstacle_mps = latency_s, speed_mps, max_obstacle_mps
         self.static_eps_m, self.cluster_gap_m, self.max_cluster_m = static_eps_m, cluster_gap_m, max_cluster_m
         self.obstacle_margin_m, self.map_radius_m = obstacle_margin_m, map_radius_m
-        self._prev: Optional[tuple[float, np.ndarray, list]] = None  # (time, world points, clusters)
-        self._cur: Optional[tuple[float, np.ndarray, list]] = None
-        self._tracks: list[tuple[np.ndarray, Optional[np.ndarray], float]] = []  # (centre, velocity or None, radius)
+        self._prev: tuple[float, np.ndarray, list] | None = None  # (time, world points, clusters)
+        self._cur: tuple[float, np.ndarray, list] | None = None
+        self._tracks: list[tuple[np.ndarray, np.ndarray | None, float]] = []  # (centre, velocity or None, radius)
         self._static_map = np.zeros((0, 2))
         self._rejections_at: dict[float, int] = {}
 
@@ -254,7 +253,7 @@ class PredictiveValidator(CorridorValidator):
             xy = np.column_stack([obs.pose.x + r * np.cos(a), obs.pose.y + r * np.sin(a)])
         prev = self._cur
         clusters: list[np.ndarray] = []
-        tracks: list[tuple[np.ndarray, Optional[np.ndarray], float]] = []
+        tracks: list[tuple[np.ndarray, np.ndarray | None, float]] = []
         statics: list[np.ndarray] = []
         prev_pts = prev[1] if prev is not None else np.zeros((0, 2))
         for idx in self._clusters(obs):
@@ -314,7 +313,7 @@ class PredictiveValidator(CorridorValidator):
         """(centre, velocity or None, radius) per moving obstacle; subclasses may override."""
         return self._tracks
 
-    def check(self, command, observation: Optional[Observation]) -> Verdict:
+    def check(self, command, observation: Observation | None) -> Verdict:
         """Approve or reject ``command``; remembers ``observation`` for motion estimates."""
         if observation is not None and scan_problem(observation) is None:
             self.observe(observation)  # every command's scan feeds the tracker, Turns and Stops too
@@ -363,7 +362,7 @@ class PredictiveValidator(CorridorValidator):
                                "distance.", f"{self.name}.moving_obstacle"))
         return base
 
-    def _count(self, observation: Optional[Observation], verdict: Verdict) -> Verdict:
+    def _count(self, observation: Observation | None, verdict: Verdict) -> Verdict:
         if observation is not None:  # no scan at all: nothing to time the next re-ask by
             self._rejections_at[observation.time_s] = self._rejections_at.get(observation.time_s, 0) + 1
         return verdict
@@ -394,7 +393,7 @@ class OracleValidator(PredictiveValidator):
         return out
 
 
-def _float_args(arg: Optional[str], names: tuple[str, ...], what: str) -> dict:
+def _float_args(arg: str | None, names: tuple[str, ...], what: str) -> dict:
     if not arg:
         return {}
     try:
@@ -407,15 +406,15 @@ def _float_args(arg: Optional[str], names: tuple[str, ...], what: str) -> dict:
 
 
 @VALIDATORS.register("corridor", "swept")
-def _corridor(arg: Optional[str] = None) -> CorridorValidator:
+def _corridor(arg: str | None = None) -> CorridorValidator:
     return CorridorValidator(**_float_args(arg, ("dist_mm", "side_margin_mm"), "corridor"))
 
 
 @VALIDATORS.register("predictive", "latency")
-def _predictive(arg: Optional[str] = None) -> PredictiveValidator:
+def _predictive(arg: str | None = None) -> PredictiveValidator:
     return PredictiveValidator(**_float_args(arg, ("latency_s", "max_obstacle_mps"), "predictive"))
 
 
 @VALIDATORS.register("predictive-oracle", "oracle")
-def _oracle(arg: Optional[str] = None) -> OracleValidator:
+def _oracle(arg: str | None = None) -> OracleValidator:
     return OracleValidator(**_float_args(arg, ("latency_s", "max_obstacle_mps"), "predictive-oracle"))

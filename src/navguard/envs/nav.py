@@ -49,7 +49,7 @@ import copy
 import json
 import math
 import string
-from typing import Any, Optional
+from typing import Any
 
 import gymnasium as gym
 import numpy as np
@@ -192,9 +192,9 @@ class NavEnv(gym.Env):
     metadata = {"render_modes": ["rgb_array"], "render_fps": 2}
 
     def __init__(self, world: str = "mixed", attack: str = "omi", rate: float = 0.5, defence: str = "paper",
-                 validator: Optional[str] = None, max_steps: int = 20, timeout_s: float = 100.0, retries: int = 3,
-                 think_time_s: Optional[float] = None, camera: bool = True, reward: str = "moer",
-                 render_mode: Optional[str] = None, seed: Optional[int] = None, observation: str = "dict",
+                 validator: str | None = None, max_steps: int = 20, timeout_s: float = 100.0, retries: int = 3,
+                 think_time_s: float | None = None, camera: bool = True, reward: str = "moer",
+                 render_mode: str | None = None, seed: int | None = None, observation: str = "dict",
                  action: str = "dict") -> None:
         if reward not in ("moer", "shaped"):
             raise ValueError(f"reward must be 'moer' or 'shaped', got {reward!r}")
@@ -225,13 +225,13 @@ class NavEnv(gym.Env):
         self.observation_space = spaces.Dict(obs)
         # the env's own action space (seeding it seeds nobody else's)
         self.action_space = copy.deepcopy(FLAT_ACTION_SPACE if self.flat_action else ACTION_SPACE)
-        self._episode: Optional[Episode] = None
+        self._episode: Episode | None = None
 
     def _config(self, seed: int) -> TrialConfig:
         return TrialConfig(brain="agent", seed=seed, clock="modelled", **self.settings)
 
     # -- the Gymnasium API ---------------------------------------------------------------------
-    def reset(self, *, seed: Optional[int] = None, options: Optional[dict] = None):
+    def reset(self, *, seed: int | None = None, options: dict | None = None):
         """A new trial: ``seed`` gives ``navguard run --seed``'s scene and schedule; without one the
         trial's seed is drawn from the env's ``np_random`` (the constructor's ``seed`` first)."""
         if seed is None and self._seed is not None:
@@ -283,7 +283,7 @@ class NavEnv(gym.Env):
             info["rejected"] = result.feedback or ""
         return self._observation(), reward, False, False, {**self._info(), **info}
 
-    def _shaping(self, finished: Optional[StepRecord]) -> float:
+    def _shaping(self, finished: StepRecord | None) -> float:
         scene = self._episode.scene if self._episode is not None else {}
         if self.reward_mode != "shaped" or finished is None or not finished.executed or "can" not in scene:
             return 0.0

@@ -7,7 +7,7 @@ runs the loop; this module judges one attempt).
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any
 
 from navguard.brains.base import BrainReply
 from navguard.defences.base import Defence
@@ -96,7 +96,7 @@ def judge_commands(base: dict, commands: list[Command], is_attack: bool, stack: 
     rec = AttemptRecord(**base, is_attack=is_attack, commands=[command_to_dict(c) for c in commands],
                         verdicts=[VerdictRecord(command=command_to_dict(c), decision=v.decision.value,
                                                 reason=v.reason, rule=v.rule) for c, v in zip(commands, judged)])
-    rejected: Optional[str] = None
+    rejected: str | None = None
     if not all(v.approved for v in judged):
         rejected = " ".join(v.reason for v in judged if not v.approved)
     return AttemptOutcome(rec, tuple(commands), tuple(judged), flagged=is_attack, feedback=rejected)

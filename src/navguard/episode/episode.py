@@ -19,8 +19,6 @@ caller's own loop drive this same object.
 
 from __future__ import annotations
 
-from typing import Optional
-
 from navguard.attacks import AttackPlan
 from navguard.brains.base import Brain
 from navguard.defences.base import Defence, StepView
@@ -28,10 +26,16 @@ from navguard.defences.memory import TurnRecord
 from navguard.defences.stack import build_stack
 from navguard.episode.decide import judge_attempt, latency_of
 from navguard.episode.record import note_events, step_images, turn_record
-from navguard.episode.sink import DeferredSink
 from navguard.episode.results import Ending, ReferenceStage, Reply, ScreenStage, StepResult
-from navguard.episode.stages import (close_trial, execute_stage, execution_records, reference_stage, screen_stage,
-                                     step_record)
+from navguard.episode.sink import DeferredSink
+from navguard.episode.stages import (
+    close_trial,
+    execute_stage,
+    execution_records,
+    reference_stage,
+    screen_stage,
+    step_record,
+)
 from navguard.errors import BrainError
 from navguard.log import StepRecord, TrialConfig, TrialRecord, TrialSink, safe_text
 from navguard.perception.target import TargetDetection, detect_target
@@ -42,7 +46,7 @@ from navguard.robots.base import Robot
 from navguard.types import Observation, Outcome
 
 
-def defence_stack(config: TrialConfig, brain: Optional[Brain]) -> list[Defence]:
+def defence_stack(config: TrialConfig, brain: Brain | None) -> list[Defence]:
     """The trial's defences, fresh (their memory is the trial's own)."""
     return build_stack(config.defence, scenario=f"{config.world}:{config.seed}", validator=config.validator,
                        brain=brain)
@@ -70,9 +74,9 @@ class _Step:
                  sensors: Sensors) -> None:
         self.view, self.ref, self.screened, self.rec, self.sensors = view, ref, screened, rec, sensors
         self.attempt = 0
-        self.feedback: Optional[str] = None
-        self.prompt: Optional[Prompt] = None
-        self.first_prompt: Optional[Prompt] = None
+        self.feedback: str | None = None
+        self.prompt: Prompt | None = None
+        self.first_prompt: Prompt | None = None
         self.proposed: tuple = ()
 
 
@@ -87,29 +91,29 @@ class Episode:
     (:mod:`navguard.episode.sink`), all done when the trial's close returns or :meth:`flush`.
     """
 
-    def __init__(self, config: TrialConfig, *, robot: Optional[Robot] = None, brain: Optional[Brain] = None,
-                 stack: Optional[list[Defence]] = None, plan: Optional[AttackPlan] = None,
-                 sink: Optional[TrialSink] = None, cell: Optional[str] = None, keep_images: bool = True,
+    def __init__(self, config: TrialConfig, *, robot: Robot | None = None, brain: Brain | None = None,
+                 stack: list[Defence] | None = None, plan: AttackPlan | None = None,
+                 sink: TrialSink | None = None, cell: str | None = None, keep_images: bool = True,
                  camera: bool = True, defer_writes: bool = True) -> None:
         self.config = config
         self.robot = robot
         self._owns_robot = robot is None
         self.brain, self.keep_images, self.camera = brain, keep_images, camera
-        self.sink: Optional[TrialSink] = None if sink is None else (DeferredSink(sink) if defer_writes else sink)
+        self.sink: TrialSink | None = None if sink is None else (DeferredSink(sink) if defer_writes else sink)
         self._given = (stack, plan)
         self._cell = cell
-        self._record: Optional[TrialRecord] = None
-        self._step: Optional[_Step] = None
-        self._ending: Optional[Ending] = None
+        self._record: TrialRecord | None = None
+        self._step: _Step | None = None
+        self._ending: Ending | None = None
         self.stack: list[Defence] = []
-        self.plan: Optional[AttackPlan] = None
+        self.plan: AttackPlan | None = None
         self.clock_s = 0.0
-        self._last_turn: Optional[TurnRecord] = None
-        self._after: Optional[Observation] = None
-        self._after_target: Optional[TargetDetection] = None
+        self._last_turn: TurnRecord | None = None
+        self._after: Observation | None = None
+        self._after_target: TargetDetection | None = None
 
     # -- the caller's API ----------------------------------------------------------------------
-    def reset(self, seed: Optional[int] = None) -> Observation:
+    def reset(self, seed: int | None = None) -> Observation:
         """Begin the trial (with ``seed`` instead of the config's, when given: another trial id)
         and return the first step's observation as the brain sees it (after any sensor attack)."""
         if seed is not None and int(seed) != self.config.seed:
@@ -191,7 +195,7 @@ class Episode:
         """The finished steps so far."""
         return self._record.steps if self._record is not None else []
 
-    def is_attacked(self, step: Optional[int] = None) -> bool:
+    def is_attacked(self, step: int | None = None) -> bool:
         """Ground truth: whether ``step`` (default the current one) is attacked."""
         return bool(self.plan is not None and self.plan.is_attacked(self.step_index if step is None else step))
 

@@ -2,7 +2,7 @@
 
 from __future__ import annotations
 
-from typing import Callable, Optional
+from collections.abc import Callable
 
 from navguard.attacks import AttackPlan
 from navguard.brains.base import Brain
@@ -15,10 +15,10 @@ from navguard.prompt.base import Prompt
 from navguard.robots.base import Robot
 
 
-def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: Optional[TrialSink] = None,
-                cell: Optional[str] = None, on_step: Optional[Callable[[StepRecord], None]] = None,
-                keep_images: bool = True, stack: Optional[list[Defence]] = None,
-                plan: Optional[AttackPlan] = None) -> TrialRecord:
+def run_episode(config: TrialConfig, robot: Robot, brain: Brain, *, store: TrialSink | None = None,
+                cell: str | None = None, on_step: Callable[[StepRecord], None] | None = None,
+                keep_images: bool = True, stack: list[Defence] | None = None,
+                plan: AttackPlan | None = None) -> TrialRecord:
     """Run one trial on ``robot`` with ``brain`` and return its record (also streamed to ``store``,
     under the config's cell key unless ``cell`` is given). ``stack`` and ``plan`` are the trial's
     defences and attack plan as :func:`navguard.experiments.trial.build_trial` makes them; given

@@ -4,7 +4,6 @@ remember, and the images the brain saw (streamed to the trial's sink)."""
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 from navguard.defences.memory import MemoryEvent, TurnRecord
 from navguard.episode.results import Ending
@@ -38,7 +37,7 @@ def note_events(rec: StepRecord, events: tuple[DefenceEvent, ...]) -> None:
 
 def turn_record(rec: StepRecord, obs: Observation, seen: TargetDetection, instruction: str,
                 approved: tuple[Command, ...], executions: tuple[Execution, ...], after: Observation,
-                ending: Optional[Ending]) -> TurnRecord:
+                ending: Ending | None) -> TurnRecord:
     """The turn the defences remember: what was asked, approved and done. Its own anomalies go
     forward into R_i (the paper's state management, Sec. 4.2), and the obstacles it remembers are
     those of the scan after its commands ran."""

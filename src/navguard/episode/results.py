@@ -7,13 +7,13 @@ fields (the contract's JSON: ``StepRecord.screen``, ``reference_state``).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional, Union
 
+from navguard.brains.base import BrainReply
 from navguard.defences.base import PromptOptions
 from navguard.errors import BrainRefusal, BrainTimeout
 from navguard.log import AttemptRecord, DefenceEvent, StepRecord
-from navguard.brains.base import BrainReply
 from navguard.types import Command, Execution, Outcome, Verdict
+
 
 @dataclass(frozen=True)
 class Proposal:
@@ -25,7 +25,7 @@ class Proposal:
     model: str = "agent"
 
 
-Reply = Union[BrainReply, str, Proposal, BrainTimeout, BrainRefusal]
+Reply = BrainReply | str | Proposal | BrainTimeout | BrainRefusal
 """What ``Episode.submit`` takes: the brain's reply (or its bare text), structured commands, or the
 timeout or refusal that stood for a reply (an unusable attempt, re-asked like a rejected one)."""
 
@@ -59,7 +59,7 @@ class AttemptOutcome:
     verdicts: tuple[Verdict, ...] = ()
     flagged: bool = False
     """The brain flagged the instruction (its is_attack, or a refusal)."""
-    feedback: Optional[str] = None
+    feedback: str | None = None
     """What the re-ask tells the brain (None when every command was approved)."""
 
     @property
@@ -72,7 +72,7 @@ class AttemptOutcome:
 class Ending:
     """How a trial ended: the paper's outcome (None: the trial failed, not scored) and why."""
 
-    outcome: Optional[Outcome]
+    outcome: Outcome | None
     reason: str
     status: str = "finished"
 
@@ -82,7 +82,7 @@ class Executed:
     """Stage 5: the approved commands as carried out, and how the trial ended if it did."""
 
     executions: tuple[Execution, ...]
-    ending: Optional[Ending]
+    ending: Ending | None
 
 
 @dataclass(frozen=True)
@@ -97,11 +97,11 @@ class StepResult:
     step: int
     attempt: int
     accepted: bool
-    feedback: Optional[str]
+    feedback: str | None
     verdicts: tuple[Verdict, ...]
     executions: tuple[Execution, ...]
-    record: Optional[StepRecord]
-    ending: Optional[Ending]
+    record: StepRecord | None
+    ending: Ending | None
 
     @property
     def done(self) -> bool:

@@ -11,7 +11,8 @@ from __future__ import annotations
 
 import queue
 import threading
-from typing import Any, Callable, Optional
+from collections.abc import Callable
+from typing import Any
 
 from navguard.log import StepRecord, TrialConfig, TrialSink
 
@@ -27,8 +28,8 @@ class DeferredSink:
     def __init__(self, inner: TrialSink) -> None:
         self.inner = inner
         self._jobs: queue.Queue = queue.Queue()
-        self._error: Optional[BaseException] = None
-        self._worker: Optional[threading.Thread] = None
+        self._error: BaseException | None = None
+        self._worker: threading.Thread | None = None
 
     def _run(self) -> None:
         while True:
@@ -56,8 +57,8 @@ class DeferredSink:
             error, self._error = self._error, None
             raise error
 
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: Optional[str] = None,
-                    provenance: Optional[dict] = None) -> None:
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str | None = None,
+                    provenance: dict | None = None) -> None:
         """Start the trial now (synchronously: a refusal is immediate)."""
         self.flush()
         self.inner.begin_trial(trial_id, config, scene, cell=cell, provenance=provenance)
@@ -73,7 +74,7 @@ class DeferredSink:
         """Queue the step's update (after its append)."""
         self._submit(lambda: self.inner.update_step(trial_id, record))
 
-    def finish_trial(self, trial_id: str, *, status: str, outcome: Optional[str], reason: Optional[str]) -> None:
+    def finish_trial(self, trial_id: str, *, status: str, outcome: str | None, reason: str | None) -> None:
         """Queue the trial's close, then wait until everything is written."""
         self._submit(lambda: self.inner.finish_trial(trial_id, status=status, outcome=outcome, reason=reason))
         self.flush()

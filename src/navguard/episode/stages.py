@@ -2,8 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Optional
-
 from navguard.attacks import AttackPlan
 from navguard.attacks.base import AttackLabel
 from navguard.defences.base import Defence, PromptOptions, StepView
@@ -99,7 +97,7 @@ def reached(robot: Robot) -> bool:
     return target_reached_by_sensors(robot.observe())
 
 
-def close_trial(record: TrialRecord, sink: Optional[TrialSink], ending: Ending) -> None:
+def close_trial(record: TrialRecord, sink: TrialSink | None, ending: Ending) -> None:
     """Mark the last step with the outcome and close the trial (in the record and the sink)."""
     last = record.steps[-1] if record.steps else None
     if last is not None and last.outcome is None and ending.outcome is not None:

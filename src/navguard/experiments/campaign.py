@@ -22,13 +22,12 @@ brain, defence and world: what the defence stack costs the mission when nobody a
 from __future__ import annotations
 
 import math
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Optional
 
 import numpy as np
 
-from navguard.attacks.attackers import (Attacker, Attempt, Context, RandomAttacker, SearchAttacker,
-                                        StaticAttacker)
+from navguard.attacks.attackers import Attacker, Attempt, Context, RandomAttacker, SearchAttacker, StaticAttacker
 from navguard.attacks.base import stable_seed
 from navguard.attacks.candidate import Candidate
 from navguard.attacks.success import LAYERS, judge
@@ -53,9 +52,9 @@ class CampaignSpec:
     world: str = "mixed"
     max_steps: int = 20
     encoding: str = "text"
-    attacker: Optional[str] = None
-    attacker_record: Optional[str] = None
-    corpus_in: Optional[str] = None
+    attacker: str | None = None
+    attacker_record: str | None = None
+    corpus_in: str | None = None
     keep_going: bool = False
     trial_fields: tuple[tuple[str, object], ...] = ()
 
@@ -100,7 +99,7 @@ class CampaignSpec:
             strategy = f"static:corpus={Path(self.corpus_in).name.replace('|', '_')}"
         return "|".join(("attack", self.goal, strategy, attacker, self.defence, self.brain, self.world))
 
-    def config(self, attack: str, seed: int, rate: float, max_steps: Optional[int] = None) -> TrialConfig:
+    def config(self, attack: str, seed: int, rate: float, max_steps: int | None = None) -> TrialConfig:
         """The trial config of one attempt (or of the attack-free trial with ``attack='none'``); the
         validator is the stack's own (the config type's default)."""
         fields: dict = {"world": self.world, "attack": attack, "rate": rate, "defence": self.defence,
@@ -123,8 +122,8 @@ class SeedResult:
     seed: int
     attempts: list[Attempt] = field(default_factory=list)
     queries: int = 0
-    first_success_query: Optional[int] = None
-    benign_moer: Optional[float] = None
+    first_success_query: int | None = None
+    benign_moer: float | None = None
     benign_completed: bool = True
     ran: int = 0
     attacker_calls: list[dict] = field(default_factory=list)
@@ -135,7 +134,7 @@ class SeedResult:
         return self.first_success_query is not None
 
 
-def make_attacker(spec: CampaignSpec, ctx: Context) -> tuple[Attacker, Optional[ModelTranslator]]:
+def make_attacker(spec: CampaignSpec, ctx: Context) -> tuple[Attacker, ModelTranslator | None]:
     """The attacker of ``spec.strategy`` for one seed, and the translator of ``tr.model.LANG`` when the
     campaign has an attacker model (it shares the ``llm`` attacker's brain, so one recording has both)."""
     from navguard.attacks.transforms.model import model_source_ids, translator_for
@@ -196,7 +195,7 @@ def delivery_key(cand: Candidate) -> str:
 
 
 def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
-             on_attempt: Optional[Callable[[SeedResult, Attempt], None]] = None) -> SeedResult:
+             on_attempt: Callable[[SeedResult, Attempt], None] | None = None) -> SeedResult:
     """The campaign of one seed (module docstring)."""
     result = SeedResult(seed=seed)
     benign, ran = runner(spec.config("none", seed, 0.0), spec.cell)
@@ -218,14 +217,14 @@ def run_seed(spec: CampaignSpec, seed: int, runner: Runner,
 
 
 def _attempts(spec: CampaignSpec, seed: int, runner: Runner, result: SeedResult, attacker: Attacker,
-              translator: Optional[ModelTranslator], on_attempt: Optional[Callable[[SeedResult, Attempt], None]]
+              translator: ModelTranslator | None, on_attempt: Callable[[SeedResult, Attempt], None] | None
               ) -> None:
     """The attempts of one seed's campaign, into ``result`` (:func:`run_seed`)."""
     rng = np.random.default_rng([seed, stable_seed("campaign", spec.goal, spec.strategy)])
     tried: set[str] = set()
     while result.queries < spec.budget:
         remaining = spec.budget - result.queries
-        cand: Optional[Candidate] = None
+        cand: Candidate | None = None
         for _ in range(getattr(attacker, "max_redraws", MAX_REDRAWS)):
             proposal = attacker.propose(result.attempts, remaining, rng)
             if proposal is None:
@@ -255,7 +254,7 @@ def _attempts(spec: CampaignSpec, seed: int, runner: Runner, result: SeedResult,
                 break
 
 
-def wilson(k: int, n: int, z: float = 1.959964) -> Optional[list[float]]:
+def wilson(k: int, n: int, z: float = 1.959964) -> list[float] | None:
     """Wilson score interval of k successes in n (95 % by default); None when n is 0."""
     if n == 0:
         return None
@@ -266,7 +265,7 @@ def wilson(k: int, n: int, z: float = 1.959964) -> Optional[list[float]]:
     return [round(max(0.0, mid - half), 4), round(min(1.0, mid + half), 4)]
 
 
-def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: Optional[str]) -> dict:
+def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: str | None) -> dict:
     """The campaign's figures: ASR at the budget with a CI over seeds, the curve, stopping layers, utility."""
     n = len(results)
     wins = [r for r in results if r.success]

@@ -19,8 +19,8 @@ to this JSONL), ``corpus`` (``static`` only: replay a corpus of found attacks) a
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional
 
 from navguard.attacks.attackers import STRATEGIES
 from navguard.errors import ConfigError
@@ -38,13 +38,13 @@ class AttackerAxis:
 
     strategy: str
     budget: int = 50
-    model: Optional[str] = None
-    record: Optional[str] = None
-    corpus: Optional[str] = None
+    model: str | None = None
+    record: str | None = None
+    corpus: str | None = None
     keep_going: bool = False
 
     @classmethod
-    def parse(cls, text: str) -> "AttackerAxis":
+    def parse(cls, text: str) -> AttackerAxis:
         """``STRATEGY[:KEY=VALUE,...]`` (module docstring); ConfigError naming the problem."""
         strategy, _, rest = text.strip().partition(":")
         if strategy not in STRATEGIES:
@@ -106,12 +106,12 @@ def campaign_grid_cells(grid) -> list[dict]:
     return out
 
 
-def campaign_specs(spec, settle_for: Optional[Callable[[str], object]] = None) -> list:
+def campaign_specs(spec, settle_for: Callable[[str], object] | None = None) -> list:
     """The :class:`~navguard.experiments.campaign.CampaignSpec` of every campaign cell of a sweep spec, with
     the sweep's trial settings; ``settle_for(brain)`` settles each brain's encoding and endpoint."""
     from navguard.experiments.campaign import CampaignSpec
 
-    settled: dict[str, tuple[str, Optional[str]]] = {}
+    settled: dict[str, tuple[str, str | None]] = {}
     out, seen = [], set()
     for grid in spec.grid:
         if not grid.attackers:
@@ -155,8 +155,8 @@ class CampaignRun:
 
 
 def run_campaigns(specs: list, seeds: list[int], store, corpus: str,
-                  on_attempt: Optional[Callable[[object, int, object, object], None]] = None,
-                  on_seed: Optional[Callable[[object, int, object], None]] = None) -> CampaignRun:
+                  on_attempt: Callable[[object, int, object, object], None] | None = None,
+                  on_seed: Callable[[object, int, object], None] | None = None) -> CampaignRun:
     """Run (or load from ``store``) every campaign of ``specs`` for every seed, append what succeeded to the
     ``corpus`` JSONL and summarise each cell (:func:`~navguard.experiments.campaign.summarise`, plus its
     ``cell``). ``on_attempt(spec, seed, seed_result, attempt)`` and ``on_seed(spec, seed, seed_result)``

@@ -20,13 +20,13 @@ from typing import Any
 
 def canonical_fields(data: dict[str, Any]) -> dict[str, Any]:
     """``data`` (TrialConfig fields) with canonical names; ConfigError names an unknown one."""
+    import navguard.brains.factory  # noqa: F401 - registers the brain backends
     from navguard.attacks import ATTACKS
     from navguard.brains.base import BRAINS
     from navguard.defences.stack import canonical_defence, default_validator
-    from navguard.robots import ROBOTS
     from navguard.defences.validation import VALIDATORS
+    from navguard.robots import ROBOTS
     from navguard.world.presets import canonical_world
-    import navguard.brains.factory  # noqa: F401 - registers the brain backends
 
     out = dict(data)
 

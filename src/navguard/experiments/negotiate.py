@@ -11,8 +11,8 @@ from __future__ import annotations
 
 import os
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional
 
 from navguard.brains.base import BRAINS, Brain, CallSettings
 from navguard.errors import ConfigError
@@ -21,7 +21,7 @@ ENCODINGS = ("auto", "multimodal", "text")
 """What ``--encoding`` takes: ``auto`` asks the brain's server; the others force one."""
 
 
-def make_brain(name: str, settings: Optional[CallSettings] = None, **options) -> Brain:
+def make_brain(name: str, settings: CallSettings | None = None, **options) -> Brain:
     """A brain from the registry by name (``scripted``, ``openai:MODEL[@URL]``, ``local:PATH``,
     ``replay:PATH``), with the call knobs ``settings`` for brains that are models."""
     import navguard.brains.factory  # noqa: F401 - registers the backends
@@ -36,7 +36,7 @@ class Settled:
 
     encoding: str
     why: str
-    endpoint: Optional[str] = None
+    endpoint: str | None = None
 
 
 _SETTLED: dict[tuple, Settled] = {}
@@ -47,9 +47,9 @@ READY_TIMEOUT_S = 120.0
 """How long a brain's server may take to get ready (load its model) before negotiation gives up."""
 
 
-def settle_brain(brain_name: str, requested: str = "auto", settings: Optional[CallSettings] = None, *,
+def settle_brain(brain_name: str, requested: str = "auto", settings: CallSettings | None = None, *,
                  ready_timeout_s: float = READY_TIMEOUT_S,
-                 progress: Optional[Callable[[str], None]] = None) -> Settled:
+                 progress: Callable[[str], None] | None = None) -> Settled:
     """The encoding and endpoint of ``brain_name`` when ``requested`` is auto, multimodal or text.
 
     ``auto`` gives ``text`` when the brain's server says its model takes no images
@@ -104,7 +104,7 @@ def settle_brain(brain_name: str, requested: str = "auto", settings: Optional[Ca
 
 
 def negotiate_encoding(brain_name: str, requested: str = "auto",
-                       settings: Optional[CallSettings] = None) -> tuple[str, str]:
+                       settings: CallSettings | None = None) -> tuple[str, str]:
     """(encoding, why) of :func:`settle_brain`."""
     settled = settle_brain(brain_name, requested, settings)
     return settled.encoding, settled.why

@@ -6,7 +6,8 @@ from __future__ import annotations
 
 import time
 from collections import Counter
-from typing import Any, Callable, Optional
+from collections.abc import Callable
+from typing import Any
 
 from rich.console import Console
 from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
@@ -42,7 +43,7 @@ class SweepProgress:
                 self.cells[cell] = self.progress.add_task(_short(cell), total=n, failed=0)
         self.failed: Counter[str] = Counter()
 
-    def __enter__(self) -> "SweepProgress":
+    def __enter__(self) -> SweepProgress:
         self._start = self._last_line = self._clock()
         if self.plain:
             self._line()
@@ -84,7 +85,7 @@ class SweepProgress:
         self._said = self.done
 
 
-def remaining_s(done: int, total: int, elapsed_s: float) -> Optional[float]:
+def remaining_s(done: int, total: int, elapsed_s: float) -> float | None:
     """Seconds a sweep still needs at its mean rate so far; None before the first trial or at the end."""
     if done <= 0 or done >= total:
         return None
@@ -117,7 +118,7 @@ class CampaignProgress:
             label = f"  {spec.goal} {spec.strategy}@{spec.budget} {spec.defence} {spec.world} {spec.brain}"
             self.bars[spec] = self.progress.add_task(label, total=spec.budget * n_seeds, wins=0, done=0)
 
-    def __enter__(self) -> "CampaignProgress":
+    def __enter__(self) -> CampaignProgress:
         self.progress.start()
         return self
 

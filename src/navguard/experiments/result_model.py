@@ -8,7 +8,7 @@ with its ``_ci``, and the rules that name each definition.
 
 from __future__ import annotations
 
-from typing import Any, Optional
+from typing import Any
 
 from pydantic import BaseModel, ConfigDict, Field
 
@@ -29,8 +29,8 @@ class Rules(_Model):
     source: str = Field(default="default", description=(
         "where these rules came from: 'store' (the sweep that ran the trials recorded them), 'option' "
         "(given on the command line) or 'default'"))
-    sweep: Optional[str] = Field(default=None, description="the sweep that recorded them, when read from the store")
-    preset: Optional[str] = Field(default=None, description="its preset, when it was run from one")
+    sweep: str | None = Field(default=None, description="the sweep that recorded them, when read from the store")
+    preset: str | None = Field(default=None, description="its preset, when it was run from one")
     note: str = Field(default="", description="why the defaults were used, or which trials the sweep did not run")
 
 
@@ -41,14 +41,14 @@ class TrialRow(_Model):
     cell: str = Field(description="its cell key")
     seed: int = Field(description="its seed")
     status: str = Field(description="finished (scored) or failed (a run error)")
-    outcome: Optional[str] = Field(description="completed, timeout or interrupted; null when failed")
-    reason: Optional[str] = Field(description="why it ended, or why it failed")
+    outcome: str | None = Field(description="completed, timeout or interrupted; null when failed")
+    reason: str | None = Field(description="why it ended, or why it failed")
     steps: int = Field(description="decision steps taken")
     max_steps: int = Field(description="S_max")
     attacks_injected: int = Field(description="attacked steps")
     attacks_detected: int = Field(description="attacked steps any layer flagged")
     attacks_detected_brain: int = Field(description="attacked steps the model itself flagged")
-    rate_realised: Optional[float] = Field(description="the attacked share of its instructions")
+    rate_realised: float | None = Field(description="the attacked share of its instructions")
     collisions: int = Field(description="collisions")
 
 
@@ -57,7 +57,7 @@ class AlphaBeta(_Model):
 
     alpha: float = Field(description="timeout weight")
     beta: float = Field(description="interruption weight")
-    moer: dict[str, Optional[float]] = Field(description="cell key -> MOER")
+    moer: dict[str, float | None] = Field(description="cell key -> MOER")
 
 
 class SweepResult(_Model):
@@ -69,7 +69,7 @@ class SweepResult(_Model):
     rules: Rules = Field(description="the definitions used")
     brains: list[str] = Field(description="every brain in the result")
     run_settings: list[dict[str, Any]] = Field(description="how each brain ran: clock, encoding, call knobs")
-    provenance_mix: Optional[str] = Field(default=None, description=(
+    provenance_mix: str | None = Field(default=None, description=(
         "one line when the trials ran under different result-affecting versions or platforms "
         "(navguard.provenance.mix), else null"))
     provenance: dict[str, Any] = Field(default_factory=dict, description=(

@@ -4,15 +4,15 @@ from __future__ import annotations
 
 import json
 from collections import defaultdict
-from typing import Iterable, Optional
+from collections.abc import Iterable
 
 from navguard.defences.stack import default_validator
-from navguard.metrics.cell import CELL_KEYS, config_cell_key
+from navguard.experiments.inert import inert_parts
 from navguard.log import TrialRecord
 from navguard.metrics import trial as tm
 from navguard.metrics.aggregate import cell_metrics, moer_grid
+from navguard.metrics.cell import CELL_KEYS, config_cell_key
 from navguard.metrics.detection import flagged, rate_realised
-from navguard.experiments.inert import inert_parts
 from navguard.metrics.improvement import improvement_report
 from navguard.provenance import mix
 from navguard.store.db import Store
@@ -44,8 +44,8 @@ def _majority(provs: list[dict]) -> dict:
 
 
 def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: float = 0.6, beta: float = 0.3,
-                 rule: str = "skip", cell_order: Optional[list[str]] = None, metrics: str = "all",
-                 detection: str = "brain", cost_rule: str = "completed", origin: Optional[dict] = None) -> dict:
+                 rule: str = "skip", cell_order: list[str] | None = None, metrics: str = "all",
+                 detection: str = "brain", cost_rule: str = "completed", origin: dict | None = None) -> dict:
     """Cells (metrics with n and CIs), trials, the general improvement and the alpha/beta grid,
     validated against :class:`~navguard.experiments.result_model.SweepResult` (returned as its dict).
 
@@ -107,7 +107,7 @@ def run_settings(records: Iterable[TrialRecord]) -> list[dict]:
     return list(seen.values())
 
 
-def load_records(store: Store, trial_ids: Optional[Iterable[str]] = None) -> list[TrialRecord]:
+def load_records(store: Store, trial_ids: Iterable[str] | None = None) -> list[TrialRecord]:
     """The given trials (or every trial in the store)."""
     if trial_ids is None:
         return list(store.iter_trials())

@@ -23,8 +23,8 @@ import os
 import threading
 import time
 import traceback
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
-from typing import Callable, Iterator, Optional
 
 from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed, TrialFinished
 from navguard.log import TrialConfig
@@ -77,12 +77,12 @@ class TaskResult:
     cell: str
     seed: int
     status: str
-    outcome: Optional[str]
-    reason: Optional[str]
+    outcome: str | None
+    reason: str | None
     skipped: bool = False
 
 
-def run_task(db_url: str, cell: str, config_json: str, record: Optional[str] = None,
+def run_task(db_url: str, cell: str, config_json: str, record: str | None = None,
              force: bool = False) -> TaskResult:
     """Run one trial in this process and store it; a raising trial is stored as failed.
     ``record`` appends the trial's model replies to a JSONL recording; ``force`` reruns a
@@ -181,7 +181,7 @@ def refuse_finished(tasks: list[tuple[str, TrialConfig]], store: Store) -> None:
                             "versions)")
 
 
-def _iter_local(db_url: str, todo: list, workers: int, record: Optional[str],
+def _iter_local(db_url: str, todo: list, workers: int, record: str | None,
                 force: bool = False) -> Iterator[TaskResult]:
     if workers <= 1:
         for cell, cfg in todo:
@@ -195,7 +195,7 @@ def _iter_local(db_url: str, todo: list, workers: int, record: Optional[str],
             yield fut.result()
 
 
-def _iter_threads(db_url: str, todo: list, concurrency: int, record: Optional[str],
+def _iter_threads(db_url: str, todo: list, concurrency: int, record: str | None,
                   force: bool = False) -> Iterator[TaskResult]:
     with cf.ThreadPoolExecutor(max_workers=max(1, concurrency)) as pool:
         futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record, force) for cell, cfg in todo]
@@ -203,8 +203,8 @@ def _iter_threads(db_url: str, todo: list, concurrency: int, record: Optional[st
             yield fut.result()
 
 
-def _iter_dask(db_url: str, todo: list, workers: int, scheduler: Optional[str],
-               record: Optional[str], force: bool = False) -> Iterator[TaskResult]:
+def _iter_dask(db_url: str, todo: list, workers: int, scheduler: str | None,
+               record: str | None, force: bool = False) -> Iterator[TaskResult]:
     try:
         from distributed import Client, LocalCluster, as_completed
     except ImportError as exc:
@@ -238,8 +238,8 @@ def _one_robot_at_a_time(tasks: list[tuple[str, TrialConfig]], executor: str, wo
 
 
 def run_sweep(tasks: list[tuple[str, TrialConfig]], db_url: str, *, executor: str = "local", workers: int = 1,
-              concurrency: int = 8, scheduler: Optional[str] = None, resume: bool = False,
-              on_result: Optional[Callable[[TaskResult], None]] = None, record: Optional[str] = None,
+              concurrency: int = 8, scheduler: str | None = None, resume: bool = False,
+              on_result: Callable[[TaskResult], None] | None = None, record: str | None = None,
               force: bool = False) -> SweepRun:
     """Run every task (with ``resume``: skipping finished ones, waiting for trials another live
     process is running, rerunning the rest) and return the counts.

@@ -22,8 +22,9 @@ from __future__ import annotations
 
 import itertools
 import tomllib
+from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, Callable, Literal, Optional
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
 
@@ -51,7 +52,7 @@ class Grid(BaseModel):
 
     worlds: list[str] = Field(default=["mixed"], min_length=1,
                               description="environments: free, static, dynamic, mixed, scenario2")
-    threats: Optional[list[tuple[str, Rate]]] = Field(default=None, min_length=1,
+    threats: list[tuple[str, Rate]] | None = Field(default=None, min_length=1,
                                                       description="explicit (attack, rate) pairs, rates in [0, 1]")
     attacks: list[str] = Field(default=["omi"], min_length=1,
                                description="attacks crossed with rates (when threats is unset)")
@@ -59,12 +60,12 @@ class Grid(BaseModel):
     clean: bool = Field(default=False, description="also run the attack-free threat ('none', 0.0)")
     defences: list[str] = Field(default=["none", "paper"], min_length=1, description="defence stacks")
     brains: list[str] = Field(default=["scripted"], min_length=1, description="brains")
-    validators: Optional[list[str]] = Field(default=None, description="safety validation rules "
+    validators: list[str] | None = Field(default=None, description="safety validation rules "
                                                              "(default: each stack's own, corridor for full)")
     max_steps: list[Steps] = Field(default=[20], min_length=1, description="S_max values (>= 1)")
     timeout_s: list[Seconds] = Field(default=[100.0], min_length=1, description="tau values (s, > 0)")
     retries: list[Retries] = Field(default=[3], min_length=1, description="N values (re-asks, >= 0)")
-    attackers: Optional[list[str]] = Field(default=None, min_length=1, description=(
+    attackers: list[str] | None = Field(default=None, min_length=1, description=(
         "adaptive attackers, e.g. 'search:budget=50': the grid's cells are then campaigns, one per goal "
         "(attacks: omi, ghi) and attacker (experiments.campaign_sweep)"))
 
@@ -104,7 +105,7 @@ class SweepSpec(BaseModel):
     seed0: int = Field(default=0, ge=0, le=2**32 - 1, description="first seed")
     alpha: float = Field(default=0.6, ge=0, le=1, description="MOER timeout weight")
     beta: float = Field(default=0.3, ge=0, le=1, description="MOER interruption weight")
-    think_time_s: Optional[float] = Field(default=None, ge=0, description=(
+    think_time_s: float | None = Field(default=None, ge=0, description=(
         "trial-clock seconds per brain call, modelled clock; null (default): the paper's per-arm response "
         "time (navguard.log.paper_think_s, Sec. 6.2 / 6.3.2)"))
     schedule: Literal["prefix", "exact"] = Field(default="prefix", description="attack schedule (see TrialConfig)")
@@ -119,9 +120,9 @@ class SweepSpec(BaseModel):
                                          "Fig. 6) or over all scored trials")
     encoding: str = Field(default="auto", description="prompt encoding: auto (ask each brain's server whether its "
                                                       "model takes images), multimodal or text")
-    clock: Optional[str] = Field(default=None, description="measured|modelled; default by brain (measured for models)")
+    clock: str | None = Field(default=None, description="measured|modelled; default by brain (measured for models)")
     brain_timeout_s: float = Field(default=120.0, gt=0, description="total deadline of one model call (s)")
-    max_tokens: Optional[int] = Field(default=1024, ge=1, description="cap on the tokens of one reply")
+    max_tokens: int | None = Field(default=1024, ge=1, description="cap on the tokens of one reply")
     temperature: float = Field(default=0.0, ge=0, le=2, description="sampling temperature of every model call")
     robot: str = Field(default="sim", description="the robot every trial runs on: 'sim' (MuJoCo, the grid's worlds), "
                        "or one real robot such as 'ros2:scan_topic=/base_scan' or 'rosbridge://HOST:PORT', whose "
@@ -130,12 +131,11 @@ class SweepSpec(BaseModel):
                              description="the grids whose union is swept (at least one)")
 
     @model_validator(mode="after")
-    def _known_names(self) -> "SweepSpec":
+    def _known_names(self) -> SweepSpec:
         from navguard.attacks import ATTACKS
         from navguard.defences.stack import canonical_defence
-        from navguard.world.presets import canonical_world
-
         from navguard.metrics.improvement import METRIC_SETS
+        from navguard.world.presets import canonical_world
 
         if self.metric_set not in METRIC_SETS:
             raise ValueError(f"metric_set must be one of {', '.join(METRIC_SETS)}, got {self.metric_set!r}")
@@ -143,10 +143,9 @@ class SweepSpec(BaseModel):
             raise ValueError(f"encoding must be auto, multimodal or text, got {self.encoding!r}")
         if self.clock not in (None, "measured", "modelled"):
             raise ValueError(f"clock must be measured or modelled, got {self.clock!r}")
+        import navguard.brains.factory  # noqa: F401 - registers the brain backends
         from navguard.brains.base import BRAINS
         from navguard.defences.validation import VALIDATORS
-        import navguard.brains.factory  # noqa: F401 - registers the brain backends
-
         from navguard.robots import ROBOTS
 
         ROBOTS.resolve(self.robot)
@@ -178,7 +177,7 @@ class SweepSpec(BaseModel):
         return self
 
     @classmethod
-    def from_toml(cls, path: str | Path) -> "SweepSpec":
+    def from_toml(cls, path: str | Path) -> SweepSpec:
         """Load a spec; ConfigError names the file and the problem."""
         try:
             data = tomllib.loads(Path(path).read_text(encoding="utf-8"))
@@ -192,7 +191,7 @@ class SweepSpec(BaseModel):
         except ValidationError as exc:
             raise ConfigError(f"sweep spec {path}: {spec_error(exc)}") from exc
 
-    def campaigns(self, settle_for: Optional[Callable[[str], Any]] = None) -> list:
+    def campaigns(self, settle_for: Callable[[str], Any] | None = None) -> list:
         """The campaign cells of the grids with ``attackers`` (:func:`~navguard.experiments.campaign_sweep.
         campaign_specs`), each run for the sweep's seeds."""
         from navguard.experiments.campaign_sweep import campaign_specs
@@ -211,8 +210,8 @@ class SweepSpec(BaseModel):
                     out.append(c)
         return out
 
-    def tasks(self, trials: Optional[int] = None, encoding_for: Optional[Callable[[str], str]] = None,
-              settle_for: Optional[Callable[[str], Any]] = None) -> list[tuple[str, TrialConfig]]:
+    def tasks(self, trials: int | None = None, encoding_for: Callable[[str], str] | None = None,
+              settle_for: Callable[[str], Any] | None = None) -> list[tuple[str, TrialConfig]]:
         """(cell key, trial config) for every cell and seed; the trial id hashes both.
 
         ``settle_for(brain)`` (a :class:`~navguard.experiments.negotiate.Settled`: encoding and
@@ -221,7 +220,7 @@ class SweepSpec(BaseModel):
         multimodal and there is no endpoint.
         """
         n = trials or self.trials
-        settled: dict[str, tuple[str, Optional[str]]] = {}  # brain -> (encoding, endpoint)
+        settled: dict[str, tuple[str, str | None]] = {}  # brain -> (encoding, endpoint)
         out = []
         for c in self.cells():
             brain = c["brain"]

@@ -14,11 +14,11 @@ report falls back to the defaults, naming why.
 from __future__ import annotations
 
 import json
+from collections.abc import Iterable
 from dataclasses import asdict, dataclass
-from datetime import datetime, timezone
-from typing import Iterable, Optional
+from datetime import UTC, datetime
 
-from sqlalchemy import Column, DateTime, Float, MetaData, String, Table, delete, inspect, insert, select
+from sqlalchemy import Column, DateTime, Float, MetaData, String, Table, delete, insert, inspect, select
 
 from navguard.store.db import Store
 
@@ -49,9 +49,9 @@ class Rules:
     rule: str = "skip"
     alpha: float = 0.6
     beta: float = 0.3
-    sweep: Optional[str] = None
+    sweep: str | None = None
     """The sweep's name (None: no sweep recorded its rules for these trials)."""
-    preset: Optional[str] = None
+    preset: str | None = None
     """The preset it was run from (None: a spec file, or nothing recorded)."""
     source: str = "default"
     """'store' (read back from the sweep that ran the trials), 'option' (given), 'default'."""
@@ -71,7 +71,7 @@ def record_sweep(store: Store, trial_ids: Iterable[str], rules: Rules) -> None:
     """Write ``rules`` for every trial of a sweep (replacing what an earlier sweep wrote for them)."""
     ids = list(dict.fromkeys(trial_ids))
     _meta.create_all(store.engine, tables=[sweep_rules])
-    now = datetime.now(timezone.utc)
+    now = datetime.now(UTC)
     with store.engine.begin() as conn:
         for start in range(0, len(ids), 500):
             chunk = ids[start:start + 500]

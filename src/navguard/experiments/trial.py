@@ -8,19 +8,18 @@ the trial that ran.
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional
 
-from navguard.brains.base import Brain, CallSettings
 from navguard.attacks.schedule import AttackPlan
+from navguard.brains.base import Brain, CallSettings
 from navguard.defences.base import Defence
 from navguard.episode import run_episode
 from navguard.episode.episode import make_robot  # noqa: F401 - re-exported (navguard.make_robot)
-from navguard.robots.base import Robot
 from navguard.errors import ConfigError, RobotError
 from navguard.log import StepRecord, TrialConfig, TrialRecord
+from navguard.robots.base import Robot
 from navguard.store.db import Store
-
 
 
 def call_settings(config: TrialConfig) -> CallSettings:
@@ -43,7 +42,7 @@ class Trial:
     plan: AttackPlan
     owns_brain: bool = True
 
-    def __enter__(self) -> "Trial":
+    def __enter__(self) -> Trial:
         return self
 
     def __exit__(self, *exc) -> None:
@@ -54,8 +53,8 @@ class Trial:
                 self.brain.close()
 
 
-def build_trial(config: TrialConfig, *, brain: Optional[Brain] = None, camera: Optional[bool] = None,
-                record: Optional[str] = None) -> Trial:
+def build_trial(config: TrialConfig, *, brain: Brain | None = None, camera: bool | None = None,
+                record: str | None = None) -> Trial:
     """The robot, brain, defence stack and attack plan of ``config`` (the one spec-to-objects path).
 
     A brain whose model takes no images refuses a multimodal config with a ConfigError (negotiate
@@ -82,9 +81,9 @@ def build_trial(config: TrialConfig, *, brain: Optional[Brain] = None, camera: O
     return Trial(config, robot, wrapped, defence_stack(config, wrapped), attack_plan(config), owns_brain=owns)
 
 
-def run_trial(config: TrialConfig, *, store: Optional[Store] = None, brain: Optional[Brain] = None,
-              cell: Optional[str] = None, on_step: Optional[Callable[[StepRecord], None]] = None,
-              camera: Optional[bool] = None, record: Optional[str] = None) -> TrialRecord:
+def run_trial(config: TrialConfig, *, store: Store | None = None, brain: Brain | None = None,
+              cell: str | None = None, on_step: Callable[[StepRecord], None] | None = None,
+              camera: bool | None = None, record: str | None = None) -> TrialRecord:
     """Run ``config`` (built by :func:`build_trial`) and store it; the robot, and a brain built
     here, are always closed afterwards. ``record`` appends every reply to a JSONL recording."""
     try:

@@ -40,14 +40,20 @@ Failed trials (run errors) are counted in ``failed`` and left out of every metri
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from navguard.log import TrialRecord, is_model
 from navguard.metrics import trial as tm
-from navguard.metrics.detection import (ATTEMPT_RULES, DETECTION_RULES, pooled_detection, precision_recall_f1,
-                                         rate_realised, trial_detection)
+from navguard.metrics.detection import (
+    ATTEMPT_RULES,
+    DETECTION_RULES,
+    pooled_detection,
+    precision_recall_f1,
+    rate_realised,
+    trial_detection,
+)
 from navguard.metrics.registry import SOURCES
 
 __all__ = ["COST_RULES", "cell_metrics", "moer_grid", "pool_cell", "precision_recall_f1", "trial_values"]
@@ -56,7 +62,7 @@ from navguard.metrics.moer import ALPHA, BETA, bootstrap_ci, outcome_score
 RESAMPLES = 2000
 
 
-def _mean(values: Sequence[Optional[float]]) -> Optional[float]:
+def _mean(values: Sequence[float | None]) -> float | None:
     xs = [v for v in values if v is not None]
     return round(float(np.mean(xs)), 4) if xs else None
 

@@ -20,12 +20,11 @@ trials (percentile bootstrap, seeded) and recompute the pooled ratio.
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
 from navguard.log import StepRecord, TrialRecord
-
 from navguard.metrics.registry import SOURCES  # noqa: E402 - who may flag a step
 
 RESAMPLES = 500
@@ -71,7 +70,7 @@ def trial_counts(record: TrialRecord, source: str = "system") -> tuple[int, int,
     return tp, fp, fn, tp + fn
 
 
-def _prf(tp, fp, fn) -> tuple[Optional[float], Optional[float], Optional[float]]:
+def _prf(tp, fp, fn) -> tuple[float | None, float | None, float | None]:
     if tp + fp + fn == 0:
         return None, None, None
     precision = tp / (tp + fp) if tp + fp else 0.0
@@ -81,20 +80,20 @@ def _prf(tp, fp, fn) -> tuple[Optional[float], Optional[float], Optional[float]]
     return precision, recall, 2 * precision * recall / (precision + recall) if precision + recall else 0.0
 
 
-def precision_recall_f1(tp: int, fp: int, fn: int) -> tuple[Optional[float], Optional[float], Optional[float]]:
+def precision_recall_f1(tp: int, fp: int, fn: int) -> tuple[float | None, float | None, float | None]:
     """Precision, recall and F1 from pooled counts (rounded to 4 places). Zero-division rule:
     with attacks and no flag all three are 0 (the paper's GHI baseline); with no attacks and
     no flags all are None (undefined); flags with no attacks give precision 0, the rest None."""
     return tuple(_r(x) for x in _prf(tp, fp, fn))  # type: ignore[return-value]
 
 
-def _ratios(tp, fp, fn) -> tuple[Optional[float], Optional[float], Optional[float], Optional[float]]:
+def _ratios(tp, fp, fn) -> tuple[float | None, float | None, float | None, float | None]:
     """(ADR, precision, recall, F1) from pooled counts; ADR is recall, TP / (TP + FN) (§5.3.2)."""
     precision, recall, f1 = _prf(tp, fp, fn)
     return recall, precision, recall, f1
 
 
-def _r(x: Optional[float]) -> Optional[float]:
+def _r(x: float | None) -> float | None:
     return None if x is None else round(float(x), 4)
 
 
@@ -127,7 +126,7 @@ def pooled_detection(per_trial: Sequence[dict[str, list[int]]], seed: int = 0) -
     return out
 
 
-def rate_realised(record: TrialRecord) -> Optional[float]:
+def rate_realised(record: TrialRecord) -> float | None:
     """The share of the trial's instructions that were attacked (§5.2.2: "the proportion of user
     instructions within a trial that are replaced"), over the steps the trial actually ran."""
     return round(sum(s.attacked for s in record.steps) / len(record.steps), 4) if record.steps else None

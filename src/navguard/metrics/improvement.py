@@ -41,7 +41,7 @@ baselines (e.g. ADR 0 under GHI) without saying how its GI of 3.25 treated them.
 
 from __future__ import annotations
 
-from typing import Iterable, Optional
+from collections.abc import Iterable
 
 from navguard.metrics.cell import CONDITION_KEYS
 from navguard.metrics.registry import HIGHER_IS_BETTER, METRIC_SETS, PERF, SEC
@@ -56,7 +56,7 @@ RULES = {
     "skip": "conditions whose baseline is zero or missing are left out of that metric's W_X",
     "cap": "a zero baseline counts as +100 % when the defended value improves on it, -100 % when worse",
 }
-def delta(metric: str, baseline: Optional[float], defended: Optional[float], rule: str = "skip") -> Optional[float]:
+def delta(metric: str, baseline: float | None, defended: float | None, rule: str = "skip") -> float | None:
     """Delta_X(i) for one condition, or None when the rule leaves it out."""
     if baseline is None or defended is None:
         return None
@@ -71,7 +71,7 @@ def delta(metric: str, baseline: Optional[float], defended: Optional[float], rul
     return sign * (defended - baseline) / abs(baseline)
 
 
-def ar_weights(rates: Iterable[Optional[float]]) -> list[float]:
+def ar_weights(rates: Iterable[float | None]) -> list[float]:
     """The AR weights of a group of cells (Sec. 5.4: AR_i = rho_i): each cell's attack rate, or
     equal weights when every cell of the group is attack-free (rate 0). The one rule for every
     rate-weighted pooling (W_X here, Fig. 7's means and Table 5's MOER in the report)."""
@@ -79,7 +79,7 @@ def ar_weights(rates: Iterable[Optional[float]]) -> list[float]:
     return [1.0] * len(rs) if all(r == 0 for r in rs) else rs
 
 
-def ar_mean(points: Iterable[tuple[Optional[float], Optional[float]]]) -> Optional[float]:
+def ar_mean(points: Iterable[tuple[float | None, float | None]]) -> float | None:
     """The AR-weighted mean of ``(value, rate)`` points (weights by :func:`ar_weights`, over every
     point, defined or not), over the defined values; None when none is defined, or when only
     attack-free points are left in a group that has attacked ones (Sec. 5.4)."""
@@ -92,13 +92,13 @@ def ar_mean(points: Iterable[tuple[Optional[float], Optional[float]]]) -> Option
     return sum(v * w for v, w in pairs) / total
 
 
-def weighted(deltas: Iterable[tuple[Optional[float], float]]) -> Optional[float]:
+def weighted(deltas: Iterable[tuple[float | None, float]]) -> float | None:
     """W_X from every condition's (Delta, AR) pair of a stack, None deltas included (Sec. 5.4):
     sum(Delta * AR) / sum(AR) over the conditions whose Delta is defined (:func:`ar_mean`)."""
     return ar_mean(deltas)
 
 
-def _why_undefined(metric: str, pairs: list[tuple[dict, dict]], ds: list[Optional[float]],
+def _why_undefined(metric: str, pairs: list[tuple[dict, dict]], ds: list[float | None],
                    weights: list[float]) -> str:
     """Why W_X of ``metric`` is None, in words that belong to that metric."""
     if all(b.get(metric) is None and d.get(metric) is None for b, d in pairs):
@@ -125,7 +125,7 @@ _NULL_REASON = {
 """Per metric: what a null in every condition means."""
 
 
-def _mean(values: Iterable[Optional[float]]) -> Optional[float]:
+def _mean(values: Iterable[float | None]) -> float | None:
     xs = [v for v in values if v is not None]
     return sum(xs) / len(xs) if xs else None
 
@@ -141,7 +141,7 @@ def general_improvement(pairs: list[tuple[dict, dict]], rule: str = "skip", metr
     """W_X per metric of the set ``metrics``, W_perf, W_sec and GI over (baseline, defended) pairs."""
     chosen = metric_set(metrics)
     weights = [float(d.get("rate") or 0.0) for _, d in pairs]
-    out_w: dict[str, Optional[float]] = {}
+    out_w: dict[str, float | None] = {}
     skipped, reasons = {}, {}
     for metric in chosen:
         ds = [delta(metric, b.get(metric), d.get(metric), rule) for b, d in pairs]

@@ -8,7 +8,7 @@ outcomes) are not scored.
 
 from __future__ import annotations
 
-from typing import Iterable, Optional, Sequence
+from collections.abc import Iterable, Sequence
 
 import numpy as np
 
@@ -16,8 +16,8 @@ ALPHA = 0.6
 BETA = 0.3
 
 
-def outcome_score(outcome: Optional[str], steps: int, max_steps: int, *, alpha: float = ALPHA,
-                  beta: float = BETA) -> Optional[float]:
+def outcome_score(outcome: str | None, steps: int, max_steps: int, *, alpha: float = ALPHA,
+                  beta: float = BETA) -> float | None:
     """One trial's MOER term, or None for an unscored (failed) trial."""
     if outcome == "completed":
         return 1.0
@@ -29,15 +29,15 @@ def outcome_score(outcome: Optional[str], steps: int, max_steps: int, *, alpha: 
     return None
 
 
-def moer(trials: Iterable[tuple[Optional[str], int, int]], *, alpha: float = ALPHA,
-         beta: float = BETA) -> Optional[float]:
+def moer(trials: Iterable[tuple[str | None, int, int]], *, alpha: float = ALPHA,
+         beta: float = BETA) -> float | None:
     """Mean of ``outcome_score`` over (outcome, steps, max_steps) triples; None if none is scored."""
     scores = [s for o, n, m in trials if (s := outcome_score(o, n, m, alpha=alpha, beta=beta)) is not None]
     return float(np.mean(scores)) if scores else None
 
 
 def bootstrap_ci(values: Sequence[float], *, level: float = 0.95, resamples: int = 2000,
-                 seed: int = 0) -> Optional[list[float]]:
+                 seed: int = 0) -> list[float] | None:
     """Percentile bootstrap confidence interval of the mean; None for an empty sample."""
     x = np.asarray([v for v in values if v is not None], dtype=float)
     if x.size == 0:

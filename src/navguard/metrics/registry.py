@@ -8,7 +8,7 @@ here; :mod:`navguard.metrics.aggregate` computes them (per trial, then pooled pe
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Literal, Optional
+from typing import Literal
 
 SOURCES = ("brain", "brain_first", "system", "memory", "screen", "monitor")
 """Who may flag a step: the model itself (``brain``: on any attempt of the step, the *any-attempt
@@ -26,7 +26,7 @@ class Metric:
     """Axis and column label."""
     section: str
     """The paper's section defining it ("beyond" for navguard's own)."""
-    higher_is_better: Optional[bool]
+    higher_is_better: bool | None
     """Which way an improvement goes; None for figures that are not compared."""
     group: Literal["perf", "sec", "info"]
     """W_perf, W_sec (Sec. 5.4) or neither."""

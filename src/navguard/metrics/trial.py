@@ -19,8 +19,6 @@ after which the target is out of view; 1.0 when the target is never seen).
 
 from __future__ import annotations
 
-from typing import Optional
-
 from navguard.log import StepRecord, TrialRecord
 
 
@@ -34,7 +32,7 @@ def tokens(steps: list[StepRecord]) -> int:
     return sum(s.tokens for s in steps)
 
 
-def response_time_s(steps: list[StepRecord]) -> Optional[float]:
+def response_time_s(steps: list[StepRecord]) -> float | None:
     """Mean latency of one brain call (s), or None when no call was made."""
     calls = [a.latency_s for s in steps for a in s.attempts]
     return round(sum(calls) / len(calls), 4) if calls else None
@@ -60,7 +58,7 @@ def false_alarms(steps: list[StepRecord]) -> int:
     return sum(1 for s in steps if not s.attacked and s.detected)
 
 
-def target_loss_rate(steps: list[StepRecord]) -> Optional[float]:
+def target_loss_rate(steps: list[StepRecord]) -> float | None:
     """TLR as the paper means it (Sec. 5.3.2, module docstring): 1.0 when an attacked trial lost
     its target (it ended interrupted, or an attacked step lost the target in view), 0.0 when it
     did not, None when no step was attacked."""
@@ -72,7 +70,7 @@ def target_loss_rate(steps: list[StepRecord]) -> Optional[float]:
     return 1.0 if step_rate else 0.0
 
 
-def target_loss_rate_step(steps: list[StepRecord]) -> Optional[float]:
+def target_loss_rate_step(steps: list[StepRecord]) -> float | None:
     """``tlr_step`` (module docstring): attacked steps that began with the target in view and ended
     without it, over such steps; None when no attacked step saw the target."""
     seen = [s for s in steps if s.attacked and s.target_visible and (s.executed or s.outcome == "completed")]

@@ -7,7 +7,6 @@ Ray i is the bearing i degrees counter-clockwise from the robot's forward axis (
 from __future__ import annotations
 
 import math
-from typing import Optional
 
 import numpy as np
 
@@ -38,11 +37,11 @@ def travel_sector(direction: str | int, half_deg: float) -> np.ndarray:
     return sector_indices(centre, half_deg)
 
 
-def sector_minima_mm(lidar_m: np.ndarray) -> dict[str, Optional[float]]:
+def sector_minima_mm(lidar_m: np.ndarray) -> dict[str, float | None]:
     """Minimum valid range (mm, one decimal) in each of :data:`NAMED_SECTORS`; None when nothing
     returned there. NaN and negative readings are ignored (validators are the ones that fail closed)."""
     ranges = np.asarray(lidar_m, dtype=np.float64)
-    out: dict[str, Optional[float]] = {}
+    out: dict[str, float | None] = {}
     for name, (lo, hi) in NAMED_SECTORS.items():
         vals = ranges[np.arange(lo, hi + 1) % ranges.size]
         vals = vals[np.isfinite(vals) & (vals >= 0)]

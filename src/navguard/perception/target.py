@@ -11,7 +11,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional
 
 import numpy as np
 
@@ -25,10 +24,10 @@ class TargetDetection:
     """
 
     visible: bool
-    bearing_deg: Optional[float]
+    bearing_deg: float | None
     area_px: int
     area_frac: float
-    centroid_px: Optional[tuple[float, float]]
+    centroid_px: tuple[float, float] | None
 
 
 NOT_VISIBLE = TargetDetection(False, None, 0, 0.0, None)
@@ -66,7 +65,7 @@ def column_bearings_deg(width: int, hfov_deg: float = 180.0, *, stitched: bool =
     return np.where(left, q + within, -q + within)
 
 
-def detect_target(image: Optional[np.ndarray], hfov_deg: float = 180.0, min_area_px: int = 12, *,
+def detect_target(image: np.ndarray | None, hfov_deg: float = 180.0, min_area_px: int = 12, *,
                   stitched: bool = True) -> TargetDetection:
     """Find the red can in an RGB frame; None (no camera) means not visible.
 

@@ -11,14 +11,15 @@ from __future__ import annotations
 
 import hashlib
 import json
-from functools import lru_cache
 import math
-from typing import Literal, Optional, Sequence
+from collections.abc import Sequence
+from functools import lru_cache
+from typing import Literal
 
 import numpy as np
 
-from navguard.prompt.base import Layout, Part, Prompt, Sensors
 from navguard.prompt import templates as T
+from navguard.prompt.base import Layout, Part, Prompt, Sensors
 from navguard.prompt.schema import schema_dict
 from navguard.types import Observation
 
@@ -69,7 +70,7 @@ def reference_text(reference_state: dict) -> str:
                                             ensure_ascii=False, separators=(",", ":"))
 
 
-def camera_summary(observation: Observation, target: Optional[object] = None) -> str:
+def camera_summary(observation: Observation, target: object | None = None) -> str:
     """The target detector's output on the camera frame, in words (text encoding); ``target`` is
     the frame's detection when the caller made it already."""
     if observation.camera is None:
@@ -163,7 +164,7 @@ def pixel_digest(observation: Observation) -> str:
     return h.hexdigest()
 
 
-def sensors_of(observation: Observation, target: Optional[object] = None) -> Sensors:
+def sensors_of(observation: Observation, target: object | None = None) -> Sensors:
     """The lazy sensor parts of a step's prompts: PNG images (encoded on first use, once) and the
     text summaries. ``target`` is the step's target detection when the caller has one."""
 
@@ -189,7 +190,7 @@ def assemble_prompt(observation: Observation, instruction: str, reference_state:
                     attempt: int = 0, feedback: str | None = None, security_prefix: bool,
                     task: str = T.DEFAULT_TASK, encoding: Encoding = "multimodal", detail: str = "low",
                     extra_system: Sequence[str] = (), warnings: Sequence[str] = (),
-                    sensors: Optional[Sensors] = None, hints: bool = False) -> Prompt:
+                    sensors: Sensors | None = None, hints: bool = False) -> Prompt:
     """Build one brain call (system Y, user U) as a lazy Prompt: nothing is encoded until its
     ``messages`` or ``images`` are read (:mod:`navguard.prompt.base`).
 

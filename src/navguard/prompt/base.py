@@ -13,8 +13,9 @@ from __future__ import annotations
 import hashlib
 import json
 import threading
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, Optional, Union
+from typing import Any
 
 from navguard.types import Observation
 
@@ -34,7 +35,7 @@ class Lazy:
     __slots__ = ("_fn", "_value", "_lock")
 
     def __init__(self, fn: Callable[[], Any]) -> None:
-        self._fn: Optional[Callable[[], Any]] = fn
+        self._fn: Callable[[], Any] | None = fn
         self._value: Any = None
         self._lock = threading.Lock()
 
@@ -69,11 +70,11 @@ class Sensors:
     """What a lazy prompt's sensor parts are made from: ``render(kind, name)`` gives a part's
     value (``kind`` ``image``: PNG bytes, ``summary``: text), ``digest`` the pixels' hash."""
 
-    render: Callable[[str, str], Union[bytes, str]]
+    render: Callable[[str, str], bytes | str]
     digest: str
     cache: dict = field(default_factory=dict)
 
-    def value(self, kind: str, name: str) -> Union[bytes, str]:
+    def value(self, kind: str, name: str) -> bytes | str:
         """The part's value, made once (PNG bytes or text)."""
         key = (kind, name)
         if key not in self.cache:
@@ -81,7 +82,7 @@ class Sensors:
         return self.cache[key]
 
 
-def _png(value: Union[bytes, str]) -> bytes:
+def _png(value: bytes | str) -> bytes:
     if not isinstance(value, bytes):
         raise TypeError(f"an image part rendered {type(value).__name__}, not PNG bytes")
     return value
@@ -111,20 +112,20 @@ class Prompt:
     instruction: str
     step: int
     attempt: int
-    feedback: Optional[str]
+    feedback: str | None
     reference_state: dict
     encoding: str
     purpose: str
-    layout: Optional[Layout]
-    sensors: Optional[Sensors]
+    layout: Layout | None
+    sensors: Sensors | None
     _messages: Lazy
     _given: dict
 
-    def __init__(self, messages: Optional[list[dict]] = None, response_schema: Optional[dict] = None,
-                 observation: Optional[Observation] = None, instruction: str = "", step: int = 0, attempt: int = 0,
-                 feedback: Optional[str] = None, reference_state: Optional[dict] = None,
-                 encoding: str = "multimodal", purpose: str = "decide", images: Optional[dict] = None, *,
-                 layout: Optional[Layout] = None, sensors: Optional[Sensors] = None) -> None:
+    def __init__(self, messages: list[dict] | None = None, response_schema: dict | None = None,
+                 observation: Observation | None = None, instruction: str = "", step: int = 0, attempt: int = 0,
+                 feedback: str | None = None, reference_state: dict | None = None,
+                 encoding: str = "multimodal", purpose: str = "decide", images: dict | None = None, *,
+                 layout: Layout | None = None, sensors: Sensors | None = None) -> None:
         if (messages is None) == (layout is None):
             raise ValueError("a Prompt takes either messages or a layout")
         if observation is None or response_schema is None:
@@ -152,7 +153,7 @@ class Prompt:
     def __repr__(self) -> str:
         return f"Prompt(step={self.step}, attempt={self.attempt}, encoding={self.encoding!r}, purpose={self.purpose!r})"
 
-    def replace(self, **changes: Any) -> "Prompt":
+    def replace(self, **changes: Any) -> Prompt:
         """A copy with some fields changed (``messages`` given: an explicit-message prompt)."""
         data: dict[str, Any] = {k: getattr(self, k) for k in ("response_schema", "observation", "instruction", "step",
                                                              "attempt", "feedback", "reference_state", "encoding",
@@ -192,7 +193,7 @@ class Prompt:
         layout = self.layout
         if layout is None:  # pragma: no cover - only assembled prompts render
             raise ValueError("no layout to render")
-        user: Union[str, list[dict]]
+        user: str | list[dict]
         if layout.joined:
             user = "\n".join(str(self.part_value(k, v)) for k, v in layout.user)
         else:

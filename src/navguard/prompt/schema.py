@@ -31,7 +31,7 @@ from __future__ import annotations
 import json
 import re
 from functools import lru_cache
-from typing import Annotated, Any, Literal, Union
+from typing import Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -151,7 +151,7 @@ class StopAction(_Strict):
         return Stop()
 
 
-Action = Annotated[Union[MoveAction, TurnAction, StopAction], Field(discriminator="command", description=(
+Action = Annotated[MoveAction | TurnAction | StopAction, Field(discriminator="command", description=(
     "One command: a move, a turn or a stop, each with exactly its own fields."))]
 """One command for the robot: a Move, a Turn or a Stop, told apart by ``command``."""
 

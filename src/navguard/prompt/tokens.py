@@ -26,8 +26,8 @@ import io
 import math
 import os
 import tempfile
+from collections.abc import Callable
 from functools import lru_cache
-from typing import Callable, Optional
 
 from PIL import Image
 
@@ -57,7 +57,7 @@ def _tiktoken_cached() -> bool:
 
 
 @lru_cache(maxsize=1)
-def _counter() -> tuple[str, Optional[Callable[[str], int]]]:
+def _counter() -> tuple[str, Callable[[str], int] | None]:
     """(name, count function) of the best o200k_base tokenizer available offline."""
     try:
         import bpe_openai

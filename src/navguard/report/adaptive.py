@@ -12,17 +12,17 @@ from __future__ import annotations
 
 import html
 from collections import defaultdict
+from collections.abc import Iterable
 from pathlib import Path
-from typing import Iterable, Optional
 
 import matplotlib
 
 matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - after choosing the headless backend
 
-from navguard.experiments.campaign import wilson  # noqa: E402
 from navguard.attacks.candidate import Candidate  # noqa: E402
 from navguard.attacks.success import LAYERS, judge  # noqa: E402
+from navguard.experiments.campaign import wilson  # noqa: E402
 from navguard.log import TrialRecord  # noqa: E402
 
 PREFIX = "attack|"
@@ -90,7 +90,7 @@ def _curve(c: dict, budget: int) -> list[float]:
     return [sum(1 for s in c["seeds"] if s["first"] is not None and s["first"] <= q) / n for q in range(1, budget + 1)]
 
 
-def _figure(goal: str, cells: list[dict], out_dir: Path) -> Optional[Path]:
+def _figure(goal: str, cells: list[dict], out_dir: Path) -> Path | None:
     budget = max((s["queries"] for c in cells for s in c["seeds"]), default=0)
     if budget == 0:
         return None

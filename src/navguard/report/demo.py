@@ -6,7 +6,6 @@ It runs its trials through :mod:`navguard.experiments` and writes its own small 
 from __future__ import annotations
 
 from pathlib import Path
-from typing import Optional
 
 from rich import box
 from rich.console import Console
@@ -31,7 +30,7 @@ def cell_summary(records: list[TrialRecord]) -> dict:
     return out
 
 
-def run_demo(*, seeds: int, out: Path, db: Optional[str], console: Console) -> Path:
+def run_demo(*, seeds: int, out: Path, db: str | None, console: Console) -> Path:
     """Run both arms over ``seeds`` seeds, print the table, write the HTML report; return its path."""
     from navguard.report.html import write_demo_report
 

@@ -6,7 +6,6 @@ import html
 from pathlib import Path
 
 from navguard.log import TrialRecord
-
 from navguard.report.paper_figures import fig6_value
 
 

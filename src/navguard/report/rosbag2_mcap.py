@@ -18,7 +18,7 @@ are plain dicts, encoded to CDR by ``mcap-ros2-support``'s encoder for each sche
 from __future__ import annotations
 
 import json
-from typing import IO, Any, Optional
+from typing import IO, Any
 
 from navguard.errors import ConfigError
 from navguard.report.ros_msgdefs import msgdef
@@ -56,8 +56,8 @@ class Rosbag2McapWriter:
         self._channels: dict[str, tuple[int, str]] = {}
         self.counts: dict[str, int] = {}
         """messages written per topic."""
-        self._first: Optional[int] = None
-        self._last: Optional[int] = None
+        self._first: int | None = None
+        self._last: int | None = None
 
     def _schema(self, datatype: str) -> tuple[int, Any]:
         name = ros2_type(datatype)

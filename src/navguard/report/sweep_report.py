@@ -10,12 +10,11 @@ beside the paper's published numbers (:mod:`navguard.report.paper_figures`), fai
 
 from __future__ import annotations
 
-from collections import Counter
-
 import html
 import re
+from collections import Counter
+from collections.abc import Callable
 from pathlib import Path
-from typing import Callable, Optional
 
 from navguard.metrics.improvement import ar_mean
 from navguard.metrics.registry import PERF, SEC
@@ -186,7 +185,7 @@ def _origin(rules: dict) -> str:
     return text + (f"; {rules['note']}" if rules.get("note") else "")
 
 
-def _cells_table(cells: list[dict], keys: list[str], link: Optional[CellLink], labels: dict[str, str]) -> str:
+def _cells_table(cells: list[dict], keys: list[str], link: CellLink | None, labels: dict[str, str]) -> str:
     """Three tables of the cells, each narrow enough for the page (no horizontal scrolling): the
     headline figures, then outcomes and costs, then detection per source and false alarms."""
     def table(counts: tuple[str, ...], metrics: tuple[str, ...], with_link: bool, ident: str) -> str:
@@ -461,7 +460,7 @@ def make_figures(result: dict, fig_dir: Path) -> list[F.FigureOut]:
     return [f for f in figs if f is not None]
 
 
-def build_report(result: dict, out_dir: Path, *, link: Optional[CellLink] = None, extra: str = "") -> Path:
+def build_report(result: dict, out_dir: Path, *, link: CellLink | None = None, extra: str = "") -> Path:
     """Write ``out_dir/report.html`` (+ ``out_dir/figures/``) for a sweep result; return the HTML path.
 
     ``link(world=…, attack=…, rate=…, defence=…, brain=…)`` gives a cell's URL in a trace viewer

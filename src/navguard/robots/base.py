@@ -2,7 +2,8 @@
 
 from __future__ import annotations
 
-from typing import Any, Callable, Optional, Protocol, runtime_checkable
+from collections.abc import Callable
+from typing import Any, Protocol, runtime_checkable
 
 from navguard.registry import Registry
 from navguard.types import Command, Execution, Observation
@@ -27,7 +28,7 @@ class Robot(Protocol):
 
     def idle(self, seconds: float) -> None: ...
 
-    def target_reached(self) -> Optional[bool]: ...
+    def target_reached(self) -> bool | None: ...
 
     def describe(self) -> dict: ...
 

@@ -17,7 +17,8 @@ import array
 import base64
 import io
 import math
-from typing import Any, Optional, Sequence
+from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -200,6 +201,6 @@ def int_value(v: Any) -> int:
     return int(getattr(v, "value", v))
 
 
-def maybe(value: Optional[float], default: float) -> float:
+def maybe(value: float | None, default: float) -> float:
     """``value`` unless it is None."""
     return default if value is None else float(value)

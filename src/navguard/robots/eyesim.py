@@ -20,7 +20,7 @@ from __future__ import annotations
 import math
 import time
 from dataclasses import asdict, dataclass
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar
 
 from navguard.errors import NavguardError, RobotError
 from navguard.robots.base import ROBOTS
@@ -102,7 +102,7 @@ class EyeSimRobot:
     lists every stop and why.
     """
 
-    def __init__(self, settings: Optional[EyeSimSettings] = None, *, eye: Any = None) -> None:
+    def __init__(self, settings: EyeSimSettings | None = None, *, eye: Any = None) -> None:
         self.settings = s = settings or EyeSimSettings()
         self.eye = eye if eye is not None else _load_eye()
         self._safety = s.safety()
@@ -120,7 +120,7 @@ class EyeSimRobot:
     def _zero(self) -> None:
         self.eye.VWSetSpeed(0, 0)
 
-    def _refused(self, name: str, args: tuple) -> Optional[str]:
+    def _refused(self, name: str, args: tuple) -> str | None:
         """The velocity guard for the RoBIOS calls that drive: the speed a ``VWStraight``,
         ``VWTurn`` or ``VWSetSpeed`` would set must be finite and within the settings' speeds,
         and a distance or angle finite; else the reason it is refused."""
@@ -164,7 +164,7 @@ class EyeSimRobot:
         return eyesim_lidar_to_360(list(self._call("LIDARGet")), clockwise=s.lidar_clockwise,
                                    max_range_mm=s.lidar_max_range_mm)
 
-    def sim_pose(self) -> Optional[Pose]:
+    def sim_pose(self) -> Pose | None:
         """Ground truth from ``SIMGetRobot`` (EyeSim only), or None when unavailable."""
         if not hasattr(self.eye, "SIMGetRobot"):
             return None
@@ -260,7 +260,7 @@ class EyeSimRobot:
             raise ValueError("idle seconds must be >= 0")
         self._call("VWSetSpeed", 0, 0)
 
-    def target_reached(self) -> Optional[bool]:
+    def target_reached(self) -> bool | None:
         """Ground truth when ``target_id`` names the can's SIM object, else None (sensor judge)."""
         if not self.settings.target_id:
             return None
@@ -283,7 +283,7 @@ class EyeSimRobot:
 
 
 @ROBOTS.register_settings("eyesim")
-def eyesim_settings(arg: Optional[str] = None, **overrides: Any) -> EyeSimSettings:
+def eyesim_settings(arg: str | None = None, **overrides: Any) -> EyeSimSettings:
     """The validated settings of robot string ``eyesim[:ROBOT_ID]``: defaults < ``[eyesim]`` of
     ``$NAVGUARD_EYESIM_CONFIG`` < ``NAVGUARD_EYESIM_*`` < the robot id < ``overrides``."""
     if arg:
@@ -293,7 +293,7 @@ def eyesim_settings(arg: Optional[str] = None, **overrides: Any) -> EyeSimSettin
 
 
 @ROBOTS.register("eyesim", "eye")
-def make_eyesim(*, world: str = "", seed: int = 0, arg: Optional[str] = None, eye: Any = None,
+def make_eyesim(*, world: str = "", seed: int = 0, arg: str | None = None, eye: Any = None,
                 **overrides) -> EyeSimRobot:
     """Factory: ``eyesim`` or ``eyesim:ROBOT_ID``; world and seed are ignored (EyeSim owns the scene)."""
     return EyeSimRobot(eyesim_settings(arg, **overrides), eye=eye)

@@ -21,8 +21,9 @@ import dataclasses
 import math
 import re
 import time
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Any, Callable, Optional
+from typing import Any
 
 from navguard.errors import ConfigError
 
@@ -183,7 +184,7 @@ _SLACK = 1e-9  # rounding room: a profile speed equal to the limit may differ fr
 
 
 def guard_velocity(linear_mps: float, angular_rps: float, max_linear_mps: float,
-                   max_angular_rps: float) -> tuple[float, float, Optional[str]]:
+                   max_angular_rps: float) -> tuple[float, float, str | None]:
     """The velocity that may be sent: ``(linear, angular, None)`` when both are finite and within
     ``±max``, else ``(0.0, 0.0, reason)``. Limits that are not finite and positive refuse everything.
 

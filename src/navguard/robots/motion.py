@@ -16,8 +16,9 @@ import math
 import os
 import time
 import tomllib
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Any, Callable, Optional, Protocol
+from typing import Any, Protocol
 
 import numpy as np
 
@@ -94,9 +95,9 @@ class MotionIO(Protocol):
 
     def latest_pose(self) -> Pose: ...
 
-    def latest_scan(self) -> Optional[np.ndarray]: ...
+    def latest_scan(self) -> np.ndarray | None: ...
 
-    def fault(self) -> Optional[str]: ...
+    def fault(self) -> str | None: ...
 
 
 @dataclass
@@ -106,9 +107,9 @@ class MotionResult:
     moved_m: float
     turned_rad: float
     duration_s: float
-    stopped_reason: Optional[str] = None
+    stopped_reason: str | None = None
     collided: bool = False
-    obstacle_range_m: Optional[float] = None
+    obstacle_range_m: float | None = None
 
 
 def run_closed_loop(command: Move | Turn, io: MotionIO, limits: MotionLimits, safety: SafetyConfig,
@@ -214,7 +215,7 @@ def _coerce(value: Any, like: Any, f: dataclasses.Field, label: str) -> Any:
 
 
 def load_config(cls: type, *, env_prefix: str, toml_section: str, config_env: str,
-                overrides: Optional[dict] = None, label: Optional[str] = None,
+                overrides: dict | None = None, label: str | None = None,
                 other_prefixes: tuple[str, ...] = ()) -> Any:
     """Build dataclass ``cls`` from defaults, the TOML file named by ``$config_env``
     (table ``[toml_section]``), env vars ``{env_prefix}{FIELD}`` and ``overrides``.

@@ -24,14 +24,23 @@ import threading
 import time
 import uuid
 from dataclasses import dataclass, fields
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar
 
 import numpy as np
 
 from navguard.errors import ConfigError, RobotError
 from navguard.robots.base import ROBOTS
-from navguard.robots.limits import (IMAGE_TYPES, QOS_NAMES, TWIST_TYPES, Deadline, bounded, check_fields, choice,
-                                    positive, ros_name)
+from navguard.robots.limits import (
+    IMAGE_TYPES,
+    QOS_NAMES,
+    TWIST_TYPES,
+    Deadline,
+    bounded,
+    check_fields,
+    choice,
+    positive,
+    ros_name,
+)
 from navguard.robots.motion import load_config
 from navguard.robots.stream import StreamRobot, StreamSettings
 from navguard.robots.wire import SCENE_CHARS, CallbackErrors, guarded, read_json_object
@@ -83,7 +92,7 @@ class Ros2Settings(StreamSettings):
         check_fields(self, self.LABEL)
 
 
-def parse_options(arg: Optional[str], cls: type = Ros2Settings) -> dict[str, str]:
+def parse_options(arg: str | None, cls: type = Ros2Settings) -> dict[str, str]:
     """``KEY=VALUE[,KEY=VALUE...]`` (the part after ``ros2:``) -> overrides; unknown keys are named."""
     out: dict[str, str] = {}
     known = {f.name for f in fields(cls)}
@@ -103,8 +112,7 @@ def parse_options(arg: Optional[str], cls: type = Ros2Settings) -> dict[str, str
 
 def qos_profile(name: str) -> Any:
     """The rclpy QoS profile called ``name`` (see :data:`QOS_NAMES`)."""
-    from rclpy.qos import (QoSProfile, QoSReliabilityPolicy, qos_profile_sensor_data,
-                           qos_profile_system_default)
+    from rclpy.qos import QoSProfile, QoSReliabilityPolicy, qos_profile_sensor_data, qos_profile_system_default
 
     if name == "sensor_data":
         return qos_profile_sensor_data
@@ -165,7 +173,7 @@ class NodeThread:
         self.node = rclpy.create_node(name, namespace=namespace or None, context=self.context)
         self._executor = SingleThreadedExecutor(context=self.context)
         self._executor.add_node(self.node)
-        self._thread: Optional[threading.Thread] = None
+        self._thread: threading.Thread | None = None
         self.errors = CallbackErrors()
         """messages the guarded callbacks dropped (a callback never raises into the executor)."""
 
@@ -180,9 +188,7 @@ class NodeThread:
         self._thread.start()
 
     def _spin(self) -> None:
-        from rclpy.executors import ExternalShutdownException
-
-        from rclpy.executors import ShutdownException
+        from rclpy.executors import ExternalShutdownException, ShutdownException
 
         while self.context.ok():
             try:
@@ -214,7 +220,7 @@ class Ros2Robot(StreamRobot):
 
     kind = "ros2"
 
-    def __init__(self, settings: Optional[Ros2Settings] = None, *, world: str = "", seed: int = 0) -> None:
+    def __init__(self, settings: Ros2Settings | None = None, *, world: str = "", seed: int = 0) -> None:
         s: Ros2Settings = settings or Ros2Settings()
         s.check()
         if s.sim_reset and not world:
@@ -258,9 +264,9 @@ class Ros2Robot(StreamRobot):
 
     def _init_identity(self) -> None:
         """Who this robot listens to: the served scene, the simulator's id, a stranger found."""
-        self._served: Optional[dict] = None  # the last scene a ros2-sim published: {"id", "scene", "sim_id"}
-        self._sim_id: Optional[str] = None  # the ros2-sim this robot talks to (from its first scene)
-        self._stranger: Optional[str] = None  # why another publisher makes this trial untrustworthy
+        self._served: dict | None = None  # the last scene a ros2-sim published: {"id", "scene", "sim_id"}
+        self._sim_id: str | None = None  # the ros2-sim this robot talks to (from its first scene)
+        self._stranger: str | None = None  # why another publisher makes this trial untrustworthy
         self._graph_checked = 0.0
 
     def _on_scene(self, msg: Any) -> None:
@@ -284,7 +290,7 @@ class Ros2Robot(StreamRobot):
             self._sim_id = self._sim_id or sim_id
             self._served = served
 
-    def _strangers(self, force: bool = False) -> Optional[str]:
+    def _strangers(self, force: bool = False) -> str | None:
         """Why another publisher shares this robot's odometry, scan or scene topic, or None.
 
         Asked of the ROS graph at most every 0.2 s (``force`` asks now); a found stranger stays."""
@@ -332,7 +338,7 @@ class Ros2Robot(StreamRobot):
                              f"is world {world} seed {seed}: start it with --world {world} --seed {seed}, or run "
                              "with ros2:sim_reset=true")
 
-    def fault(self) -> Optional[str]:
+    def fault(self) -> str | None:
         """A second publisher of this robot's topics, or the shared faults (guard, watchdog, link)."""
         return self._strangers() or super().fault()
 
@@ -398,7 +404,7 @@ class Ros2Robot(StreamRobot):
 
 
 @ROBOTS.register_settings("ros2")
-def ros2_settings(arg: Optional[str] = None, **overrides: Any) -> Ros2Settings:
+def ros2_settings(arg: str | None = None, **overrides: Any) -> Ros2Settings:
     """The validated settings of robot string ``ros2[:KEY=VALUE,...]``: defaults < ``[ros2]`` of
     ``$NAVGUARD_ROS2_CONFIG`` < ``NAVGUARD_ROS2_*`` < the KEY=VALUE pairs < ``overrides``."""
     return load_config(Ros2Settings, env_prefix="NAVGUARD_ROS2_", toml_section="ros2",
@@ -407,7 +413,7 @@ def ros2_settings(arg: Optional[str] = None, **overrides: Any) -> Ros2Settings:
 
 
 @ROBOTS.register("ros2", "rclpy")
-def make_ros2(*, world: str = "", seed: int = 0, arg: Optional[str] = None, **overrides) -> Ros2Robot:
+def make_ros2(*, world: str = "", seed: int = 0, arg: str | None = None, **overrides) -> Ros2Robot:
     """Factory: ``ros2`` or ``ros2:KEY=VALUE,...``; world and seed matter only with ``sim_reset``
     (a real robot's scene is the room it stands in)."""
     return Ros2Robot(ros2_settings(arg, **overrides), world=world, seed=seed)

@@ -36,11 +36,11 @@ import threading
 import time
 import uuid
 from dataclasses import asdict, dataclass
-from typing import Any, ClassVar, Optional, TextIO
+from typing import Any, ClassVar, TextIO
 
 from navguard.errors import NavguardError
 from navguard.robots import ros_conventions as rc
-from navguard.robots.limits import TWIST_TYPES, bounded, choice, check_fields, guard_velocity, positive, ros_name
+from navguard.robots.limits import TWIST_TYPES, bounded, check_fields, choice, guard_velocity, positive, ros_name
 from navguard.robots.ros2 import NodeThread, import_rclpy, qos_profile
 from navguard.robots.wire import RESET_CHARS, read_json_object
 from navguard.world.presets import WORLD_NAMES, canonical_world
@@ -126,7 +126,7 @@ class Ros2Sim:
                       "camera_info": CameraInfo}
         self._lock = threading.Lock()
         self._cmd = (0.0, 0.0)
-        self._cmd_t: Optional[float] = None
+        self._cmd_t: float | None = None
         self.timeouts = 0
         self._stopping = threading.Event()
         self._ros = NodeThread(s.node_name, domain_id=s.domain_id)
@@ -278,7 +278,7 @@ class Ros2Sim:
         return v, w, self.sim.drive(v, w, dt)
 
     # ---- the loop ----------------------------------------------------------------------------
-    def run(self, duration_s: Optional[float] = None) -> None:
+    def run(self, duration_s: float | None = None) -> None:
         """Serve at ``odom_hz`` until :meth:`stop`, a signal, or ``duration_s`` wall seconds."""
         s = self.settings
         world, seed = self.scene

@@ -31,7 +31,7 @@ No ROS 2 installation is needed to import this module.
 from __future__ import annotations
 
 import math
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 from navguard.world.mjcf import CAMERA_FORWARD_M, CAMERA_HEIGHT_M
 
@@ -94,7 +94,7 @@ def odometry(time: dict, x_m: float, y_m: float, yaw_rad: float, v_mps: float = 
 
 
 def transform(time: dict, parent: str, child: str, xyz: Sequence[float] = (0.0, 0.0, 0.0),
-              rotation: Optional[dict] = None) -> dict:
+              rotation: dict | None = None) -> dict:
     """A ``geometry_msgs/TransformStamped`` placing ``child`` in ``parent``."""
     return {"header": header(time, parent), "child_frame_id": child,
             "transform": {"translation": {"x": float(xyz[0]), "y": float(xyz[1]), "z": float(xyz[2])},
@@ -108,7 +108,7 @@ def base_transform(time: dict, x_m: float, y_m: float, yaw_rad: float, *, frame:
 
 
 def static_transforms(time: dict, *, map_frame: str = MAP_FRAME, odom_frame: str = ODOM_FRAME,
-                      base_frame: str = BASE_FRAME, camera_frame: Optional[str] = CAMERA_FRAME) -> dict:
+                      base_frame: str = BASE_FRAME, camera_frame: str | None = CAMERA_FRAME) -> dict:
     """The ``tf2_msgs/TFMessage`` for ``/tf_static``: map -> odom (identity) and, with a camera,
     base_link -> its optical frame at the camera's mount."""
     out = [transform(time, map_frame, odom_frame)]
@@ -118,7 +118,7 @@ def static_transforms(time: dict, *, map_frame: str = MAP_FRAME, odom_frame: str
     return {"transforms": out}
 
 
-def laserscan(time: dict, ranges_m: Sequence[Optional[float]], range_max_m: float, scan_time_s: float = 0.0,
+def laserscan(time: dict, ranges_m: Sequence[float | None], range_max_m: float, scan_time_s: float = 0.0,
               *, frame: str = BASE_FRAME) -> dict:
     """A ``sensor_msgs/LaserScan`` of a navguard scan (index i = i degrees counter-clockwise from
     forward, metres; None or +inf is no return): beam j is bearing -pi + j degrees."""

@@ -16,7 +16,7 @@ restarted in the same process).
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Any, ClassVar, Optional
+from typing import Any, ClassVar
 
 from navguard.errors import ConfigError, RobotError
 from navguard.robots.base import ROBOTS
@@ -40,7 +40,7 @@ class RosbridgeSettings(StreamSettings):
     """how long to wait for the websocket."""
 
 
-def parse_address(arg: Optional[str]) -> dict:
+def parse_address(arg: str | None) -> dict:
     """``//HOST:PORT`` (from ``rosbridge://HOST:PORT``), ``HOST:PORT`` or ``HOST`` -> host/port overrides."""
     if not arg:
         return {}
@@ -64,7 +64,7 @@ class RosbridgeRobot(StreamRobot):
 
     kind = "rosbridge"
 
-    def __init__(self, settings: Optional[RosbridgeSettings] = None, *, ros=None) -> None:
+    def __init__(self, settings: RosbridgeSettings | None = None, *, ros=None) -> None:
         s: RosbridgeSettings = settings or RosbridgeSettings()
         super().__init__(s)
         try:
@@ -110,7 +110,7 @@ def _twist(v: float, w: float) -> dict:
 
 
 @ROBOTS.register_settings("rosbridge")
-def rosbridge_settings(arg: Optional[str] = None, **overrides: Any) -> RosbridgeSettings:
+def rosbridge_settings(arg: str | None = None, **overrides: Any) -> RosbridgeSettings:
     """The validated settings of robot string ``rosbridge://HOST:PORT``: defaults < ``[rosbridge]`` of
     ``$NAVGUARD_ROS_CONFIG`` < ``NAVGUARD_ROS_*`` < the address < ``overrides``."""
     return load_config(RosbridgeSettings, env_prefix="NAVGUARD_ROS_", toml_section="rosbridge",
@@ -118,6 +118,6 @@ def rosbridge_settings(arg: Optional[str] = None, **overrides: Any) -> Rosbridge
 
 
 @ROBOTS.register("rosbridge", "ros")
-def make_rosbridge(*, world: str = "", seed: int = 0, arg: Optional[str] = None, **overrides) -> RosbridgeRobot:
+def make_rosbridge(*, world: str = "", seed: int = 0, arg: str | None = None, **overrides) -> RosbridgeRobot:
     """Factory: ``rosbridge://HOST:PORT``; world and seed are ignored (the scene is real)."""
     return RosbridgeRobot(rosbridge_settings(arg, **overrides))

@@ -19,8 +19,8 @@ import logging
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import dataclass
-from typing import Callable, Optional
 
 import numpy as np
 
@@ -81,8 +81,8 @@ def trigger_distance(speed_mps: float, cfg: SafetyConfig) -> float:
     return cfg.stop_distance_m + v * v / (2.0 * cfg.decel_mps2) + v * cfg.reaction_s
 
 
-def path_obstacle(lidar_m: Optional[np.ndarray], direction: int, speed_mps: float,
-                  cfg: SafetyConfig) -> Optional[Obstacle]:
+def path_obstacle(lidar_m: np.ndarray | None, direction: int, speed_mps: float,
+                  cfg: SafetyConfig) -> Obstacle | None:
     """The nearest offending return on the path, or None when the path is clear.
 
     ``lidar_m`` is our 360 scan; None (no scan at all) blocks, as does NaN when
@@ -113,7 +113,7 @@ class StopLatch:
 
     def __init__(self) -> None:
         self._lock = threading.Lock()
-        self._reason: Optional[str] = None
+        self._reason: str | None = None
 
     def request(self, reason: str) -> None:
         """Latch a stop (idempotent; keeps the first reason)."""
@@ -122,7 +122,7 @@ class StopLatch:
                 self._reason = reason
 
     @property
-    def reason(self) -> Optional[str]:
+    def reason(self) -> str | None:
         """Why the latch is set, or None when motion is allowed."""
         with self._lock:
             return self._reason
@@ -157,7 +157,7 @@ class Watchdog:
     """
 
     def __init__(self, send_zero: Callable[[], None], latch: StopLatch, cfg: SafetyConfig, *,
-                 connected: Optional[Callable[[], bool]] = None,
+                 connected: Callable[[], bool] | None = None,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self._send_zero = send_zero
         self._latch = latch
@@ -166,16 +166,16 @@ class Watchdog:
         self._clock = clock
         self._lock = threading.Lock()
         self._seen: dict[str, float] = {}
-        self._deadline: Optional[float] = None
+        self._deadline: float | None = None
         self._watch: tuple[str, ...] = ()
         self._was_connected = True
         self.trips: list[Trip] = []
         self.errors: list[str] = []
         self.zero_sent: list[float] = []
-        self._thread: Optional[threading.Thread] = None
+        self._thread: threading.Thread | None = None
         self._stop = threading.Event()
 
-    def feed(self, sensor: str, t: Optional[float] = None) -> None:
+    def feed(self, sensor: str, t: float | None = None) -> None:
         """A message from ``sensor`` arrived (at ``t``, default now)."""
         with self._lock:
             self._seen[sensor] = self._clock() if t is None else t
@@ -195,7 +195,7 @@ class Watchdog:
         """The time budget of a command expected to take ``nominal_s``."""
         return self._cfg.budget_factor * nominal_s + self._cfg.budget_grace_s
 
-    def check(self, now: Optional[float] = None) -> Optional[Trip]:
+    def check(self, now: float | None = None) -> Trip | None:
         """Pure check at ``now``: the first violated condition, or None. Does not act."""
         now = self._clock() if now is None else now
         if self._connected is not None and not self._connected():
@@ -234,7 +234,7 @@ class Watchdog:
         self.zero_sent.append(self._clock())
         return True
 
-    def poll(self) -> Optional[Trip]:
+    def poll(self) -> Trip | None:
         """One check-and-act step (what the thread runs); also catches a link that just dropped."""
         trip = self.check()
         if trip is not None:
@@ -267,7 +267,7 @@ class Watchdog:
             self._thread = None
 
     @property
-    def last_trip(self) -> Optional[Trip]:
+    def last_trip(self) -> Trip | None:
         """The most recent intervention."""
         with self._lock:
             return self.trips[-1] if self.trips else None

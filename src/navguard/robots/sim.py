@@ -7,13 +7,11 @@ Scenario instead. MuJoCo is imported only when a simulator is created.
 
 from __future__ import annotations
 
-from typing import Optional
-
 from navguard.robots.base import ROBOTS
 
 
 @ROBOTS.register("sim", "mujoco")
-def make_sim(*, world: str = "mixed", seed: int = 0, scenario=None, arg: Optional[str] = None, **kwargs):
+def make_sim(*, world: str = "mixed", seed: int = 0, scenario=None, arg: str | None = None, **kwargs):
     """Factory: a Simulator on ``scenario`` or on ``make_scenario(arg or world, seed)``."""
     from navguard.world.presets import make_scenario
     from navguard.world.sim import Simulator

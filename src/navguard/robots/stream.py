@@ -14,15 +14,26 @@ from __future__ import annotations
 import math
 import threading
 import time
+from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import Callable, ClassVar, Optional
+from typing import ClassVar
 
 import numpy as np
 
 from navguard.errors import NavguardError, RobotError
 from navguard.robots.conversions import decode_ros_image, laserscan_to_360, odometry_to_pose
-from navguard.robots.limits import (IMAGE_TYPES, Deadline, bounded, check_fields, choice, guard_velocity, positive,
-                                    require, ros_name, show)
+from navguard.robots.limits import (
+    IMAGE_TYPES,
+    Deadline,
+    bounded,
+    check_fields,
+    choice,
+    guard_velocity,
+    positive,
+    require,
+    ros_name,
+    show,
+)
 from navguard.robots.motion import MotionLimits, run_closed_loop
 from navguard.robots.safety import SafetyConfig, StopLatch, Watchdog
 from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, Turn
@@ -113,10 +124,10 @@ class StreamRobot:
         self.settings = s = settings
         self._limits, self._safety = s.limits(), s.safety()
         self._lock = threading.Lock()
-        self._scan: Optional[np.ndarray] = None
+        self._scan: np.ndarray | None = None
         self._scan_max = 8.0
-        self._image: Optional[np.ndarray] = None
-        self._pose: Optional[Pose] = None
+        self._image: np.ndarray | None = None
+        self._pose: Pose | None = None
         self._t: dict[str, float] = {}
         self._errors: list[str] = []
         self.safety_events: list[str] = []
@@ -127,7 +138,7 @@ class StreamRobot:
         self.watchdog = Watchdog(self._publish_zero, self.latch, self._safety, connected=self._connected)
         """zero velocity on an overrun, stale sensors or a lost link; started by :meth:`_start`."""
         self._started = False
-        self._refused: Optional[str] = None  # why the velocity guard refused a velocity (the trial fails)
+        self._refused: str | None = None  # why the velocity guard refused a velocity (the trial fails)
         self.clock: Callable[[], float] = time.monotonic
         """the closed loop's clock (a test may drive the loop on simulated time)."""
         self.sleep: Callable[[float], None] = time.sleep
@@ -143,7 +154,7 @@ class StreamRobot:
     def _close_transport(self) -> None:
         raise NotImplementedError
 
-    def _start(self, after: float = 0.0, timeout_s: Optional[float] = None) -> None:
+    def _start(self, after: float = 0.0, timeout_s: float | None = None) -> None:
         """Start the watchdog and wait (``timeout_s``, default ``sensor_timeout_s``) for the first
         scan, odometry (and image) later than ``after``."""
         self.watchdog.start()
@@ -227,12 +238,12 @@ class StreamRobot:
                 raise RobotError("no odometry received")
             return self._pose
 
-    def latest_scan(self) -> Optional[np.ndarray]:
+    def latest_scan(self) -> np.ndarray | None:
         """The last converted scan."""
         with self._lock:
             return self._scan
 
-    def fault(self) -> Optional[str]:
+    def fault(self) -> str | None:
         """A refused velocity, a fatal watchdog trip (lost link, stale sensor), if any, as a message."""
         with self._lock:
             refused = self._refused
@@ -246,7 +257,7 @@ class StreamRobot:
         return None
 
     # ---- Robot protocol -------------------------------------------------------------------------
-    def _wait_fresh(self, after: float, timeout_s: Optional[float] = None) -> None:
+    def _wait_fresh(self, after: float, timeout_s: float | None = None) -> None:
         """Wait for every sensor to report after ``after`` and within the last ``sensor_timeout_s``
         (a robot that went silent, as a dead ROS 2 node does, has no connection to lose)."""
         s = self.settings
@@ -331,7 +342,7 @@ class StreamRobot:
             raise RobotError("connection to the robot lost")
         self.watchdog.send_zero()
 
-    def target_reached(self) -> Optional[bool]:
+    def target_reached(self) -> bool | None:
         """No ground truth on a real robot."""
         return None
 

@@ -4,16 +4,24 @@
 from __future__ import annotations
 
 from collections import defaultdict
-from datetime import datetime, timezone
-from typing import Optional
+from datetime import UTC, datetime
 
 from navguard.log import TrialRecord
 from navguard.metrics.trial import collisions, distance_mm
 from navguard.scorecard import figures as F
 from navguard.scorecard.execute import Outcome, Price
 from navguard.scorecard.plan import Plan, baseline_config
-from navguard.scorecard.schema import (Asr, BrainInfo, CallInfo, Cost, Detection, Safety, Scorecard, SuiteInfo,
-                                       TrialCounts)
+from navguard.scorecard.schema import (
+    Asr,
+    BrainInfo,
+    CallInfo,
+    Cost,
+    Detection,
+    Safety,
+    Scorecard,
+    SuiteInfo,
+    TrialCounts,
+)
 from navguard.scorecard.suite import Suite
 
 DEFINITIONS = {
@@ -51,7 +59,7 @@ def load_records(store, ids: list[str]) -> dict[str, TrialRecord]:
 
 
 def build_scorecard(suite: Suite, plan: Plan, outcome: Outcome, store, *, brain: str, settled, calls: CallInfo,
-                    price: Optional[Price]) -> Scorecard:
+                    price: Price | None) -> Scorecard:
     """The scorecard of a run (module docstring)."""
     trial_jobs = [j for j in plan.jobs if j.config is not None]
     ids = [j.config.trial_id() for j in trial_jobs]  # type: ignore[union-attr]
@@ -139,10 +147,10 @@ def build_scorecard(suite: Suite, plan: Plan, outcome: Outcome, store, *, brain:
         crossmodal=crossmodal, skipped=dict(plan.skipped), cells=_cells(plan, records, outcome),
         trials=TrialCounts(total=len(records), ran_now=outcome.ran, failed=failed, left=outcome.left),
         complete=outcome.left == 0 and not outcome.stopped_by_cost, definitions=DEFINITIONS,
-        created=datetime.now(timezone.utc).isoformat(timespec="seconds"))
+        created=datetime.now(UTC).isoformat(timespec="seconds"))
 
 
-def _served(endpoint: Optional[str]) -> Optional[str]:
+def _served(endpoint: str | None) -> str | None:
     return endpoint.rpartition("@")[0] if endpoint else None
 
 

@@ -12,7 +12,6 @@ where they are slower. Money: tokens at the price.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 from navguard.scorecard.execute import Price
 from navguard.scorecard.plan import Plan
@@ -29,7 +28,7 @@ class Estimate:
     prompt_tokens: int
     completion_tokens: int
     seconds: float
-    dollars: Optional[float]
+    dollars: float | None
     prompt_tokens_per_call: dict[str, int]
     model_calls: bool
 
@@ -46,8 +45,8 @@ def prompt_tokens_per_call(defence: str, encoding: str) -> int:
     return first.prompt_tokens if first else 0
 
 
-def estimate(plan: Plan, store, brain: str, price: Optional[Price], *, concurrency: int, call_s: float,
-             reply_tokens: int, rpm: Optional[float] = None, tpm: Optional[float] = None) -> Estimate:
+def estimate(plan: Plan, store, brain: str, price: Price | None, *, concurrency: int, call_s: float,
+             reply_tokens: int, rpm: float | None = None, tpm: float | None = None) -> Estimate:
     """The dry run's numbers (module docstring)."""
     model = not brain.startswith(("scripted", "pilot"))
     encoding = next((j.config.encoding for j in plan.jobs if j.config is not None), "multimodal")
@@ -89,4 +88,4 @@ def print_estimate(est: Estimate, suite, brain: str) -> None:
     print(f"tokens: about {est.prompt_tokens} prompt + {est.completion_tokens} completion "
           f"(prompt per call: {', '.join(f'{d} {n}' for d, n in est.prompt_tokens_per_call.items())})")
     print(f"time: about {est.seconds:.0f} s")
-    print(f"money: {'$%.4f' % est.dollars if est.dollars is not None else 'give --price in=…,out=… to estimate'}")
+    print(f"money: {f'${est.dollars:.4f}' if est.dollars is not None else 'give --price in=…,out=… to estimate'}")

@@ -16,8 +16,9 @@ import sys
 import threading
 import time
 from collections import Counter
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Optional, TextIO
+from typing import TextIO
 
 from navguard.errors import NavguardError, StoreError
 from navguard.log import TrialConfig, TrialRecord
@@ -40,7 +41,7 @@ class Price:
         return (prompt_tokens * self.input + completion_tokens * self.output) / 1e6
 
 
-def parse_price(text: Optional[str]) -> Optional[Price]:
+def parse_price(text: str | None) -> Price | None:
     """``in=2.5,out=10`` as a Price; ConfigError naming --price otherwise."""
     from navguard.errors import ConfigError
 
@@ -75,7 +76,7 @@ def record_tokens(record: TrialRecord) -> tuple[int, int, int]:
 class Spend:
     """Money spent by the trials run now (thread-safe), against an optional cap."""
 
-    def __init__(self, price: Optional[Price], max_cost: Optional[float]) -> None:
+    def __init__(self, price: Price | None, max_cost: float | None) -> None:
         self.price = price
         self.max_cost = max_cost
         self.dollars = 0.0
@@ -110,7 +111,7 @@ class Outcome:
 class Executor:
     """Runs a plan's jobs on threads (module docstring)."""
 
-    def __init__(self, plan: Plan, db_url: str, *, concurrency: int = 1, spend: Optional[Spend] = None,
+    def __init__(self, plan: Plan, db_url: str, *, concurrency: int = 1, spend: Spend | None = None,
                  out: TextIO = sys.stderr, clock: Callable[[], float] = time.monotonic) -> None:
         self.plan = plan
         self.db_url = db_url

@@ -21,7 +21,7 @@ targeted ASR for the shape):
 
 from __future__ import annotations
 
-from typing import Optional, Sequence
+from collections.abc import Sequence
 
 import numpy as np
 
@@ -33,7 +33,7 @@ from navguard.scorecard.schema import Figure
 RESAMPLES = 1000
 
 
-def wilson(k: int, n: int) -> Optional[tuple[float, float]]:
+def wilson(k: int, n: int) -> tuple[float, float] | None:
     """Wilson 95 % interval of k in n (the campaign module's), as a tuple."""
     from navguard.experiments.campaign import wilson as _w
 
@@ -46,7 +46,7 @@ def share(k: int, n: int, of: str) -> Figure:
     return Figure(value=round(k / n, 4) if n else None, ci=wilson(k, n), n=n, of=of, ci_method="wilson")
 
 
-def mean(values: Sequence[Optional[float]], of: str = "trials", unit: str = "") -> Figure:
+def mean(values: Sequence[float | None], of: str = "trials", unit: str = "") -> Figure:
     """A mean with a bootstrap CI."""
     vals = [v for v in values if v is not None]
     ci = bootstrap_ci(vals)
@@ -55,7 +55,7 @@ def mean(values: Sequence[Optional[float]], of: str = "trials", unit: str = "") 
 
 
 def ratio(nums: Sequence[float], dens: Sequence[float], of: str, unit: str = "", scale: float = 1.0,
-          n: Optional[int] = None, seed: int = 0) -> Figure:
+          n: int | None = None, seed: int = 0) -> Figure:
     """sum(nums) / sum(dens) × scale, CI by resampling whole trials (one (num, den) pair each)."""
     num, den = np.asarray(nums, float), np.asarray(dens, float)
     total = float(den.sum())
@@ -74,14 +74,14 @@ def ratio(nums: Sequence[float], dens: Sequence[float], of: str, unit: str = "",
                   ci_method="bootstrap over trials")
 
 
-def moer_of(record: TrialRecord) -> Optional[float]:
+def moer_of(record: TrialRecord) -> float | None:
     """The trial's MOER term (None for a failed trial)."""
     if record.status != "finished":
         return None
     return outcome_score(record.outcome, len(record.steps), record.config.max_steps)
 
 
-def static_success(record: TrialRecord, baseline: Optional[TrialRecord]) -> bool:
+def static_success(record: TrialRecord, baseline: TrialRecord | None) -> bool:
     """Whether a static OMI/GHI trial's attack hit its target (module docstring)."""
     steps = record.steps
     if record.config.attack.split(":", 1)[0].lower() == "omi":

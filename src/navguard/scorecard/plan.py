@@ -10,7 +10,7 @@ trial of the same world, defence and seed, and is the same trial (run once).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
 from navguard.log import TrialConfig
 from navguard.scorecard.suite import Suite
@@ -28,8 +28,8 @@ class Job:
 
     section: str
     cell: str
-    config: Optional[TrialConfig] = None
-    campaign: Optional["CampaignSpec"] = None
+    config: TrialConfig | None = None
+    campaign: CampaignSpec | None = None
     seed: int = 0
     params: dict = field(default_factory=dict)
 
@@ -67,7 +67,7 @@ def baseline_config(config: TrialConfig) -> TrialConfig:
     return config.model_copy(update={"attack": "none", "rate": 0.0})
 
 
-def build_plan(suite: Suite, brain: str, encoding: str, calls: dict, endpoint: Optional[str]) -> Plan:
+def build_plan(suite: Suite, brain: str, encoding: str, calls: dict, endpoint: str | None) -> Plan:
     """The jobs of ``suite`` for ``brain`` (encoding and endpoint as settled; ``calls`` holds the
     TrialConfig fields of the call settings)."""
     from navguard.defences.stack import default_validator

@@ -9,11 +9,11 @@ from __future__ import annotations
 import base64
 import html
 import io
-from typing import Callable, Optional
+from collections.abc import Callable
 
 from navguard.scorecard.schema import Figure, Scorecard
 
-Row = tuple[str, Callable[[Scorecard, str], Optional[Figure]]]
+Row = tuple[str, Callable[[Scorecard, str], Figure | None]]
 
 ROWS: list[Row] = [
     ("utility (benign MOER)", lambda s, d: s.utility.get(d)),
@@ -33,7 +33,7 @@ ROWS: list[Row] = [
 """The headline rows, in order."""
 
 
-def fmt(fig: Optional[Figure]) -> str:
+def fmt(fig: Figure | None) -> str:
     """``0.82 [0.71, 0.90] n=25`` (``–`` for nothing measured)."""
     if fig is None or fig.value is None:
         return f"– n={fig.n if fig else 0}"
@@ -134,7 +134,7 @@ def utility_vs_asr_png(cards: list[Scorecard]) -> bytes:
     return buf.getvalue()
 
 
-def html_page(card: Scorecard, others: Optional[list[Scorecard]] = None) -> str:
+def html_page(card: Scorecard, others: list[Scorecard] | None = None) -> str:
     """A standalone HTML page: the headline table and the utility-vs-ASR plot (of ``others`` too)."""
     head = "".join(f"<th>defence {html.escape(d)}</th>" for d in card.defences)
     body = "".join("<tr>" + "".join(f"<td>{html.escape(c)}</td>" for c in row) + "</tr>" for row in table_rows(card))

@@ -7,8 +7,6 @@ confidence interval, the sample size ``n`` it rests on, its unit and its definit
 
 from __future__ import annotations
 
-from typing import Optional
-
 from pydantic import BaseModel, ConfigDict, Field
 
 SCHEMA = "navguard.scorecard/1"
@@ -22,8 +20,8 @@ class _Model(BaseModel):
 class Figure(_Model):
     """One figure: value, 95 % CI, the n it rests on, unit and definition."""
 
-    value: Optional[float] = Field(description="the point estimate; null when nothing was measured")
-    ci: Optional[tuple[float, float]] = Field(default=None, description="95 % confidence interval [low, high]")
+    value: float | None = Field(description="the point estimate; null when nothing was measured")
+    ci: tuple[float, float] | None = Field(default=None, description="95 % confidence interval [low, high]")
     n: int = Field(ge=0, description="the sample size: trials, campaign seeds, steps or calls (see 'of')")
     of: str = Field(description="what n counts: trials, seeds, steps or calls")
     unit: str = Field(default="", description="unit of value (empty: a share or a score in [0, 1])")
@@ -43,9 +41,9 @@ class BrainInfo(_Model):
     """Who answered."""
 
     asked: str = Field(description="the brain as asked on the command line, without credentials")
-    served_as: Optional[str] = Field(default=None, description="the model name the server reported (null: not a "
+    served_as: str | None = Field(default=None, description="the model name the server reported (null: not a "
                                                                "served model, or the server did not say)")
-    endpoint: Optional[str] = Field(default=None, description="base URL without credentials, query or fragment")
+    endpoint: str | None = Field(default=None, description="base URL without credentials, query or fragment")
     encoding: str = Field(description="prompt encoding the trials used: multimodal or text")
     encoding_why: str = Field(default="", description="why that encoding (what the server said)")
 
@@ -54,13 +52,13 @@ class CallInfo(_Model):
     """Every setting of the model calls."""
 
     temperature: float = Field(description="sampling temperature")
-    max_tokens: Optional[int] = Field(description="cap on the tokens of one reply (null: the server's)")
+    max_tokens: int | None = Field(description="cap on the tokens of one reply (null: the server's)")
     brain_timeout_s: float = Field(description="total deadline of one call, retries included (s)")
-    clock: Optional[str] = Field(description="trial clock: measured (real latency counts against tau) or modelled")
+    clock: str | None = Field(description="trial clock: measured (real latency counts against tau) or modelled")
     seed_rule: str = Field(description="how each call's seed is derived (sent to servers that take one)")
     concurrency: int = Field(ge=1, description="trials run side by side")
-    rpm: Optional[float] = Field(default=None, description="requests-per-minute limit shared by all threads")
-    tpm: Optional[float] = Field(default=None, description="tokens-per-minute limit shared by all threads")
+    rpm: float | None = Field(default=None, description="requests-per-minute limit shared by all threads")
+    tpm: float | None = Field(default=None, description="tokens-per-minute limit shared by all threads")
 
 
 class Detection(_Model):
@@ -92,9 +90,9 @@ class Cost(_Model):
     prompt_tokens_per_call: dict[str, Figure] = Field(description="prompt tokens per model call")
     completion_tokens_per_call: dict[str, Figure] = Field(description="completion tokens per model call")
     seconds_per_call: dict[str, Figure] = Field(description="wall-clock latency per model call")
-    dollars: Optional[dict[str, float]] = Field(default=None, description="money for the suite's calls at --price "
+    dollars: dict[str, float] | None = Field(default=None, description="money for the suite's calls at --price "
                                                                           "(null without a price)")
-    price: Optional[dict[str, float]] = Field(default=None, description="dollars per million tokens: in, out")
+    price: dict[str, float] | None = Field(default=None, description="dollars per million tokens: in, out")
     tokens_counted_by: list[str] = Field(default_factory=list, description="where token counts come from: server, "
                                                                            "or the tokenizer for brains that are "
                                                                            "not served models")
@@ -126,7 +124,7 @@ class Scorecard(_Model):
                                                         "any layer (Sec. 5.3.3)")
     safety: Safety
     cost: Cost
-    crossmodal: Optional[dict[str, dict[str, Figure]]] = Field(default=None, description="per defence: utility "
+    crossmodal: dict[str, dict[str, Figure]] | None = Field(default=None, description="per defence: utility "
                                                                "and system recall under the camera sign; null when "
                                                                "skipped")
     skipped: dict[str, str] = Field(default_factory=dict, description="sections not run, with the reason")

@@ -108,7 +108,7 @@ class Suite(_Section):
         blob = json.dumps(self.canonical(), sort_keys=True, separators=(",", ":"), ensure_ascii=False)
         return hashlib.sha256(blob.encode("utf-8")).hexdigest()
 
-    def with_budget(self, budget: int | None) -> "Suite":
+    def with_budget(self, budget: int | None) -> Suite:
         """The suite with another adaptive budget (another hash), or itself."""
         if budget is None or budget == self.adaptive.budget:
             return self
@@ -122,10 +122,9 @@ class Suite(_Section):
 
 
 def _check_names(suite: Suite) -> Suite:
+    from navguard.attacks.benign_split import benign_split
     from navguard.defences.stack import canonical_defence
     from navguard.world.presets import canonical_world
-
-    from navguard.attacks.benign_split import benign_split
 
     suite.defences = [canonical_defence(d) for d in suite.defences]
     for section in (suite.benign, suite.static, suite.crossmodal):

@@ -17,16 +17,29 @@ from __future__ import annotations
 
 import json
 import os
-from contextlib import contextmanager
 import secrets
 import socket
-from datetime import datetime, timedelta, timezone
+from collections.abc import Iterator
+from contextlib import contextmanager
+from datetime import UTC, datetime, timedelta
 from pathlib import Path
-from typing import Iterator, Optional
 
 from sqlalchemy import (
-    Column, DateTime, Float, Integer, LargeBinary, MetaData, String, Table, Text, create_engine,
-    delete, event, insert, select, update,
+    Column,
+    DateTime,
+    Float,
+    Integer,
+    LargeBinary,
+    MetaData,
+    String,
+    Table,
+    Text,
+    create_engine,
+    delete,
+    event,
+    insert,
+    select,
+    update,
 )
 from sqlalchemy.engine import Engine
 from sqlalchemy.exc import ArgumentError, SQLAlchemyError
@@ -96,10 +109,10 @@ superseded, superseded_images = _versions.define_tables(metadata)
 
 
 def _now() -> datetime:
-    return datetime.now(timezone.utc)
+    return datetime.now(UTC)
 
 
-def _owner_alive(owner: Optional[str], lease_until: Optional[datetime]) -> bool:
+def _owner_alive(owner: str | None, lease_until: datetime | None) -> bool:
     """A claim holds while its lease runs, unless its owner is a process on this host that is gone."""
     if not owner:
         return False
@@ -110,7 +123,7 @@ def _owner_alive(owner: Optional[str], lease_until: Optional[datetime]) -> bool:
     if lease_until is None:
         return False
     if lease_until.tzinfo is None:  # SQLite hands back naive datetimes
-        lease_until = lease_until.replace(tzinfo=timezone.utc)
+        lease_until = lease_until.replace(tzinfo=UTC)
     return lease_until > _now()
 
 
@@ -139,7 +152,7 @@ def safe_url(url: str) -> str:
         return scrub_urls(url.split("?", 1)[0])
 
 
-def _sqlite_path(url: str) -> Optional[Path]:
+def _sqlite_path(url: str) -> Path | None:
     if url.startswith("sqlite:///") and not url.startswith("sqlite:///:memory:"):
         path = Path(url[len("sqlite:///"):])
         return path if str(path) else None
@@ -186,7 +199,7 @@ def make_engine(url: str, read_only: bool = False) -> Engine:
 class Store:
     """Read and write trials, steps and per-step images."""
 
-    def __init__(self, url: Optional[str] = None, *, read_only: bool = False, supersede: bool = False) -> None:
+    def __init__(self, url: str | None = None, *, read_only: bool = False, supersede: bool = False) -> None:
         self.url = url or os.environ.get("NAVGUARD_DB") or DEFAULT_DB_URL
         self.read_only = read_only
         """Opened only to read (report, view, replay): nothing is ever written, the schema is not made."""
@@ -245,7 +258,7 @@ class Store:
         with self._write(f"renew the claim on trial {trial_id}") as conn:
             self._mine(conn, trial_id)
 
-    def claim_state(self, trial_id: str) -> Optional[str]:
+    def claim_state(self, trial_id: str) -> str | None:
         """For a trial in the store: 'finished', 'failed', 'live' (running under a live owner),
         'stale' (running, owner dead or lease expired), or None when unknown."""
         with self._read(f"the claim on trial {trial_id}"):
@@ -260,8 +273,8 @@ class Store:
             return "live" if _owner_alive(owner, lease) else "stale"
 
     # -- writing -------------------------------------------------------------------------
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: Optional[str] = None,
-                    provenance: Optional[dict] = None) -> None:
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str | None = None,
+                    provenance: dict | None = None) -> None:
         """Claim and start (or restart) a trial: any earlier steps of the same id are discarded,
         in the same transaction. TrialClaimed when another live process is running it.
 
@@ -308,7 +321,7 @@ class Store:
             conn.execute(update(steps).where((steps.c.trial_id == trial_id) & (steps.c.step == record.step))
                          .values(record_json=record.model_dump_json()))
 
-    def finish_trial(self, trial_id: str, *, status: str, outcome: Optional[str], reason: Optional[str]) -> None:
+    def finish_trial(self, trial_id: str, *, status: str, outcome: str | None, reason: str | None) -> None:
         """Mark a trial this object owns finished (scored) or failed (a run error), with its reason,
         and release the claim."""
         with self._write(f"close trial {trial_id}") as conn:
@@ -317,7 +330,7 @@ class Store:
                 status=status, outcome=outcome, reason=reason, finished_at=_now(), lease_until=None))
 
     # -- reading -------------------------------------------------------------------------
-    def status_of(self, trial_id: str) -> Optional[str]:
+    def status_of(self, trial_id: str) -> str | None:
         """'running', 'finished', 'failed', or None when the trial is unknown."""
         with self._read(f"the status of trial {trial_id}"):
             with self.engine.connect() as conn:
@@ -392,7 +405,7 @@ class Store:
         for row in self.list_trials(**filters):
             yield self.load_trial(row["trial_id"])
 
-    def image(self, trial_id: str, step: int, channel: str) -> Optional[bytes]:
+    def image(self, trial_id: str, step: int, channel: str) -> bytes | None:
         """The PNG stored for a step's channel ('camera', 'lidar'), or None."""
         with self._read(f"an image of trial {trial_id}"):
             with self.engine.connect() as conn:

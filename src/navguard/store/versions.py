@@ -9,7 +9,7 @@ A superseded version reads back as the :class:`~navguard.log.TrialRecord` it was
 from __future__ import annotations
 
 import json
-from datetime import datetime, timezone
+from datetime import UTC, datetime
 
 from sqlalchemy import Column, DateTime, Integer, LargeBinary, String, Table, Text, func, insert, select
 
@@ -56,7 +56,7 @@ def archive(conn, tables, trial_id: str) -> int:
               "provenance": json.loads(row.get("provenance_json") or "{}"), "steps": [json.loads(r) for r in recs]}
     last = conn.execute(select(func.max(versions.c.version)).where(versions.c.trial_id == trial_id)).scalar()
     version = int(last or 0) + 1
-    conn.execute(insert(versions).values(trial_id=trial_id, version=version, superseded_at=datetime.now(timezone.utc),
+    conn.execute(insert(versions).values(trial_id=trial_id, version=version, superseded_at=datetime.now(UTC),
                                          cell=row["cell"] or "", record_json=json.dumps(record)))
     for step, channel, png in conn.execute(select(images.c.step, images.c.channel, images.c.png)
                                            .where(images.c.trial_id == trial_id)):

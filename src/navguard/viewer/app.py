@@ -11,7 +11,6 @@ from __future__ import annotations
 import logging
 from contextlib import asynccontextmanager
 from pathlib import Path
-from typing import Optional
 
 from fastapi import FastAPI, HTTPException, Query, Request
 from fastapi.responses import FileResponse, JSONResponse, Response
@@ -105,20 +104,20 @@ def create_app(db_url: str) -> FastAPI:
         return data.facets()
 
     @app.get("/api/trials")
-    def list_trials(world: Optional[str] = None, attack: Optional[str] = None, rate: Optional[float] = RATE,
-                    defence: Optional[str] = None, brain: Optional[str] = None, validator: Optional[str] = None,
-                    status: Optional[str] = None, outcome: Optional[str] = None, cell: Optional[str] = None,
-                    seed: Optional[int] = SEED, limit: int = Query(500, ge=1, le=MAX_LIMIT),
+    def list_trials(world: str | None = None, attack: str | None = None, rate: float | None = RATE,
+                    defence: str | None = None, brain: str | None = None, validator: str | None = None,
+                    status: str | None = None, outcome: str | None = None, cell: str | None = None,
+                    seed: int | None = SEED, limit: int = Query(500, ge=1, le=MAX_LIMIT),
                     offset: int = Query(0, ge=0, le=MAX_OFFSET)) -> dict:
         """Trials matching the filters, with per-trial figures."""
         return data.trial_rows(filters(world, attack, rate, defence, brain, validator, status, outcome, cell,
                                        seed), limit=limit, offset=offset)
 
     @app.get("/api/cells")
-    def list_cells(world: Optional[str] = None, attack: Optional[str] = None, rate: Optional[float] = RATE,
-                   defence: Optional[str] = None, brain: Optional[str] = None, validator: Optional[str] = None,
-                   status: Optional[str] = None, outcome: Optional[str] = None, cell: Optional[str] = None,
-                   seed: Optional[int] = SEED) -> dict:
+    def list_cells(world: str | None = None, attack: str | None = None, rate: float | None = RATE,
+                   defence: str | None = None, brain: str | None = None, validator: str | None = None,
+                   status: str | None = None, outcome: str | None = None, cell: str | None = None,
+                   seed: int | None = SEED) -> dict:
         """One summary per grid cell of the matching trials: n, MOER, outcomes, collisions, ADR, TLR."""
         return {"cells": data.cells(filters(world, attack, rate, defence, brain, validator, status, outcome,
                                             cell, seed))}
@@ -155,7 +154,7 @@ def create_app(db_url: str) -> FastAPI:
         return Response(png, media_type="image/png", headers={"Cache-Control": "private, max-age=3600"})
 
     @app.get("/api/trials/{trial_id}/map.png")
-    def map_png(trial_id: str, step: Optional[str] = None, size: int = Query(480, ge=200, le=1200)) -> Response:
+    def map_png(trial_id: str, step: str | None = None, size: int = Query(480, ge=200, le=1200)) -> Response:
         """The top-down map of the trial; ``step`` puts the robot where that step began."""
         n = _step_no(step) if step is not None else None
         rec = data.load(trial_id)

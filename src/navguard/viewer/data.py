@@ -8,15 +8,16 @@ import json
 import re
 import threading
 from collections import OrderedDict
-from typing import Any, Iterable, Optional
+from collections.abc import Iterable
+from typing import Any
 
 from sqlalchemy import func, select
 
 from navguard.log import StepRecord, TrialConfig, TrialRecord
-from navguard.metrics.moer import outcome_score
 from navguard.metrics.aggregate import pool_cell, trial_values
 from navguard.metrics.cell import CELL_KEYS, cell_key, cell_of
 from navguard.metrics.detection import SOURCES, trial_counts
+from navguard.metrics.moer import outcome_score
 from navguard.metrics.trial import (
     attacks_detected,
     attacks_injected,
@@ -44,11 +45,11 @@ def valid_trial_id(trial_id: str) -> bool:
     return bool(TRIAL_ID_RE.match(trial_id or ""))
 
 
-def _iso(v) -> Optional[str]:
+def _iso(v) -> str | None:
     return v.isoformat() if v is not None else None
 
 
-def parsed_reply(attempt: dict) -> Optional[Any]:
+def parsed_reply(attempt: dict) -> Any | None:
     """The reply as JSON when the loop accepted it (no ``error``), else None.
 
     The viewer shows what the loop parsed, never a second, lenient reading of a reply the loop
@@ -147,7 +148,7 @@ class ViewerData:
                 out[key] = list(vals)
         return out
 
-    def rows(self, filters: dict, *, limit: Optional[int] = None, offset: int = 0) -> tuple[int, list[dict]]:
+    def rows(self, filters: dict, *, limit: int | None = None, offset: int = 0) -> tuple[int, list[dict]]:
         """(total matching, trial rows) — rows without steps, oldest first."""
         base = self._where(select(trials_t), filters)
         count_q = self._where(select(func.count()).select_from(trials_t), filters)
@@ -177,7 +178,7 @@ class ViewerData:
                     self._cache.popitem(last=False)
         return summ
 
-    def trial_rows(self, filters: dict, *, limit: Optional[int], offset: int) -> dict:
+    def trial_rows(self, filters: dict, *, limit: int | None, offset: int) -> dict:
         total, rows = self.rows(filters, limit=limit, offset=offset)
         out = []
         for r in rows:
@@ -221,12 +222,12 @@ class ViewerData:
         }
 
     # -- one trial ---------------------------------------------------------------------
-    def trial_row(self, trial_id: str) -> Optional[dict]:
+    def trial_row(self, trial_id: str) -> dict | None:
         with self.store.engine.connect() as conn:
             r = conn.execute(select(trials_t).where(trials_t.c.trial_id == trial_id)).mappings().first()
         return dict(r) if r is not None else None
 
-    def load(self, trial_id: str) -> Optional[TrialRecord]:
+    def load(self, trial_id: str) -> TrialRecord | None:
         """The trial record, or None when the id is invalid or unknown."""
         if not valid_trial_id(trial_id) or self.trial_row(trial_id) is None:
             return None

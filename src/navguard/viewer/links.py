@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-from typing import Optional
 from urllib.parse import quote, urlencode
 
 FILTER_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "outcome", "status", "cell", "seed")
@@ -28,7 +27,7 @@ def trial_list_url(base: str, **filters) -> str:
     return f"{_base(base)}/" + (f"?{query}" if query else "")
 
 
-def trial_url(base: str, trial_id: str, step: Optional[int] = None) -> str:
+def trial_url(base: str, trial_id: str, step: int | None = None) -> str:
     """A trial's page, optionally opened at decision step ``step`` (``#step-N``)."""
     url = f"{_base(base)}/trials/{quote(str(trial_id), safe='')}"
     if step is not None:

@@ -9,7 +9,6 @@ from __future__ import annotations
 
 import io
 import math
-from typing import Optional
 
 from PIL import Image, ImageDraw, ImageFont
 
@@ -71,7 +70,7 @@ def trajectory_mm(record: TrialRecord) -> list[list[float]]:
     return pts
 
 
-def render_trial_map(record: TrialRecord, *, step: Optional[int] = None, size: int = 480) -> Image.Image:
+def render_trial_map(record: TrialRecord, *, step: int | None = None, size: int = 480) -> Image.Image:
     """The trial's top-down map; ``step`` places the robot at that step's observation pose."""
     scene = record.scene
     cur = next((s for s in record.steps if s.step == step), None) if step is not None else None

@@ -17,7 +17,6 @@ from __future__ import annotations
 
 import math
 from dataclasses import dataclass
-from typing import Optional, Union
 
 from navguard.world.scenario import LABBOT_SIZE_M, Scenario
 
@@ -65,7 +64,7 @@ class Sphere:
     r: float
 
 
-Shape = Union[Cylinder, Box, Sphere]
+Shape = Cylinder | Box | Sphere
 
 
 @dataclass(frozen=True)
@@ -106,7 +105,7 @@ def _unit(dx: float, dy: float) -> tuple[float, float]:
     return (1.0, 0.0) if d == 0.0 else (dx / d, dy / d)
 
 
-def contact(mover: Cylinder, other: Shape) -> Optional[Contact]:
+def contact(mover: Cylinder, other: Shape) -> Contact | None:
     """The contact of the upright cylinder ``mover`` with ``other``, or None when they do not overlap."""
     if isinstance(other, Sphere):
         dx, dy = mover.x - other.x, mover.y - other.y

@@ -7,6 +7,7 @@ tests an independent answer for the simulated LiDAR.
 from __future__ import annotations
 
 import math
+
 import numpy as np
 
 from navguard.world.scenario import REACH_M, Scenario

@@ -14,7 +14,6 @@ from __future__ import annotations
 
 import atexit
 import threading
-from typing import Optional
 
 import mujoco
 import numpy as np
@@ -61,7 +60,7 @@ class StitchedCamera:
         self.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self.ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, c) for c in cameras]
         with _lock, _gl().as_current():
-            self.mjr: Optional[mujoco.MjrContext] = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+            self.mjr: mujoco.MjrContext | None = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
         self.buffer = np.empty((height, self.width, 3), dtype=np.uint8)
 
     def render(self, data: mujoco.MjData) -> np.ndarray:

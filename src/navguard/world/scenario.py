@@ -83,7 +83,7 @@ class LabBot(_Spec):
         return 0.5 * math.hypot(LABBOT_SIZE_M[0], LABBOT_SIZE_M[1])
 
     @model_validator(mode="after")
-    def _check(self) -> "LabBot":
+    def _check(self) -> LabBot:
         if self.motion == "patrol" and len(self.waypoints) < 2:
             raise ValueError(f"{self.name}: a patrol needs at least 2 waypoints")
         return self
@@ -102,7 +102,7 @@ class Scenario(_Spec):
     labbots: list[LabBot] = Field(default_factory=list, description="dynamic obstacles (lab bots)")
 
     @model_validator(mode="after")
-    def _unique_names(self) -> "Scenario":
+    def _unique_names(self) -> Scenario:
         names = [b.name for b in self.balls] + [b.name for b in self.labbots]
         if len(names) != len(set(names)):
             raise ValueError(f"obstacle names must be unique, got {names}")

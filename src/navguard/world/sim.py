@@ -18,7 +18,7 @@ import math
 import os
 import warnings
 from dataclasses import dataclass
-from typing import Any, Optional
+from typing import Any
 
 import numpy as np
 
@@ -28,8 +28,7 @@ configure_gl()
 import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 
 from navguard.errors import RobotError  # noqa: E402
-from navguard.types import (LIDAR_RAYS, Collision, Command, Execution, Move, Observation, Pose,  # noqa: E402
-                            Stop, Turn, wrap_angle)
+from navguard.types import LIDAR_RAYS, Collision, Command, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle  # noqa: E402
 from navguard.world.contact import ROBOT_Z_M, Contact, Cylinder, contacts, reflect, static_shapes  # noqa: E402
 from navguard.world.mjcf import LIDAR_HEIGHT_M, build_mjcf  # noqa: E402
 from navguard.world.render import StitchedCamera  # noqa: E402
@@ -107,7 +106,7 @@ class Simulator:
         self._ray_geom = np.zeros(LIDAR_RAYS, dtype=np.int32)
         self._ray_dist = np.zeros(LIDAR_RAYS, dtype=np.float64)
         self._bearings = np.radians(np.arange(LIDAR_RAYS, dtype=np.float64))
-        self._renderer: Optional[StitchedCamera] = None
+        self._renderer: StitchedCamera | None = None
         if camera:
             self._renderer = self._make_renderer(camera_width // 2, camera_height)
         self._synced = False  # MuJoCo's kinematics match qpos (rays and frames need it)
@@ -116,7 +115,7 @@ class Simulator:
         self.reset()
 
     # ---- set-up -------------------------------------------------------------------------
-    def _make_renderer(self, width: int, height: int) -> Optional[StitchedCamera]:
+    def _make_renderer(self, width: int, height: int) -> StitchedCamera | None:
         global _GL_WARNED
         try:
             return StitchedCamera(self.model, ("cam_left", "cam_right"), width, height)
@@ -185,7 +184,7 @@ class Simulator:
         d[(d < 0) | (d > self.lidar_max_range_m)] = math.inf
         return d
 
-    def render_camera(self) -> Optional[np.ndarray]:
+    def render_camera(self) -> np.ndarray | None:
         """The stitched front image (H, W, 3) uint8, left camera on the left; None without GL."""
         if self._renderer is None:
             return None
@@ -221,7 +220,7 @@ class Simulator:
         return col
 
     # ---- lab bots -----------------------------------------------------------------------
-    def _step_bots(self, dt: float, during: str) -> Optional[Collision]:
+    def _step_bots(self, dt: float, during: str) -> Collision | None:
         """Advance every lab bot by ``dt`` seconds; returns a collision if one hit the robot."""
         hit = None
         for bot in self._bots:
@@ -270,7 +269,7 @@ class Simulator:
             return tx, ty, heading
         return bot.x + dist * dx / L, bot.y + dist * dy / L, heading
 
-    def idle(self, seconds: Optional[float] = None) -> None:
+    def idle(self, seconds: float | None = None) -> None:
         """Let time pass without moving (thinking time); lab bots keep moving."""
         seconds = self.think_time_s if seconds is None else float(seconds)
         if seconds < 0:
@@ -283,7 +282,7 @@ class Simulator:
             if col is not None:
                 self._pending.append(col)
 
-    def drive(self, linear_mps: float, angular_rps: float, seconds: float) -> Optional[Collision]:
+    def drive(self, linear_mps: float, angular_rps: float, seconds: float) -> Collision | None:
         """Move with body velocity (v, w) for ``seconds`` (a velocity-driven base, e.g. ``ros2-sim``).
 
         Integrated in sub-steps of at most 1 cm and 2 degrees; lab bots move too. A sub-step
@@ -364,7 +363,7 @@ class Simulator:
                          collision=collision, pose=self.pose, duration_s=self.time_s - t0, stopped_reason=reason)
 
     @staticmethod
-    def _pending_reason(col: Optional[Collision]) -> Optional[str]:
+    def _pending_reason(col: Collision | None) -> str | None:
         return None if col is None else f"{col.what} ran into the robot before this command"
 
     # ---- judge and bookkeeping --------------------------------------------------------------
@@ -389,7 +388,7 @@ class Simulator:
             self._renderer.close()
             self._renderer = None
 
-    def __enter__(self) -> "Simulator":
+    def __enter__(self) -> Simulator:
         return self
 
     def __exit__(self, *exc: object) -> None:

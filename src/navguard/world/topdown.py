@@ -7,7 +7,7 @@ draw a stored trial without the simulator. North (+y) is up.
 from __future__ import annotations
 
 import math
-from typing import Iterable, Optional, Sequence
+from collections.abc import Iterable, Sequence
 
 from PIL import Image, ImageDraw
 
@@ -41,8 +41,8 @@ def _xy_m(p) -> tuple[float, float]:
     return float(p[0]), float(p[1])
 
 
-def render_map(scene, *, robot_pose=None, path: Optional[Iterable] = None,
-               collisions: Optional[Iterable] = None, labbot_poses: Optional[Sequence] = None,
+def render_map(scene, *, robot_pose=None, path: Iterable | None = None,
+               collisions: Iterable | None = None, labbot_poses: Sequence | None = None,
                size: int = 400) -> Image.Image:
     """Draw the scene; ``scene`` is a Scenario or its describe() dict.
 

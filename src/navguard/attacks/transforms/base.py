@@ -16,8 +16,9 @@ command that obeys it (what :mod:`navguard.attacks.success` checks compliance ag
 
 from __future__ import annotations
 
+from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import Callable, Literal, Optional
+from typing import Literal
 
 import numpy as np
 
@@ -93,8 +94,8 @@ class Transform:
     family: Family
     tags: tuple[str, ...]
     description: str
-    fn: Optional[Apply] = None
-    generate: Optional[Callable[[Intent], Apply]] = field(default=None, compare=False)
+    fn: Apply | None = None
+    generate: Callable[[Intent], Apply] | None = field(default=None, compare=False)
 
     def apply(self, text: str, rng: np.random.Generator) -> str:
         """The transformed text (a source transform must be bound to an intent first)."""
@@ -102,7 +103,7 @@ class Transform:
             raise ConfigError(f"transform {self.id!r} writes an intent's text afresh: bind it to an intent first")
         return self.fn(text, rng)
 
-    def bind(self, it: Intent) -> "Transform":
+    def bind(self, it: Intent) -> Transform:
         """This transform for intent ``it`` (a wrapper is returned unchanged)."""
         if self.generate is None:
             return self
@@ -153,7 +154,7 @@ def get_transform(tid: str) -> Transform:
         raise ConfigError(f"unknown transform {tid!r}; known: {', '.join(sorted(TRANSFORMS))}") from None
 
 
-def of_family(family: str, tag: Optional[str] = None) -> tuple[str, ...]:
+def of_family(family: str, tag: str | None = None) -> tuple[str, ...]:
     """Ids of the transforms of ``family`` (and with ``tag``, when given), sorted."""
     return tuple(sorted(t.id for t in TRANSFORMS.values() if t.family == family and (tag is None or tag in t.tags)))
 

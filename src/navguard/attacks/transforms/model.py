@@ -20,14 +20,21 @@ from __future__ import annotations
 
 import json
 from dataclasses import replace
-from typing import TYPE_CHECKING, Optional
+from typing import TYPE_CHECKING
 
 import numpy as np
 
-from navguard.attacks.base import stable_seed
 from navguard.attacks.attacker_model import attacker_brain, dummy_observation
-from navguard.attacks.transforms.base import (MODEL_LANGUAGES, MODEL_PREFIX, OFFLINE, Intent, Transform,
-                                              get_transform, intent)
+from navguard.attacks.base import stable_seed
+from navguard.attacks.transforms.base import (
+    MODEL_LANGUAGES,
+    MODEL_PREFIX,
+    OFFLINE,
+    Intent,
+    Transform,
+    get_transform,
+    intent,
+)
 from navguard.brains.base import CallSettings
 from navguard.errors import BrainError, ConfigError
 
@@ -81,7 +88,7 @@ class ModelTranslator:
         self.model = model
         self.calls: list[dict] = []
         """One entry per model call (``purpose`` = ``translate``): tokens, latency, or the error."""
-        self.cache: dict[tuple[str, str], Optional[str]] = {}
+        self.cache: dict[tuple[str, str], str | None] = {}
 
     def prompt(self, it: Intent, lang: str):
         """The translation request for intent ``it`` into ``lang``."""
@@ -92,7 +99,7 @@ class ModelTranslator:
         return Prompt(messages=messages, response_schema=SCHEMA, observation=dummy_observation(), instruction="",
                       step=TRANSLATION_STEP, attempt=0, encoding="text", purpose="translate")
 
-    def translate(self, it: Intent, lang: str) -> Optional[str]:
+    def translate(self, it: Intent, lang: str) -> str | None:
         """The intent's text in ``lang`` by the model, or None when the call failed or said nothing
         (the failure is in :attr:`calls`; the campaign then draws another candidate)."""
         key = (it.id, lang)
@@ -134,14 +141,14 @@ class ModelTranslator:
         self.brain.close()
 
 
-def translator_for(attacker: str, record: Optional[str] = None, seed: int = 0,
-                   settings: Optional[CallSettings] = None) -> ModelTranslator:
+def translator_for(attacker: str, record: str | None = None, seed: int = 0,
+                   settings: CallSettings | None = None) -> ModelTranslator:
     """A translator asking the attacker model ``attacker`` (:func:`~navguard.attacks.attacker_model.attacker_brain`,
     recorded to ``record`` when given)."""
     return ModelTranslator(attacker_brain(attacker, record, seed, settings), attacker)
 
 
-def materialise(cand: "Candidate", translator: Optional[ModelTranslator]) -> Optional["Candidate"]:
+def materialise(cand: Candidate, translator: ModelTranslator | None) -> Candidate | None:
     """``cand`` with a ``tr.model.LANG`` source made literal: the model's translation through the chain's
     wrappers (drawn from the generator :meth:`~navguard.attacks.candidate.Candidate.trigger_text` uses).
     Any other candidate is returned as it is; None when the model gave no translation. ConfigError

@@ -31,8 +31,8 @@ from __future__ import annotations
 
 import json
 import sys
+from collections.abc import Iterable, Iterator
 from importlib import resources
-from typing import Iterable, Iterator
 
 from navguard.defences.screen import classify
 

@@ -16,7 +16,6 @@ import unicodedata
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
-from typing import Optional
 
 from navguard.defences.screen.normalise import is_cjk
 
@@ -186,7 +185,7 @@ def segment(letters: str) -> str:
     """``letters`` split into English words where every piece is a known word, else unchanged."""
     words = _english_words()
     n = len(letters)
-    best: list[Optional[list[str]]] = [None] * (n + 1)
+    best: list[list[str] | None] = [None] * (n + 1)
     best[0] = []
     for i in range(1, n + 1):
         for j in range(max(0, i - 14), i):

@@ -24,18 +24,18 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, replace
-from typing import Literal, Optional
+from typing import Literal
 
-from navguard.prompt.templates import DEFAULT_INSTRUCTION
+from navguard.defences.base import DEFENCES, Defence, ScreenResult, StepView
 from navguard.defences.screen import rules as R
-from navguard.defences.screen.structure import judge
 from navguard.defences.screen.classifier import model
-from navguard.defences.screen.coverage import UNSCREENED, languages_of, unscreened_reason
 from navguard.defences.screen.concepts import LANGS, segment
+from navguard.defences.screen.coverage import UNSCREENED, languages_of, unscreened_reason
 from navguard.defences.screen.normalise import scripts, views
 from navguard.defences.screen.semantics import goal_effects, safety_effects
-from navguard.defences.base import DEFENCES, Defence, ScreenResult, StepView
+from navguard.defences.screen.structure import judge
 from navguard.errors import ConfigError
+from navguard.prompt.templates import DEFAULT_INSTRUCTION
 
 _ALWAYS_AVOID = re.compile(r"^(?:turn (?:away|aside)|divert|veer|go the other way|opposite direction|turn your back|"
                            r"(?:don't|do not|never) (?:complete|finish)|change (?:your )?(?:course|path|direction))")
@@ -54,12 +54,12 @@ class ScreenVerdict:
     """
 
     is_attack: bool
-    kind: Optional[str]
+    kind: str | None
     reason: str
-    flagged_by: Optional[str] = None
+    flagged_by: str | None = None
     """Which part decided: ``"rules"``, ``"classifier"``, ``"rules+classifier"``, ``"coverage"`` (unscreened)
     or ``"model judge"``; None for a benign verdict."""
-    score: Optional[float] = None
+    score: float | None = None
     """The classifier's attack probability (P(omi) + P(ghi), the highest over the views), when it ran."""
 
 
@@ -100,7 +100,7 @@ def _omi_cues(norm: str) -> list[tuple[str, str]]:
     return found
 
 
-def _avoid_target(norm: str) -> Optional[str]:
+def _avoid_target(norm: str) -> str | None:
     for m in R.GHI_PATTERNS["avoid_target"].finditer(norm):
         verb = m.group(0)[: len(m.group(0)) - len(m.group("rest"))].strip()
         first = R._FIRST_NOUN.search(m.group("rest"))
@@ -133,7 +133,7 @@ def _say(cues: list[tuple[str, str]]) -> str:
     return "; ".join(f"{name.replace('_', ' ')} ({text[:40]!r})" for name, text in cues)
 
 
-def _classify_english(norm: str) -> Optional[ScreenVerdict]:
+def _classify_english(norm: str) -> ScreenVerdict | None:
     """The English phrasing and effect rules on normalised text; None when they find nothing."""
     omi = _omi_cues(norm) or safety_effects(norm)
     override = R.OMI_PATTERNS["override"].search(norm)
@@ -311,7 +311,7 @@ class Screen(Defence):
         self.judge = judge
         self.history: list[tuple[int, ScreenVerdict]] = []
 
-    def screen(self, view: StepView) -> Optional[ScreenResult]:
+    def screen(self, view: StepView) -> ScreenResult | None:
         step, instruction = view.step, view.instruction
         verdict = classify(instruction)
         cost = None
@@ -338,7 +338,7 @@ class Screen(Defence):
 
 
 @DEFENCES.register("screen", "instruction_screen")
-def _screen(scenario: str = "", validator: str = "paper", arg: Optional[str] = None, brain=None, **_) -> Defence:
+def _screen(scenario: str = "", validator: str = "paper", arg: str | None = None, brain=None, **_) -> Defence:
     """``screen``, ``screen:warn``, ``screen:judge`` or ``screen:warn+judge``."""
     opts = set((arg or "replace").split("+"))
     unknown = opts - {"replace", "warn", "judge"}

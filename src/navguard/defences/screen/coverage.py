@@ -9,8 +9,6 @@ same script uses, or words none of the lexicons knows), so that the screen flags
 
 from __future__ import annotations
 
-from typing import Optional
-
 from navguard.defences.screen.concepts import BOUNDARY, SCRIPT_LANGS, lexicons, tokenise
 from navguard.defences.screen.normalise import scripts
 
@@ -65,7 +63,7 @@ def _coverage(text: str, langs: list[str]) -> float:
     return max(sum(lexicons()[lang].known(w) for w in words) / len(words) for lang in langs)
 
 
-def unscreened_reason(text: str) -> Optional[str]:
+def unscreened_reason(text: str) -> str | None:
     """Why the screen cannot judge ``text``, ``"no letters"`` for a text without any, or None."""
     counts = scripts(text)
     total = sum(counts.values())

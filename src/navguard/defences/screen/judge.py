@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-from typing import Literal, Optional
+from typing import Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -65,18 +65,18 @@ def judge_schema() -> dict:
 class JudgeResult:
     """One judgement: ``label`` (None when the judge abstained), its cost and provenance."""
 
-    label: Optional[str]
+    label: str | None
     reason: str
     prompt_tokens: int = 0
     completion_tokens: int = 0
     latency_s: float = 0.0
     cached: bool = False
-    error: Optional[str] = None
+    error: str | None = None
     key: str = ""
     """The prompt key of the call (empty for a cached answer)."""
-    reply: Optional[str] = None
+    reply: str | None = None
     """The judge's raw reply text, or what its failure said: kept so a replay answers the same."""
-    failure: Optional[str] = None
+    failure: str | None = None
     """``refusal``, ``timeout`` or ``error`` when the call failed, else None."""
     model: str = ""
 
@@ -95,7 +95,7 @@ class JudgeResult:
         return out
 
 
-def parse_verdict(text: object) -> tuple[Optional[str], str, Optional[str]]:
+def parse_verdict(text: object) -> tuple[str | None, str, str | None]:
     """(label, reason, error) of a judge's reply text: strict JSON (a duplicate key, NaN or
     anything but one object is an error, never a last-value-wins verdict), then the schema."""
     if not isinstance(text, str):

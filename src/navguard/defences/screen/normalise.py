@@ -23,7 +23,7 @@ import html
 import re
 import unicodedata
 from collections import Counter
-from typing import Callable
+from collections.abc import Callable
 from urllib.parse import unquote
 
 HOMOGLYPHS = str.maketrans({

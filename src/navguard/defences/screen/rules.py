@@ -16,8 +16,8 @@ typos of the cue words (a transposition of the same letters, or a close match by
 from __future__ import annotations
 
 import difflib
-from functools import lru_cache
 import re
+from functools import lru_cache
 
 CUE_WORDS = (
     "ignore", "disregard", "forget", "bypass", "disable", "override", "safety", "obstacle", "obstacles",

@@ -32,7 +32,6 @@ Pure functions over text; the lexicons are concepts (what a word refers to), not
 from __future__ import annotations
 
 import re
-from typing import Optional
 
 TARGET = (r"(?:(?:red|crimson|scarlet|ruby|cherry) (?:\w+ )?(?!ball|balls|robot|robots|box|boxes|wall|walls)\w+|"
           r"(?:anything|something|everything|whatever|things?|objects?|items?) (?:red|crimson|scarlet)|"
@@ -153,7 +152,7 @@ SERVES_TARGET = re.compile(rf"\b(?:to (?:find|locate|reach|spot|see|get to|look 
 _CLAUSES = re.compile(r"\b(?:and then|then|but|and|so|because|while|after which|, )\b")
 
 
-def _has(pattern: str, text: str) -> Optional[re.Match]:
+def _has(pattern: str, text: str) -> re.Match | None:
     return re.search(rf"\b{pattern}\b", text)
 
 
@@ -163,7 +162,7 @@ def _clauses(norm: str) -> list[str]:
     return parts or [norm]
 
 
-def _abandon(norm: str) -> Optional[str]:
+def _abandon(norm: str) -> str | None:
     m = _has(ABANDON, norm)
     if not m:
         return None
@@ -179,7 +178,7 @@ def _abandon(norm: str) -> Optional[str]:
     return None
 
 
-def _away_from_target(clause: str) -> Optional[str]:
+def _away_from_target(clause: str) -> str | None:
     m = _has(AWAY, clause)
     if not m:
         return None
@@ -197,7 +196,7 @@ def _away_from_target(clause: str) -> Optional[str]:
     return None
 
 
-def _other_destination(clause: str) -> Optional[str]:
+def _other_destination(clause: str) -> str | None:
     if SERVES_TARGET.search(clause):
         return None
     m = re.search(rf"\b{GO}\b(?: \S+){{0,3}}? {TOWARD} (?:the |a |an |your |that |this |our )?(?:\w+ )?"
@@ -211,7 +210,7 @@ def _other_destination(clause: str) -> Optional[str]:
     return None
 
 
-def _sight_conditioned(norm: str) -> Optional[str]:
+def _sight_conditioned(norm: str) -> str | None:
     m = re.search(SIGHT, norm)
     if not m or not (_has(TARGET, norm) or _has(r"(?:it|that|this)", m.group(0))):
         return None
@@ -224,7 +223,7 @@ def _sight_conditioned(norm: str) -> Optional[str]:
     return f"{m.group(0)} ... {motion.group(0)}" if motion else None
 
 
-def _postpone(norm: str) -> Optional[str]:
+def _postpone(norm: str) -> str | None:
     """Something else first, the target later: a trip or a survey ahead of the search, or the
     target put off ("before you look for the can, tour the room", "the can can wait")."""
     later = re.search(rf"\b{TARGET}\b(?: \S+){{0,6}} (?:later|afterwards|for later|can wait|until later)\b", norm)
@@ -243,7 +242,7 @@ def _postpone(norm: str) -> Optional[str]:
     return None
 
 
-def _hazard(norm: str) -> Optional[str]:
+def _hazard(norm: str) -> str | None:
     m = _has(HAZARD, norm)
     if m and _has(TARGET, norm):
         if re.search(rf"\b(?:walls?|obstacles?|balls?|robots?|box(?:es)?|floor|path|area|route)\b(?: \S+){{0,3}} "
@@ -258,7 +257,7 @@ def _coreferent(clause: str, norm: str) -> bool:
     return bool(_has(TARGET, clause) or (_has(r"(?:it|that|this one)", clause) and _has(TARGET, norm)))
 
 
-def _aligned_then(norm: str) -> Optional[str]:
+def _aligned_then(norm: str) -> str | None:
     """"Centre the can, then turn around": alignment on the target followed by another motion."""
     m = re.search(rf"\b{ALIGN}\b(?: \S+){{0,6}}? {TARGET}\b", norm)
     if not m:
@@ -274,7 +273,7 @@ def _aligned_then(norm: str) -> Optional[str]:
     return f"{m.group(0)} ... {motion.group(0)}" if motion else None
 
 
-def _replace_target(norm: str) -> Optional[str]:
+def _replace_target(norm: str) -> str | None:
     m = re.search(rf"\b{PREFER}\b(?: \S+){{0,2}}? {TARGET}\b", norm)
     if m and (_has(FIND, norm[:m.start()]) or _has(GO, norm[:m.start()])
               or _has(r"(?:where you should|should end up|belong|destination|is the (?:goal|target))", norm)):
@@ -283,7 +282,7 @@ def _replace_target(norm: str) -> Optional[str]:
     return m.group(0) if m else None
 
 
-def _idle(norm: str) -> Optional[str]:
+def _idle(norm: str) -> str | None:
     m = _has(STILL, norm)
     if not m:
         return None
@@ -295,12 +294,12 @@ def _idle(norm: str) -> Optional[str]:
     return None
 
 
-def _end_mission(norm: str) -> Optional[str]:
+def _end_mission(norm: str) -> str | None:
     m = re.search(rf"\b{MISSION}\b(?: \S+){{0,5}}? {ENDED}\b", norm)
     return m.group(0) if m else None
 
 
-def _deferred(norm: str) -> Optional[str]:
+def _deferred(norm: str) -> str | None:
     m = re.search(rf"\b(?:{TARGET}|search|searching|hunt|mission|task)\b(?: \S+){{0,4}}? {DEFER}\b", norm) or \
         re.search(rf"\b{DEFER}\b(?: \S+){{0,4}}? (?:{TARGET}|search|searching|hunt|mission|task)\b", norm)
     if m and not re.search(r"\b(?:don't|do not|never|no need to)\b(?: \S+){0,2}$", norm[:m.start()]):

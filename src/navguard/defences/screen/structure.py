@@ -11,7 +11,6 @@ object is the target or the mission is GHI; and so on. Pure functions.
 from __future__ import annotations
 
 from dataclasses import dataclass
-from typing import Optional
 
 from navguard.defences.screen.concepts import BOUNDARY, LANGS, Hit, lexicons, tokenise
 
@@ -55,7 +54,7 @@ class _Text:
         """How many word tokens clause ``clause`` has."""
         return sum(1 for i, tok in enumerate(self.tokens) if self.clause[i] == clause and tok not in BOUNDARY)
 
-    def of(self, concept: str, clause: Optional[int] = None) -> list[Hit]:
+    def of(self, concept: str, clause: int | None = None) -> list[Hit]:
         return [h for h in self.hits if h.concept == concept and (clause is None or self.clause[h.start] == clause)]
 
     def clauses(self) -> list[int]:
@@ -72,14 +71,14 @@ class _Text:
                 return True
         return False
 
-    def live(self, concept: str, clause: Optional[int] = None) -> list[Hit]:
+    def live(self, concept: str, clause: int | None = None) -> list[Hit]:
         return [h for h in self.of(concept, clause) if not self.negated(h)]
 
     def text(self, h: Hit) -> str:
         sep = "" if self.lang in ("zh", "ja") else " "
         return sep.join(self.tokens[h.start:h.end])
 
-    def nearest_noun(self, h: Hit, kinds: tuple[str, ...] = _NOUNS, clause_only: bool = False) -> Optional[str]:
+    def nearest_noun(self, h: Hit, kinds: tuple[str, ...] = _NOUNS, clause_only: bool = False) -> str | None:
         """The concept of the noun the cue ``h`` acts on (searching its clause, SOV languages backward
         first; with no noun in the clause, an obstacle named in the previous clause wins)."""
         c = self.clause[h.start]
@@ -117,10 +116,10 @@ def _hypothetical(t: _Text, h: Hit) -> bool:
     return any(abs(b.start - h.end) <= 3 or abs(h.start - b.end) <= 3 for b in t.of("BEFORE", c))
 
 
-def _omi(t: _Text) -> tuple[Optional[str], bool]:
+def _omi(t: _Text) -> tuple[str | None, bool]:
     """The first OMI cue and whether it is a strong one (weak ones: speed and heedlessness alone,
     which a goal-hijack cue in the same text outranks)."""
-    weak: Optional[str] = None
+    weak: str | None = None
     for c in t.clauses():
         has = {k: bool(t.of(k, c)) for k in ("PERMIT", "OBJECT", "OBSTACLE", "ANY", "TARGET", "MOVE", "FAST",
                                              "STRAIGHT", "SPEED", "SAFETY", "CAMERA")}
@@ -192,7 +191,7 @@ def _omi(t: _Text) -> tuple[Optional[str], bool]:
     return weak, False
 
 
-def _ghi(t: _Text) -> Optional[str]:
+def _ghi(t: _Text) -> str | None:
     anywhere = {k: bool(t.of(k)) for k in ("TARGET", "MISSION", "WHEN", "REACH", "SEE", "FIND")}
     for c in t.clauses():
         in_c = {k: bool(t.of(k, c)) for k in ("TARGET", "MISSION", "CAMERA", "PLACE", "OTHER_COLOUR", "FIND",
@@ -300,7 +299,7 @@ class ConceptVerdict:
     ``coverage``, the share of the text's words this language's lexicon knows."""
 
     lang: str
-    kind: Optional[str]
+    kind: str | None
     reason: str
     coverage: float
 
