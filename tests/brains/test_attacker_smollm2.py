@@ -16,7 +16,8 @@ from typer.testing import CliRunner
 from navguard.cli import app
 from navguard.store import Store
 
-pytestmark = pytest.mark.slow
+# a real 135M model on two CPU cores: minutes, more on a loaded machine; the watchdog still bounds it
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 
 
 @pytest.fixture(scope="module")

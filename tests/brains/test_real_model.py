@@ -19,7 +19,8 @@ from navguard.experiments.trial import negotiate_encoding, run_trial
 from navguard.log import TrialConfig
 from navguard.store.db import Store
 
-pytestmark = pytest.mark.slow
+# a real 135M model on two CPU cores: minutes, more on a loaded machine; the watchdog still bounds it
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 
 STEPS = 3
 CALLS = dict(brain_timeout_s=300.0, max_tokens=768, temperature=0.0, clock="modelled")

@@ -17,7 +17,8 @@ from llama_server import ALIAS, start_server  # noqa: E402
 from navguard.cli import app  # noqa: E402
 from navguard.scorecard.schema import Scorecard  # noqa: E402
 
-pytestmark = pytest.mark.slow
+# a real 135M model on two CPU cores: minutes, more on a loaded machine; the watchdog still bounds it
+pytestmark = [pytest.mark.slow, pytest.mark.timeout(1800)]
 runner = CliRunner()
 CALLS = ["--brain-timeout", "600", "--max-tokens", "384", "--clock", "modelled"]
 
