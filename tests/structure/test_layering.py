@@ -19,8 +19,8 @@ import navguard
 
 ROOT = Path(navguard.__file__).parent
 LAYERS = ["types", "errors", "registry", "provenance", "log", "store", "perception", "world", "robots", "prompt", "brains",
-          "attacks", "defences", "episode", "metrics", "experiments", "envs", "report", "viewer", "cli_models",
-          "cli_ros", "cli_attack", "cli"]
+          "attacks", "defences", "episode", "metrics", "experiments", "envs", "report", "viewer", "scorecard",
+          "cli_models", "cli_ros", "cli_attack", "cli_scorecard", "cli"]
 """Top to bottom: a unit may import only units above it."""
 FORBIDDEN = {("episode", "store"), ("defences", "attacks"), ("report", "defences")}
 """Edges the order allows but the design does not."""

@@ -2,7 +2,6 @@
 
 from __future__ import annotations
 
-import email.utils
 import math
 import os
 import random
@@ -13,47 +12,12 @@ from collections.abc import Callable
 from typing import Any, Literal
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt, Usage, call_seed
+from navguard.brains.retry_after import retry_after_s as _retry_after_s
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError
 from navguard.log import scrub_urls
 from navguard.prompt.schema import SCHEMA_NAME
 
 ResponseMode = Literal["json_schema", "json_object", "auto"]
-
-
-def _seconds(value, per_second: float, finite_only: bool = True) -> float | None:
-    """A header value as non-negative finite seconds, else None (``nan``, ``-5``, ``soon``).
-    With ``finite_only=False``: any number at all, to tell 'a bad number' from 'not a number'."""
-    if value is None:
-        return None
-    try:
-        x = float(value) / per_second
-    except ValueError:
-        return None
-    if not finite_only:
-        return x
-    return x if math.isfinite(x) and x >= 0 else None
-
-
-def _retry_after_s(headers) -> float | None:
-    """Seconds from ``retry-after-ms`` / ``Retry-After`` (seconds or an HTTP date), if any."""
-    if headers is None:
-        return None
-    ms = _seconds(headers.get("retry-after-ms"), 1000.0)
-    if ms is not None:
-        return ms
-    value = headers.get("retry-after")
-    if value is None:
-        return None
-    secs = _seconds(value, 1.0)
-    if secs is not None:
-        return secs
-    if _seconds(value, 1.0, finite_only=False) is not None:
-        return None  # a number, but negative or not finite: as if absent
-    try:
-        parsed = email.utils.parsedate_to_datetime(value)
-    except (TypeError, ValueError):
-        return None  # unreadable header: the caller uses its own backoff
-    return max(0.0, parsed.timestamp() - time.time())
 
 
 _USERINFO = re.compile(r"(\b[a-z][a-z0-9+.-]*://)[^/@\s]+@", re.IGNORECASE)

@@ -25,6 +25,8 @@ from contextlib import contextmanager
 
 import httpx
 
+from navguard.brains.retry_after import retry_after_s
+
 WINDOW_S = 60.0
 
 
@@ -125,8 +127,6 @@ class LimitedTransport(httpx.BaseTransport):
 
     def handle_request(self, request: httpx.Request) -> httpx.Response:
         """Send ``request`` when the limiter allows; pause everyone and resend on 429."""
-        from navguard.brains.openai_brain import _retry_after_s
-
         body = request.read()
         charge = estimate_tokens(body)
         for attempt in range(self.max_429 + 1):
@@ -137,7 +137,7 @@ class LimitedTransport(httpx.BaseTransport):
             resp.read()
             resp.close()
             self.limiter.settle(entry, 0)
-            wait = _retry_after_s(resp.headers)
+            wait = retry_after_s(resp.headers)
             self.limiter.pause_for(min(self.max_pause_s, wait if wait is not None else self.backoff_s * 2 ** attempt))
             self.retried_429 += 1
         content = resp.read()
