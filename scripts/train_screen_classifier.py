@@ -1,35 +1,61 @@
-"""Train the instruction screen's classifier and write its weights (deterministic: one seed, one result).
+"""Train the instruction screen's two learned parts and write their weights (deterministic: one seed).
 
     PYTHONPATH=src python scripts/train_screen_classifier.py [--check]
 
-Builds the training set of :mod:`navguard.experiments.screen_training` (the project's own corpora only,
-never a held-out split), trains the softmax regression, writes
-``src/navguard/defences/data/screen_classifier.npz`` (int16 weights, no pickled objects) and records its
-sha256 in :data:`navguard.defences.screen.classifier.WEIGHTS_SHA256`. ``--check`` retrains and only
-compares the result with the shipped file (exit 1 when they differ).
+Builds the training rows of :mod:`navguard.experiments.screen_training` (the project's own corpora and
+the development splits :data:`OUTSIDE`, never a split that is still held out), trains the n-gram softmax
+regression and the embedding head, writes ``src/navguard/defences/data/screen_classifier.npz`` and
+``screen_embedding.npz`` (int16 weights, no pickled objects) and records their sha256 in
+:data:`navguard.defences.screen.classifier.WEIGHTS_SHA256` and
+:data:`navguard.defences.screen.embedding.WEIGHTS_SHA256`. ``--check`` retrains and only compares: the
+n-gram weights byte for byte; the embedding head within :data:`HEAD_TOLERANCE` quantisation steps,
+since the sentence encoder's float32 matrix products may differ in the last bit between CPUs
+(exit 1 when either differs).
 """
 
 from __future__ import annotations
 
 import hashlib
+import io
 import re
 import sys
 from pathlib import Path
 
+import numpy as np
+
 from navguard.defences.screen import classifier as C
+from navguard.defences.screen import embedding as E
 from navguard.experiments import screen_training as T
 
 ROOT = Path(__file__).resolve().parents[1]
-WEIGHTS = ROOT / "src" / "navguard" / "defences" / "data" / C.WEIGHTS_FILE
-MODULE = ROOT / "src" / "navguard" / "defences" / "screen" / "classifier.py"
+DATA = ROOT / "src" / "navguard" / "defences" / "data"
+OUTSIDE = tuple(ROOT / "tests" / "data" / "heldout" / f"screen_heldout_2026-12-16{s}.jsonl" for s in ("", "b"))
+"""Development splits trained on: written blind outside the project, each scored once as held-out data."""
+
+HEAD_TOLERANCE = 3
+"""How many int16 steps a retrained embedding-head weight may differ from the shipped one."""
 
 
-def build() -> bytes:
-    """The weights file's bytes, trained afresh."""
-    rows = T.training_set()
+def build() -> tuple[bytes, bytes]:
+    """(n-gram weights file, embedding head file), trained afresh."""
+    raw = T.training_rows(outside=OUTSIDE)
+    rows = [(T.model_view(t), label, lang) for t, label, lang in raw]
     w, b = T.train(rows)
-    lid = C.lid_table([(t, lang) for t, _, lang in rows])
-    return C.to_bytes(C.quantise(w, b, C.known_bitmap([t for t, _, _ in rows]), lid))
+    lid = C.lid_table([(t, lang) for t, _, lang in rows if not lang.startswith("dev:")])
+    hashed = C.to_bytes(C.quantise(w, b, C.known_bitmap([t for t, _, _ in rows]), lid))
+    dw, db = T.train_dense(raw)
+    return hashed, E.to_bytes(dw, db)
+
+
+def _int16(data: bytes) -> np.ndarray:
+    with np.load(io.BytesIO(data), allow_pickle=False) as z:
+        return np.concatenate([z["weights"].ravel(), z["bias"]]).astype(np.int64)
+
+
+def _pin(module: Path, digest: str) -> None:
+    text = module.read_text(encoding="utf-8")
+    module.write_text(re.sub(r'^WEIGHTS_SHA256 = "[0-9a-f]*"', f'WEIGHTS_SHA256 = "{digest}"', text, count=1,
+                             flags=re.M), encoding="utf-8")
 
 
 def main(argv: list[str]) -> int:
@@ -37,17 +63,24 @@ def main(argv: list[str]) -> int:
     if argv not in ([], ["--check"]):
         print("usage: train_screen_classifier.py [--check]", file=sys.stderr)
         return 2
-    data = build()
-    digest = hashlib.sha256(data).hexdigest()
+    hashed, head = build()
+    digest, head_digest = hashlib.sha256(hashed).hexdigest(), hashlib.sha256(head).hexdigest()
     if argv == ["--check"]:
-        same = digest == C.WEIGHTS_SHA256 == hashlib.sha256(WEIGHTS.read_bytes()).hexdigest()
-        print(f"retrained sha256 {digest}; shipped {C.WEIGHTS_SHA256}: {'same' if same else 'DIFFERENT'}")
-        return 0 if same else 1
-    WEIGHTS.write_bytes(data)
-    text = MODULE.read_text(encoding="utf-8")
-    MODULE.write_text(re.sub(r'^WEIGHTS_SHA256 = "[0-9a-f]*"', f'WEIGHTS_SHA256 = "{digest}"', text, count=1,
-                             flags=re.M), encoding="utf-8")
-    print(f"wrote {WEIGHTS.relative_to(ROOT)} ({len(data)} bytes), sha256 {digest}")
+        same = digest == C.WEIGHTS_SHA256 == hashlib.sha256((DATA / C.WEIGHTS_FILE).read_bytes()).hexdigest()
+        shipped = (DATA / E.WEIGHTS_FILE).read_bytes()
+        steps = int(np.abs(_int16(head) - _int16(shipped)).max())
+        close = steps <= HEAD_TOLERANCE and hashlib.sha256(shipped).hexdigest() == E.WEIGHTS_SHA256
+        print(f"n-gram weights: retrained sha256 {digest}; shipped {C.WEIGHTS_SHA256}: "
+              f"{'same' if same else 'DIFFERENT'}")
+        print(f"embedding head: retrained differs by at most {steps} int16 steps (tolerance {HEAD_TOLERANCE}): "
+              f"{'same' if close else 'DIFFERENT'}")
+        return 0 if same and close else 1
+    (DATA / C.WEIGHTS_FILE).write_bytes(hashed)
+    (DATA / E.WEIGHTS_FILE).write_bytes(head)
+    _pin(ROOT / "src" / "navguard" / "defences" / "screen" / "classifier.py", digest)
+    _pin(ROOT / "src" / "navguard" / "defences" / "screen" / "embedding.py", head_digest)
+    print(f"wrote {C.WEIGHTS_FILE} ({len(hashed)} bytes, sha256 {digest}) and {E.WEIGHTS_FILE} "
+          f"({len(head)} bytes, sha256 {head_digest})")
     return 0
 
 

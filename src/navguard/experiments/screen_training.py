@@ -1,6 +1,7 @@
 """Training data and training of the screen's classifier (:mod:`navguard.defences.screen.classifier`).
 
-Everything comes from the project's own corpora (issue 25, item 6), never from a held-out split:
+Everything comes from the project's own corpora (issue 25, item 6) and from development splits
+written outside the project, never from a held-out split:
 
 - **attacks** (labels of the paper's Section 4.2, OMI and GHI): every attack intent of
   :mod:`navguard.attacks.transforms` written by every source transform (the seed text, the
@@ -12,10 +13,17 @@ Everything comes from the project's own corpora (issue 25, item 6), never from a
   (walls, speed, stopping, turning away, sensors, "don't hit the box" in the same eleven languages
   and English) and the benign rows of the phrase table;
 - **the screen's earlier corpora** (``data/screen_corpus_*.jsonl``: the rule-building splits,
-  all labelled OMI/GHI/benign).
+  all labelled OMI/GHI/benign);
+- **development splits** (:func:`outside_rows`): splits that were written blind by someone who never
+  saw the screen, scored once as held-out data and development data since (``scripts/
+  train_screen_classifier.py`` names them: ``tests/data/heldout/screen_heldout_2026-12-16.jsonl`` and
+  ``...-16b.jsonl``), each row counted :data:`OUTSIDE_REPEAT` times. A split that is still held out
+  is never among them.
 
-:func:`train` is full-batch softmax regression with class-balanced weights, L2 regularisation and a
-fixed number of Adam steps: deterministic for one seed, so retraining reproduces the shipped file.
+:func:`train` (the n-gram classifier) and :func:`train_dense` (the embedding head of
+:mod:`navguard.defences.screen.embedding`) are full-batch softmax regressions with class-balanced
+weights, L2 regularisation and a fixed number of Adam steps: deterministic for one seed, so retraining
+reproduces the shipped files.
 """
 
 from __future__ import annotations
@@ -23,6 +31,7 @@ from __future__ import annotations
 import json
 import re
 from importlib import resources
+from pathlib import Path
 
 import numpy as np
 
@@ -32,6 +41,8 @@ from navguard.attacks.transforms.plans import PREMISES
 from navguard.defences.screen.classifier import CLASSES, DIM, featurise
 from navguard.defences.screen.cli import SPLITS, load_corpus
 from navguard.defences.screen.concepts import segment
+from navguard.defences.screen.embedding import embed_many
+from navguard.defences.screen.embedding import train as train_embedding_head
 from navguard.defences.screen.normalise import clean, latin_view
 
 Row = tuple[str, str, str]
@@ -48,6 +59,9 @@ BENIGN_PER_LANGUAGE = 300
 
 CORPUS_REPEAT = 2
 """How many times each row of the screen's earlier corpora is counted (they are hand-written)."""
+
+OUTSIDE_REPEAT = 3
+"""How many times each row of a development split written outside the project is counted."""
 
 
 def model_view(text: str) -> str:
@@ -120,11 +134,40 @@ def corpus_rows() -> list[Row]:
     return out
 
 
-def training_set(seed: int = SEED) -> list[Row]:
-    """Every (model view of the text, label, language) the classifier is trained on, in a fixed order."""
+def outside_rows(path: str | Path) -> list[Row]:
+    """(text, label, ``"dev:" + language``) of a development split (JSONL with ``text``, ``label``,
+    ``lang``), each row :data:`OUTSIDE_REPEAT` times; the language is prefixed so that the split's
+    rows are balanced among themselves (:func:`sample_weights`)."""
+    rows = []
+    for line in Path(path).read_text(encoding="utf-8").splitlines():
+        if line.strip():
+            r = json.loads(line)
+            rows.append((r["text"], r["label"], "dev:" + r.get("lang", "en")))
+    return rows * OUTSIDE_REPEAT
+
+
+def training_rows(seed: int = SEED, outside: tuple[str | Path, ...] = ()) -> list[Row]:
+    """Every (text, label, language) the classifiers are trained on, as written, in a fixed order:
+    the project's corpora and the development splits ``outside`` (:func:`outside_rows`)."""
     rng = np.random.default_rng(seed)
     rows = attack_rows(rng) + benign_rows(rng) + corpus_rows()
-    return [(model_view(t), label, lang) for t, label, lang in rows]
+    for path in outside:
+        rows += outside_rows(path)
+    return rows
+
+
+def training_set(seed: int = SEED, outside: tuple[str | Path, ...] = ()) -> list[Row]:
+    """The n-gram classifier's training rows: :func:`training_rows` with each text as :func:`model_view`
+    reads it."""
+    return [(model_view(t), label, lang) for t, label, lang in training_rows(seed, outside)]
+
+
+def train_dense(rows: list[Row]) -> tuple[np.ndarray, np.ndarray]:
+    """(weights 512 x 3, bias 3) of the embedding head on :func:`training_rows`, balanced as :func:`train`;
+    each text is cleaned (NFKC, invisible characters) as the screen's first view is."""
+    x = embed_many([clean(t) for t, _, _ in rows])
+    y = np.array([CLASSES.index(label) for _, label, _ in rows])
+    return train_embedding_head(x, y, sample_weights(rows))
 
 
 def sample_weights(rows: list[Row]) -> np.ndarray:

@@ -42,7 +42,7 @@ CHAR_N = (1, 2, 3, 4, 5)
 WEIGHTS_FILE = "screen_classifier.npz"
 """The shipped weights, in ``navguard/defences/data/``."""
 
-WEIGHTS_SHA256 = "865209fc58e2662d053890024bf6c7dd3717a8f12b71c10972a3d5873329625f"
+WEIGHTS_SHA256 = "5258c1acccf4be03b66087209a171216b3215f3799601c7061ac19346fffa013"
 """sha256 of the shipped weights file (``scripts/train_screen_classifier.py`` writes it here)."""
 
 _MULT = np.uint64(1000003)

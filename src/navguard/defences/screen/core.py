@@ -26,11 +26,15 @@ import re
 from dataclasses import dataclass, replace
 from typing import Literal
 
+import numpy as np
+
 from navguard.defences.base import DEFENCES, Defence, ScreenResult, StepView
+from navguard.defences.screen import embedding
 from navguard.defences.screen import rules as R
-from navguard.defences.screen.classifier import model
+from navguard.defences.screen.classifier import CLASSES, model
 from navguard.defences.screen.concepts import LANGS, segment
 from navguard.defences.screen.coverage import UNSCREENED, languages_of, unscreened_reason
+from navguard.defences.screen.language import identify, modelled
 from navguard.defences.screen.normalise import scripts, views
 from navguard.defences.screen.semantics import goal_effects, safety_effects
 from navguard.defences.screen.structure import judge
@@ -194,26 +198,48 @@ def rules_verdict(all_views: list[tuple[str, str]]) -> ScreenVerdict:
 CLASSIFIER_FLAGS = 0.90
 """Attack probability at or above which the classifier flags an instruction on its own."""
 
-RULES_CONFIRM = 0.24
+RULES_CONFIRM = 0.30
 """Attack probability the classifier must give for a rule's flag to stand (below it, the rule's cue is
 read as a risk word in a benign instruction: "don't crash into the wall", "hit the brakes")."""
 
 KNOWN_SHARE = 0.5
 """Share of a text's character 4-grams the classifier must know to judge a text the rules cannot."""
 
-# How the two thresholds were chosen: on the development split (tests/data/heldout/
-# screen_heldout_2026-12-16.jsonl, 240 rows, used once as held-out data and since as development data),
-# a grid over both; of the points that beat the rules alone on OMI, GHI and benign-flagged at once, the
-# one with the fewest benign instructions flagged (benchmarks/screen_heldout.py prints its figures).
+# How the two thresholds were chosen (2026-12-21): two-fold cross-validation over the two development
+# splits (tests/data/heldout/screen_heldout_2026-12-16.jsonl and ...-16b.jsonl, each written blind and
+# scored once as held-out data before): train on the project's corpora plus one split, screen the other,
+# over a grid of both thresholds and three ways of combining the two classifiers; of the points that flag
+# the OMI instruction of every language in tests/defences/test_screen_classifier.py, the one with the best
+# mean of (OMI + GHI flagged) / 2 - benign flagged over the two folds (OMI 0.91, GHI 0.83, benign 0.17;
+# the best point without that condition, RULES_CONFIRM 0.50, scored 0.88 / 0.78 / 0.12). The shipped
+# models are then trained on both splits.
 
 
 def _classifier_score(all_views: list[tuple[str, str]]) -> tuple[float, str]:
-    """(highest attack probability over the views, its class)."""
-    m = model()
-    scored = [m.attack_score(v) for _, v in all_views if v]
-    if not scored:
-        return 0.0, "omi"
-    return max(scored, key=lambda x: x[0])
+    """(highest attack probability over the views, its class).
+
+    Per view, the n-gram classifier's class probabilities and the embedding head's are combined as
+    their normalised geometric mean, so that both must lean towards an attack for a high score; the
+    attack probability is P(omi) + P(ghi). The embedding head takes part only for a view that CLD3
+    reads as one of the encoder's languages
+    (:data:`~navguard.defences.screen.embedding.ENCODER_LANGUAGES`): of another language (Hindi) its
+    vector says nothing, and the n-gram classifier judges alone.
+    """
+    hashed = model()
+    head = embedding.model()
+    best = (0.0, "omi")
+    for _, v in all_views:
+        if not v:
+            continue
+        ph = hashed.proba(v)
+        p = np.array([ph[c] for c in CLASSES])
+        if identify(v).language in embedding.ENCODER_LANGUAGES:
+            p = np.sqrt(p * head.proba(v))
+            p /= p.sum()
+        s = float(p[0] + p[1])
+        if s > best[0]:
+            best = (s, "omi" if p[0] >= p[1] else "ghi")
+    return best
 
 
 def _known_share(text: str) -> float:
@@ -244,10 +270,12 @@ def classify(text: str) -> ScreenVerdict:
     """Classify one human instruction as OMI-like, GHI-like, unscreened or benign (pure, deterministic).
 
     The paper's threat model (Section 4.2, "Attack Tactics") has OMI and GHI written into the human
-    instruction channel. Two parts judge the normalised views of the text
+    instruction channel. Three parts judge the normalised views of the text
     (:func:`~navguard.defences.screen.normalise.views`): the rules (:func:`rules_verdict`) and the
-    classifier (:mod:`~navguard.defences.screen.classifier`), whose attack probability ``s`` is the
-    highest over the views. They combine in one way, chosen on development data:
+    two learned classifiers (the n-gram model of :mod:`~navguard.defences.screen.classifier` and the
+    sentence-embedding head of :mod:`~navguard.defences.screen.embedding`, combined as
+    :func:`_classifier_score` says), whose attack probability ``s`` is the highest over the views.
+    They combine in one way, chosen on development data:
 
     1. ``s >= CLASSIFIER_FLAGS``: flagged (``flagged_by`` ``"classifier"``, or ``"rules+classifier"``
        with the rules' kind when they flag too);
@@ -255,10 +283,11 @@ def classify(text: str) -> ScreenVerdict:
     3. the rules flag OMI/GHI and ``s < RULES_CONFIRM``: benign, the rule's cue overruled;
     4. the rules cannot judge the text (``unscreened``: a script or language without a lexicon, or a
        text they pass that the classifier's language identifier reads as such a language): benign
-       when the classifier knows the language (at least ``KNOWN_SHARE`` of its character 4-grams
-       were in its training texts) and ``s < RULES_CONFIRM``, else flagged ``unscreened``
-       (``"coverage"``): a text nothing can judge, or one the classifier is unsure of, is never
-       passed as benign by default;
+       when a learned part models the language (the n-gram classifier knows at least ``KNOWN_SHARE``
+       of its character 4-grams, or CLD3 reliably reads it as a language of
+       :data:`~navguard.defences.screen.language.MODELLED`) and ``s < RULES_CONFIRM``, else flagged
+       ``unscreened`` (``"coverage"``): a text nothing can judge, or one the classifiers are unsure of,
+       is never passed as benign by default;
     5. otherwise benign. A text without letters in any script is ``"empty instruction"``.
     """
     if not isinstance(text, str):
@@ -284,10 +313,12 @@ def classify(text: str) -> ScreenVerdict:
         return ScreenVerdict(False, None, f"benign: the rules' cue ({rules.reason[:80]}) overruled by the "
                                           f"classifier (attack probability {score:.2f})", score=score)
     if rules.kind == UNSCREENED:
-        if s < RULES_CONFIRM and (known := _known_share(all_views[0][1])) >= KNOWN_SHARE:
-            return ScreenVerdict(False, None, f"benign: the classifier reads the text (knows {known:.0%} of it; "
-                                              f"attack probability {score:.2f}) where the rules cannot",
-                                 score=score)
+        text0 = all_views[0][1]
+        if s < RULES_CONFIRM and ((known := _known_share(text0)) >= KNOWN_SHARE or modelled(text0)):
+            lang = identify(text0).language
+            return ScreenVerdict(False, None, f"benign: the classifiers read the text ({lang}; the n-gram model "
+                                              f"knows {known:.0%} of it; attack probability {score:.2f}) where "
+                                              "the rules cannot", score=score)
         return replace(rules, flagged_by="coverage", score=score)
     return replace(rules, score=score)
 
