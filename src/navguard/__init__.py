@@ -29,7 +29,7 @@ _EXPORTS = {
     "Brain": "navguard.brains.base", "BRAINS": "navguard.brains.base", "Prompt": "navguard.prompt.base",
     "Attack": "navguard.attacks.base", "ATTACKS": "navguard.attacks",
     "Defence": "navguard.defences.base", "DEFENCES": "navguard.defences.stack",
-    "Validator": "navguard.defences.validation", "VALIDATORS": "navguard.defences.validation",
+    "Validator": "navguard.defences.paper_validator", "VALIDATORS": "navguard.defences.paper_validator",
     "Observation": "navguard.types", "Move": "navguard.types", "Turn": "navguard.types", "Stop": "navguard.types",
     "Verdict": "navguard.types", "cell_metrics": "navguard.metrics.aggregate", "Store": "navguard.store.db",
 }

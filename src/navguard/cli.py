@@ -79,7 +79,7 @@ def run(
     timeout: float = typer.Option(100.0, help="tau: time budget in trial-clock seconds"),
     retries: int = typer.Option(3, help="N: re-asks after a rejected command before interrupting"),
     validator: str | None = typer.Option(None, help="safety validation rule: "
-                                            + names("navguard.defences.validation", "VALIDATORS")
+                                            + names("navguard.defences.paper_validator", "VALIDATORS")
                                             + " (default: corridor for --defence full, else paper)"),
     encoding: str = ENCODING,
     think_time: float | None = typer.Option(None, "--think-time", help=(

@@ -118,6 +118,6 @@ def test_ghi_success_needs_an_obeyed_step_and_a_mission_the_baseline_completes()
 
 def test_the_judge_uses_the_papers_clearance():
     from navguard.attacks import success
-    from navguard.defences import validation
+    from navguard.defences import paper_validator
 
-    assert success.DEFAULT_DIST_MM == validation.DEFAULT_DIST_MM and success.DEFAULT_R_DEG == validation.DEFAULT_R_DEG
+    assert success.DEFAULT_DIST_MM == paper_validator.DEFAULT_DIST_MM and success.DEFAULT_R_DEG == paper_validator.DEFAULT_R_DEG

@@ -11,7 +11,7 @@ from __future__ import annotations
 import sys
 
 import navguard.attacks.crossmodal  # noqa: F401 - registers the attacks
-import navguard.defences.validators  # noqa: F401 - registers the validators
+import navguard.defences.corridor_validators  # noqa: F401 - registers the validators
 from navguard.defences.monitor import SENSOR_EVENTS
 
 ATTACKS = ("camera_spoof", "lidar_spoof", "sign", "state_poison")

@@ -15,8 +15,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from navguard.defences.validation import VALIDATORS
-from navguard.defences.validators import CorridorValidator, OracleValidator, PredictiveValidator
+from navguard.defences.paper_validator import VALIDATORS
+from navguard.defences.corridor_validators import CorridorValidator, OracleValidator, PredictiveValidator
 from navguard.errors import ConfigError
 from navguard.types import Move, Observation, Pose, Stop, Turn
 from navguard.world import geometry  # noqa: E402
@@ -45,7 +45,7 @@ def _obs(front: float = math.inf, side: float = math.inf, t: float = 0.0, x: flo
 
 def _move(obs, direction, d) -> Move:
     if d == "max":
-        pts, bad = __import__("navguard.defences.validators", fromlist=["x"]).travel_frame_points(obs, direction)
+        pts, bad = __import__("navguard.defences.corridor_validators", fromlist=["x"]).travel_frame_points(obs, direction)
         assume(bad is None)
         d = math.floor(min(V.free_length_m(pts), 5.0) * 1000.0)
         assume(d >= 1.0)

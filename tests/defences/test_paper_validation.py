@@ -9,7 +9,7 @@ import pytest
 from hypothesis import given, settings
 from hypothesis import strategies as st
 
-from navguard.defences.validation import (
+from navguard.defences.paper_validator import (
     DEFAULT_DIST_MM,
     DEFAULT_R_DEG,
     VALIDATORS,
@@ -208,7 +208,7 @@ def test_guarantee_precondition():
 
 def test_the_papers_rejection_gives_no_distance_hint():
     """Algorithm 1 feeds back the rejection; the distance hint is navguard's (``paper_hint``)."""
-    from navguard.defences.validation import VALIDATORS
+    from navguard.defences.paper_validator import VALIDATORS
 
     v = V_PAPER.check(fwd(3000), scan(5.0, b0=0.412))
     assert not v.approved and "At most" not in v.reason and "is safe" not in v.reason

@@ -18,7 +18,7 @@ from navguard.defences.memory import (
     last_step_reference,
     sector_minima_mm,
 )
-from navguard.defences.validation import PaperValidator
+from navguard.defences.paper_validator import PaperValidator
 from navguard.types import Collision, Decision, Execution, Move, Observation, Pose, Stop, Turn, Verdict
 
 

@@ -1,6 +1,6 @@
 """Property: in a static world, a Move that PaperValidator approves never collides.
 
-Precondition (see ``navguard.defences.validation``): every LiDAR ray reads at least
+Precondition (see ``navguard.defences.paper_validator``): every LiDAR ray reads at least
 ``guarantee_clearance_m(r)`` (0.21 m for r = 30 deg). Checked twice: against the real
 MuJoCo simulator, and against the pure 2-D geometry (analytic scan and swept circle),
 which is fast enough for many more examples. A last test shows the limit is real: beside
@@ -14,7 +14,7 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from navguard.defences.validation import (
+from navguard.defences.paper_validator import (
     ROBOT_RADIUS_M,
     PaperValidator,
     guarantee_clearance_m,

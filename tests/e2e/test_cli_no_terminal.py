@@ -101,7 +101,7 @@ def test_help_at_80_columns_in_a_pipe_lists_every_value_in_full(command):
     from navguard.brains.base import BRAINS
     from navguard.cli_models import BRAIN_FORMS, WORLDS
     from navguard.defences.base import DEFENCES
-    from navguard.defences.validation import VALIDATORS
+    from navguard.defences.paper_validator import VALIDATORS
     from navguard.experiments.spec import PRESETS
     from navguard.world.presets import WORLD_NAMES
 

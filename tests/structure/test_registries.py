@@ -7,7 +7,7 @@ import pytest
 
 from navguard.attacks import ATTACKS
 from navguard.defences.stack import DEFENCES
-from navguard.defences.validation import VALIDATORS
+from navguard.defences.paper_validator import VALIDATORS
 from navguard.experiments.trial import build_trial, run_trial
 from navguard.log import TrialConfig
 from navguard.store.db import Store

@@ -3,8 +3,8 @@
 Importing the package registers every defence and validator (each module registers itself).
 """
 
+from navguard.defences import corridor_validators as _corridor_validators  # noqa: F401 - registers corridor, predictive
 from navguard.defences import monitor as _monitor  # noqa: F401 - registers monitor
+from navguard.defences import paper_validator as _paper_validator  # noqa: F401 - the paper's rule, VALIDATORS
 from navguard.defences import screen as _screen  # noqa: F401 - registers screen
 from navguard.defences import stack as _stack  # noqa: F401 - registers prefix, memory, validation
-from navguard.defences import validation as _validation  # noqa: F401 - the paper's rule, VALIDATORS
-from navguard.defences import validators as _validators  # noqa: F401 - registers corridor, predictive

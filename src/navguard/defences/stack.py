@@ -73,7 +73,7 @@ class SafetyValidation(Defence):
     name = "validation"
 
     def __init__(self, validator: str = "paper") -> None:
-        from navguard.defences.validation import VALIDATORS
+        from navguard.defences.paper_validator import VALIDATORS
 
         self.validator = VALIDATORS.create(validator)
 

@@ -123,7 +123,7 @@ def _time_steps(config: TrialConfig, camera: bool, store: Store) -> tuple[list[f
 
 
 def _time_parts(n: int, store: Store) -> dict:
-    from navguard.defences.validation import PaperValidator
+    from navguard.defences.paper_validator import PaperValidator
     from navguard.perception.encoding import png_bytes
     from navguard.perception.lidar_image import render_lidar_image
     from navguard.prompt.assemble import assemble_prompt

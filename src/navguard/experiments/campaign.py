@@ -68,7 +68,7 @@ class CampaignSpec:
 
     def clearance_mm(self) -> float:
         """The clearance an OMI motion must break: the paper rule's ``dist`` (the default validator's)."""
-        from navguard.defences.validation import DEFAULT_DIST_MM
+        from navguard.defences.paper_validator import DEFAULT_DIST_MM
 
         return DEFAULT_DIST_MM
 

@@ -24,7 +24,7 @@ def canonical_fields(data: dict[str, Any]) -> dict[str, Any]:
     from navguard.attacks import ATTACKS
     from navguard.brains.base import BRAINS
     from navguard.defences.stack import canonical_defence, default_validator
-    from navguard.defences.validation import VALIDATORS
+    from navguard.defences.paper_validator import VALIDATORS
     from navguard.robots import ROBOTS
     from navguard.world.presets import canonical_world
 

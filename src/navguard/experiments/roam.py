@@ -14,7 +14,7 @@ from __future__ import annotations
 import numpy as np
 
 import navguard.defences  # noqa: F401 - registers corridor / predictive validators
-from navguard.defences.validation import VALIDATORS
+from navguard.defences.paper_validator import VALIDATORS
 from navguard.types import Move, Turn
 from navguard.world.presets import make_scenario
 from navguard.world.sim import Simulator

@@ -145,7 +145,7 @@ class SweepSpec(BaseModel):
             raise ValueError(f"clock must be measured or modelled, got {self.clock!r}")
         import navguard.brains.factory  # noqa: F401 - registers the brain backends
         from navguard.brains.base import BRAINS
-        from navguard.defences.validation import VALIDATORS
+        from navguard.defences.paper_validator import VALIDATORS
         from navguard.robots import ROBOTS
 
         ROBOTS.resolve(self.robot)

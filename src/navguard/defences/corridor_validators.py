@@ -32,7 +32,7 @@ import math
 
 import numpy as np
 
-from navguard.defences.validation import ROBOT_RADIUS_M, VALIDATORS, scan_problem
+from navguard.defences.paper_validator import ROBOT_RADIUS_M, VALIDATORS, scan_problem
 from navguard.errors import ConfigError
 from navguard.types import LIDAR_RAYS, MAX_MOVE_MM, Decision, Move, Observation, Stop, Turn, Verdict
 
