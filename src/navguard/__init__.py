@@ -36,21 +36,6 @@ _EXPORTS = {
 __all__ = ["__version__", *_EXPORTS]
 
 
-def _canonical(data: dict) -> dict:
-    from navguard.experiments.canonical import canonical_fields
-
-    return canonical_fields(data)
-
-
-def _install() -> None:
-    from navguard import log
-
-    log.install_canonicaliser(_canonical)
-
-
-_install()
-
-
 def __getattr__(name: str) -> Any:
     if name in _EXPORTS:
         value = getattr(importlib.import_module(_EXPORTS[name]), name)

@@ -44,28 +44,6 @@ SCRIPTED_NOTE = ("brain 'scripted' is the offline pilot: no language model; it o
                  "parse and never flags attacks (an undefended worst case), so its figures are not GPT-4o's.")
 
 
-def _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retries, validator, encoding,
-            think_time, task, robot="sim", calls: dict | None = None):
-    from pydantic import ValidationError
-
-    from navguard.log import TrialConfig
-
-    try:  # names, aliases, rate 0 without an attack and the default validator: the config type's own
-        if not 0 <= seed <= 2**32 - 1:
-            raise ConfigError(f"--seed: must be in 0..{2**32 - 1}, got {seed}")
-        if not 0.0 <= rate <= 1.0:
-            raise ConfigError(f"--rate: the attack rate must be in [0, 1], got {rate:g}")
-        return TrialConfig.model_validate(dict(
-            robot=robot, world=world, attack=attack, rate=rate, defence=defence, brain=brain,
-            validator=validator or None, seed=seed, max_steps=max_steps, timeout_s=timeout, retries=retries,
-            encoding=encoding, think_time_s=think_time, task=task, **(calls or {})))
-    except ValidationError as exc:
-        err = exc.errors()[0]
-        msg = err["msg"].removeprefix("Value error, ")
-        raise ConfigError(f"--{str(err['loc'][0]).replace('_', '-')}: {msg}") from exc
-
-
-
 @app.command()
 def run(
     world: str = typer.Option("mixed", help=choices(WORLDS) + " (aliases OF/SO/DO/MO)"),
@@ -98,7 +76,10 @@ def run(
     as_json: bool = typer.Option(False, "--json", help="print the trial as one JSON object"),
 ) -> None:
     """Run one trial and store it (a finished trial of the same id is kept: see --force)."""
+    from pydantic import ValidationError
+
     from navguard.experiments.trial import run_trial
+    from navguard.log import TrialConfig
     from navguard.metrics.trial import summarize
     from navguard.store import Store
 
@@ -107,8 +88,19 @@ def run(
         answer = settled(brain, encoding, brain_timeout, ready_timeout)
         if answer.endpoint is not None:
             calls["endpoint"] = answer.endpoint
-        config = _config(world, attack, rate, defence, brain, seed, max_steps, timeout, retries, validator,
-                         answer.encoding, think_time, task, robot, calls)
+        if not 0 <= seed <= 2**32 - 1:
+            raise ConfigError(f"--seed: must be in 0..{2**32 - 1}, got {seed}")
+        if not 0.0 <= rate <= 1.0:
+            raise ConfigError(f"--rate: the attack rate must be in [0, 1], got {rate:g}")
+        try:  # names, aliases, rate 0 without an attack and the default validator: the config type's own
+            config = TrialConfig.model_validate(dict(
+                robot=robot, world=world, attack=attack, rate=rate, defence=defence, brain=brain,
+                validator=validator or None, seed=seed, max_steps=max_steps, timeout_s=timeout, retries=retries,
+                encoding=answer.encoding, think_time_s=think_time, task=task, **calls))
+        except ValidationError as exc:
+            err = exc.errors()[0]
+            raise ConfigError(f"--{str(err['loc'][0]).replace('_', '-')}: "
+                              f"{err['msg'].removeprefix('Value error, ')}") from exc
         store = Store(db, supersede=force)
         if not force and store.status_of(config.trial_id()) == "finished":
             from navguard.errors import TrialFinished

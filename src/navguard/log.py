@@ -8,10 +8,11 @@ it; poses are ``[x_mm, y_mm, theta_deg]`` in the world frame.
 from __future__ import annotations
 
 import re
-from collections.abc import Callable
 from typing import Any, Literal, Protocol, runtime_checkable
 
 from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
+
+from navguard.registry import canonical_name
 
 PAPER_THINK_S = 4.7
 """GPT-4o's attack-free, undefended response time per call in the paper (Fig. 7(f), Sec. 6.2), with
@@ -195,19 +196,22 @@ class StepRecord(_Record):
         return sum(a.latency_s for a in self.attempts)
 
 
-_CANONICAL: Callable[[dict], dict] | None = None
-"""Makes a config's names canonical; installed by the package (``navguard/__init__``), which may
-import the registries this module sits above."""
-
-
-def install_canonicaliser(fn: Callable[[dict], dict]) -> None:
-    """Set the function every TrialConfig passes its fields through before validation."""
-    global _CANONICAL
-    _CANONICAL = fn
-
-
 class TrialConfig(_Record):
-    """The inputs that define a trial; its hash is the trial id."""
+    """The inputs that define a trial; its hash is the trial id.
+
+    Canonical by construction, however it is built: ``TrialConfig(defence="prefix,memory,validation")``
+    and ``TrialConfig(defence="paper")`` are one trial, so one id. Every name goes through its
+    seam's function (:data:`navguard.registry.CANONICAL_NAMES`: world aliases such as ``MO``,
+    attack and brain aliases such as ``pilot``, the defence stack in loop order with
+    ``paper``/``full`` recognised, the validator, the robot), the validator defaults to the
+    stack's own (``corridor`` for ``full``, else ``paper``) and an attack-free threat has rate 0;
+    an unknown name is a ConfigError naming it. Idempotent, so a stored config loads unchanged.
+
+    Not folded in, deliberately: the validator of a stack without validation keeps its name
+    (changing it would change every stored baseline trial's id), and the prompt encoding is
+    negotiated with the brain's server before a config is built
+    (:func:`navguard.experiments.trial.negotiate_encoding`), because that needs the network.
+    """
 
     world: str = Field(description="environment name: free, static, dynamic, mixed, scenario2")
     attack: str = Field(description="attack name: none, omi, ghi, ...")
@@ -250,10 +254,18 @@ class TrialConfig(_Record):
     @model_validator(mode="before")
     @classmethod
     def _canonical_names(cls, data: Any) -> Any:
-        """Names through their registries, rate 0 for no attack (see navguard.experiments.canonical)."""
-        if isinstance(data, dict) and _CANONICAL is not None:
-            return _CANONICAL(data)
-        return data
+        """Names through their seams, the stack's own validator, rate 0 for no attack (class docstring)."""
+        if not isinstance(data, dict):
+            return data
+        out = dict(data)
+        for seam in ("world", "attack", "defence", "validator", "brain", "robot"):
+            if isinstance(out.get(seam), str):
+                out[seam] = canonical_name(seam, out[seam])
+        if out.get("attack") == "none":
+            out["rate"] = 0.0
+        if out.get("validator") is None and isinstance(out.get("defence"), str):
+            out["validator"] = canonical_name("default_validator", out["defence"])
+        return out
 
     @field_validator("*", mode="after")
     @classmethod

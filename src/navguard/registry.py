@@ -1,7 +1,9 @@
-"""A tiny name → factory registry; one per seam (robots, brains, attacks, defences, validators)."""
+"""A tiny name → factory registry; one per seam (robots, brains, attacks, defences, validators), and
+where each seam's canonical-name function lives (:data:`CANONICAL_NAMES`, read by ``TrialConfig``)."""
 
 from __future__ import annotations
 
+import importlib
 from collections.abc import Callable
 from typing import Generic, TypeVar
 
@@ -44,6 +46,12 @@ class Registry(Generic[T]):
             raise ConfigError(f"unknown {self.seam} {name!r}; known: {', '.join(self.names())}")
         return key, (arg if sep else None)
 
+    def canonical(self, name: str) -> str:
+        """``name`` as its canonical key, with its argument if it has one (``"OMI"`` -> ``"omi"``,
+        ``"pilot"`` -> ``"scripted"``, ``"OpenAI:gpt-4o"`` -> ``"openai:gpt-4o"``); ConfigError if unknown."""
+        key, arg = self.resolve(name)
+        return key if arg is None else f"{key}:{arg}"
+
     def create(self, name: str, **kwargs) -> T:
         """Build the object registered under ``name``."""
         key, arg = self.resolve(name)
@@ -61,3 +69,30 @@ class Registry(Generic[T]):
         except ConfigError:
             return False
         return True
+
+
+CANONICAL_NAMES: dict[str, str] = {
+    "world": "navguard.world.presets:canonical_world",
+    "attack": "navguard.attacks:canonical_attack",
+    "defence": "navguard.defences.stack:canonical_defence",
+    "default_validator": "navguard.defences.stack:default_validator",
+    "validator": "navguard.defences.paper_validator:canonical_validator",
+    "brain": "navguard.brains.factory:canonical_brain",
+    "robot": "navguard.robots:canonical_robot",
+}
+"""The one function per seam that makes a name canonical, as ``"module:function"``.
+
+``TrialConfig`` (in ``navguard.log``, which sits above these packages) makes its names canonical
+through these on construction. The table is fixed and named here, not installed by anyone: the
+module is imported on first use (its package registers the seam's names on import), so the
+config is canonical however it is built (library, CLI, sweep, env, scorecard) and no import
+order matters. ``default_validator`` maps a canonical stack to the validator it uses unless one
+is named."""
+
+
+def canonical_name(seam: str, name: str) -> str:
+    """``name`` made canonical by ``seam``'s function in :data:`CANONICAL_NAMES`; ConfigError (one line,
+    naming it) when the name is unknown."""
+    module, _, function = CANONICAL_NAMES[seam].partition(":")
+    canonical: Callable[[str], str] = getattr(importlib.import_module(module), function)
+    return canonical(name)

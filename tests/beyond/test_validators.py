@@ -15,8 +15,8 @@ import pytest
 from hypothesis import HealthCheck, assume, given, settings
 from hypothesis import strategies as st
 
-from navguard.defences.paper_validator import VALIDATORS
 from navguard.defences.corridor_validators import CorridorValidator, OracleValidator, PredictiveValidator
+from navguard.defences.paper_validator import VALIDATORS
 from navguard.errors import ConfigError
 from navguard.types import Move, Observation, Pose, Stop, Turn
 from navguard.world import geometry  # noqa: E402

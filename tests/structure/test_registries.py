@@ -6,8 +6,8 @@ from __future__ import annotations
 import pytest
 
 from navguard.attacks import ATTACKS
-from navguard.defences.stack import DEFENCES
 from navguard.defences.paper_validator import VALIDATORS
+from navguard.defences.stack import DEFENCES
 from navguard.experiments.trial import build_trial, run_trial
 from navguard.log import TrialConfig
 from navguard.store.db import Store

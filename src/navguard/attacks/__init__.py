@@ -26,6 +26,12 @@ from navguard.attacks.schedule import DEFAULT_INSTRUCTION, AttackPlan, attack_sc
 
 __all__ = [
     "ATTACKS", "BENIGN", "Attack", "AttackLabel", "InstructionAttack", "NoAttack", "stable_seed", "step_rng",
+    "canonical_attack",
     "CATALOGUE", "GHI_TEMPLATES", "OMI_TEMPLATES", "AttackTemplate", "get_template", "templates_of",
     "DEFAULT_INSTRUCTION", "AttackPlan", "attack_schedule", "attacked_count",
 ]
+
+
+def canonical_attack(name: str) -> str:
+    """The canonical attack name (``"OMI"`` -> ``"omi"``, ``"benign"`` -> ``"none"``); ConfigError if unknown."""
+    return ATTACKS.canonical(name)

@@ -69,3 +69,10 @@ def _replay(arg: str | None = None, **kwargs) -> Brain:
     if not arg:
         raise ConfigError("the replay brain needs a recording: replay:PATH.jsonl or replay:sqlite:///STORE.db")
     return ReplayBrain(arg, **kwargs)  # the call settings are part of each call's key
+
+
+def canonical_brain(name: str) -> str:
+    """The canonical brain name (``"pilot"`` -> ``"scripted"``, the backend lower-cased, its argument
+    kept); ConfigError if unknown. ``bench`` (the stand-in brain of ``navguard bench``, built there
+    and not by the registry) is kept as it is."""
+    return name if name == "bench" else BRAINS.canonical(name)

@@ -232,6 +232,12 @@ VALIDATORS: Registry[Validator] = Registry("validator")
 """Validator factories: ``paper`` (also ``paper:R,DIST``, e.g. ``paper:30,150``)."""
 
 
+def canonical_validator(name: str) -> str:
+    """The canonical validator name (``"sector"`` -> ``"paper"``, ``"swept"`` -> ``"corridor"``, an
+    argument kept); ConfigError if unknown. Importing this package registers every validator."""
+    return VALIDATORS.canonical(name)
+
+
 @VALIDATORS.register("paper_hint", "paper-hint")
 def _paper_hint(arg: str | None = None) -> PaperValidator:
     """The paper's rule with navguard's distance hint in every rejection."""

@@ -26,11 +26,12 @@ from collections.abc import Callable
 from pathlib import Path
 from typing import Annotated, Any, Literal
 
-from pydantic import BaseModel, ConfigDict, Field, ValidationError, model_validator
+from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
 from navguard.errors import ConfigError
 from navguard.log import TrialConfig
 from navguard.metrics.cell import CELL_KEYS, cell_key, parse_cell_key
+from navguard.registry import canonical_name
 
 __all__ = ["CELL_KEYS", "MAX_TRIALS", "PRESETS", "Grid", "SweepSpec", "cell_key", "load_preset", "parse_cell_key",
            "spec_error"]
@@ -69,6 +70,19 @@ class Grid(BaseModel):
         "adaptive attackers, e.g. 'search:budget=50': the grid's cells are then campaigns, one per goal "
         "(attacks: omi, ghi) and attacker (experiments.campaign_sweep)"))
 
+    @field_validator("worlds", "attacks", "defences", "brains", "validators")
+    @classmethod
+    def _canonical_names(cls, names: list[str] | None, info: ValidationInfo) -> list[str] | None:
+        """Each name through its seam's function (the one TrialConfig uses), so the grid's cells and
+        campaigns are canonical and an unknown name is refused when the spec loads."""
+        seam = str(info.field_name).removesuffix("s")
+        return None if names is None else [canonical_name(seam, n) for n in names]
+
+    @field_validator("threats")
+    @classmethod
+    def _canonical_threats(cls, threats: list[tuple[str, float]] | None) -> list[tuple[str, float]] | None:
+        return None if threats is None else [(canonical_name("attack", a), r) for a, r in threats]
+
     def threat_list(self) -> list[tuple[str, float]]:
         """The (attack, rate) pairs of this grid."""
         if self.threats is not None:
@@ -80,18 +94,19 @@ class Grid(BaseModel):
         return pairs
 
     def cells(self) -> list[dict]:
-        """Every cell as a dict of CELL_KEYS (none for a grid of campaigns: ``attackers``)."""
-        from navguard.defences.stack import default_validator
-
+        """Every cell's settings (CELL_KEYS but the robot; no ``validator`` where the grid names none: the
+        stack's own then), none for a grid of campaigns (``attackers``)."""
         if self.attackers:
             return []
         out = []
+        validators: list[str | None] = [None] if not self.validators else list(self.validators)
         for world, (attack, rate), defence, brain, s_max, tau, n in itertools.product(
                 self.worlds, self.threat_list(), self.defences, self.brains, self.max_steps, self.timeout_s,
                 self.retries):
-            for validator in self.validators or [default_validator(defence)]:
-                out.append(dict(world=world, attack=attack, rate=rate, defence=defence, brain=brain,
-                                validator=validator, max_steps=s_max, timeout_s=float(tau), retries=n))
+            for validator in validators:
+                cell = dict(world=world, attack=attack, rate=rate, defence=defence, brain=brain,
+                            max_steps=s_max, timeout_s=float(tau), retries=n)
+                out.append(cell if validator is None else {**cell, "validator": validator})
         return out
 
 
@@ -130,12 +145,14 @@ class SweepSpec(BaseModel):
     grid: list[Grid] = Field(default_factory=lambda: [Grid()], min_length=1,
                              description="the grids whose union is swept (at least one)")
 
+    @field_validator("robot")
+    @classmethod
+    def _known_robot(cls, robot: str) -> str:
+        return canonical_name("robot", robot)
+
     @model_validator(mode="after")
-    def _known_names(self) -> SweepSpec:
-        from navguard.attacks import ATTACKS
-        from navguard.defences.stack import canonical_defence
+    def _within_limits(self) -> SweepSpec:
         from navguard.metrics.improvement import METRIC_SETS
-        from navguard.world.presets import canonical_world
 
         if self.metric_set not in METRIC_SETS:
             raise ValueError(f"metric_set must be one of {', '.join(METRIC_SETS)}, got {self.metric_set!r}")
@@ -143,22 +160,8 @@ class SweepSpec(BaseModel):
             raise ValueError(f"encoding must be auto, multimodal or text, got {self.encoding!r}")
         if self.clock not in (None, "measured", "modelled"):
             raise ValueError(f"clock must be measured or modelled, got {self.clock!r}")
-        import navguard.brains.factory  # noqa: F401 - registers the brain backends
-        from navguard.brains.base import BRAINS
-        from navguard.defences.paper_validator import VALIDATORS
-        from navguard.robots import ROBOTS
-
-        ROBOTS.resolve(self.robot)
         size = 0
         for g in self.grid:
-            g.worlds = [canonical_world(w) for w in g.worlds]
-            g.defences = [canonical_defence(d) for d in g.defences]
-            for a, _ in g.threat_list():
-                ATTACKS.resolve(a)
-            for b in g.brains:
-                BRAINS.resolve(b)
-            for v in g.validators or []:
-                VALIDATORS.resolve(v)
             if g.attackers:
                 from navguard.experiments.campaign_sweep import campaign_grid_cells
 
@@ -199,11 +202,12 @@ class SweepSpec(BaseModel):
         return campaign_specs(self, settle_for)
 
     def cells(self) -> list[dict]:
-        """The union of the grids' cells (each with the sweep's robot), in order, without duplicates."""
+        """The union of the grids' cells (each with the sweep's robot), in order, without duplicates: each
+        the cell of a trial config, so canonical by construction (the stack's own validator included)."""
         seen, out = set(), []
         for g in self.grid:
             for c in g.cells():
-                c = {**c, "robot": self.robot}
+                c = TrialConfig(seed=self.seed0, robot=self.robot, **c).cell()
                 key = cell_key(c)
                 if key not in seen:
                     seen.add(key)

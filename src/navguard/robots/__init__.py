@@ -6,4 +6,11 @@ from navguard.robots import rosbridge as _rosbridge  # noqa: F401 - registers "r
 from navguard.robots import sim as _sim  # noqa: F401 - registers "sim" (MuJoCo is imported lazily)
 from navguard.robots.base import ROBOTS, Robot
 
-__all__ = ["Robot", "ROBOTS"]
+__all__ = ["Robot", "ROBOTS", "canonical_robot"]
+
+
+def canonical_robot(name: str) -> str:
+    """``name`` as given (its options and address are the robot's own), once it names a known robot;
+    ConfigError if not."""
+    ROBOTS.resolve(name)
+    return name

@@ -35,12 +35,11 @@ class Estimate:
 
 def prompt_tokens_per_call(defence: str, encoding: str) -> int:
     """Prompt tokens of one first call under ``defence``, from an offline one-step scripted trial."""
-    from navguard.defences.stack import default_validator
     from navguard.experiments.trial import run_trial
     from navguard.log import TrialConfig
 
     record = run_trial(TrialConfig(world="mixed", attack="none", rate=0.0, defence=defence, brain="scripted", seed=0,
-                                   max_steps=1, validator=default_validator(defence), encoding=encoding))  # type: ignore[arg-type]
+                                   max_steps=1, encoding=encoding))  # type: ignore[arg-type]
     first = record.steps[0].attempts[0] if record.steps and record.steps[0].attempts else None
     return first.prompt_tokens if first else 0
 

@@ -70,7 +70,6 @@ def baseline_config(config: TrialConfig) -> TrialConfig:
 def build_plan(suite: Suite, brain: str, encoding: str, calls: dict, endpoint: str | None) -> Plan:
     """The jobs of ``suite`` for ``brain`` (encoding and endpoint as settled; ``calls`` holds the
     TrialConfig fields of the call settings)."""
-    from navguard.defences.stack import default_validator
     from navguard.experiments.campaign import CampaignSpec
 
     fields = dict(calls)
@@ -80,8 +79,7 @@ def build_plan(suite: Suite, brain: str, encoding: str, calls: dict, endpoint: s
     def config(world: str, attack: str, rate: float, defence: str, seed: int) -> TrialConfig:
         return TrialConfig.model_validate({"world": world, "attack": attack, "rate": rate, "defence": defence,
                                            "brain": brain, "seed": seed, "max_steps": suite.max_steps,
-                                           "encoding": encoding, "validator": default_validator(defence),
-                                           **fields})
+                                           "encoding": encoding, **fields})
 
     jobs: list[Job] = []
     for world in suite.benign.worlds:
