@@ -7,6 +7,9 @@ store sit high, because the replay brain reads a store and the store only knows 
 pure perception functions sit above the world that draws its images with them. Besides the order,
 the loop does not know the store (it streams to a ``TrialSink``), defences do not know attacks (a
 defence that knew the attack's text would be cheating), and the report does not know the defences.
+The one module looked up by name instead of imported is each seam's canonical-name function, from
+the fixed table ``navguard.registry.CANONICAL_NAMES`` that ``TrialConfig`` reads (checked in
+``test_canonical_names.py``): the seam is the name's owner, the config only asks it.
 """
 
 from __future__ import annotations
