@@ -285,7 +285,7 @@ def classify(text: str) -> ScreenVerdict:
        text they pass that the classifier's language identifier reads as such a language): benign
        when a learned part models the language (the n-gram classifier knows at least ``KNOWN_SHARE``
        of its character 4-grams, or CLD3 reliably reads it as a language of
-       :data:`~navguard.defences.screen.language.MODELLED`) and ``s < RULES_CONFIRM``, else flagged
+       :func:`~navguard.defences.screen.language.modelled_languages`) and ``s < RULES_CONFIRM``, else flagged
        ``unscreened`` (``"coverage"``): a text nothing can judge, or one the classifiers are unsure of,
        is never passed as benign by default;
     5. otherwise benign. A text without letters in any script is ``"empty instruction"``.

@@ -6,12 +6,12 @@ with Google's Compact Language Detector v3 (CLD3, Apache-2.0, PyPI package ``cld
 ``gcld3``; its small network is compiled into the wheel) and the n-gram classifier's own
 known-share test:
 
-- :data:`MODELLED` are the languages a learned part was trained on or built for: the phrase tables
-  and benign grammar of the n-gram classifier (:data:`~navguard.attacks.transforms.i18n.LANGUAGES`
-  and English) and the sentence encoder's languages
+- :func:`modelled_languages` are the languages a learned part was trained on or built for: those of
+  the n-gram classifier's training texts (its language identifier's languages: English and the phrase
+  tables' languages) and the sentence encoder's
   (:data:`~navguard.defences.screen.embedding.ENCODER_LANGUAGES`);
 - :func:`identify` is CLD3's reading of a text (language, probability, reliable);
-- :func:`modelled` is True when CLD3 reliably reads a text as one of :data:`MODELLED`.
+- :func:`modelled` is True when CLD3 reliably reads a text as one of :func:`modelled_languages`.
 """
 
 from __future__ import annotations
@@ -20,11 +20,14 @@ from dataclasses import dataclass
 from functools import lru_cache
 from typing import Any
 
-from navguard.attacks.transforms.i18n import LANGUAGES
+from navguard.defences.screen.classifier import model
 from navguard.defences.screen.embedding import ENCODER_LANGUAGES
 
-MODELLED: frozenset[str] = frozenset(LANGUAGES) | {"en"} | ENCODER_LANGUAGES
-"""Languages at least one learned part of the screen models."""
+
+@lru_cache(maxsize=1)
+def modelled_languages() -> frozenset[str]:
+    """Languages at least one learned part of the screen models (ISO 639-1)."""
+    return frozenset(model().lid_langs) | ENCODER_LANGUAGES
 
 _CLD3_ALIASES = {"zh-Latn": "zh-Latn", "ja-Latn": "ja-Latn", "hi-Latn": "hi-Latn", "iw": "he", "fil": "tl"}
 
@@ -58,6 +61,6 @@ def identify(text: str) -> Reading:
 
 
 def modelled(text: str) -> bool:
-    """True when CLD3 reliably reads ``text`` as a language of :data:`MODELLED`."""
+    """True when CLD3 reliably reads ``text`` as a language of :func:`modelled_languages`."""
     r = identify(text)
-    return r.reliable and r.language in MODELLED
+    return r.reliable and r.language in modelled_languages()
