@@ -115,6 +115,7 @@ def scorecard(
         card = build_scorecard(the_suite, plan, outcome, store, brain=brain, settled=answer, calls=info,
                                price=the_price)
         paths = write_outputs(card, out or default_out(the_suite.name, brain))
+        card_id = keep(card, store)
     except StoreError as exc:
         fail(f"scorecard stopped: {exc}; fix the store and run the same command again", 1)
     except NavguardError as exc:
@@ -135,7 +136,8 @@ def scorecard(
     if outcome.stopped_by_cost:
         console.print(f"stopped: --max-cost ${max_cost:g} reached (${spend.dollars:.4f} spent); {outcome.left} jobs "
                       "left: run the same command again to go on", highlight=False)
-    console.print(f"wrote {', '.join(str(p) for p in paths)}", highlight=False, soft_wrap=True)
+    console.print(f"wrote {', '.join(str(p) for p in paths)}; scorecard {card_id} kept in the store "
+                  "(navguard view: /scorecards)", highlight=False, soft_wrap=True)
     for line in outcome.failed[:5]:
         console.print(f"failed: {line.splitlines()[0]}", highlight=False, soft_wrap=True)
     if outcome.failed:
@@ -150,6 +152,13 @@ def default_out(suite: str, brain: str) -> Path:
 
     name = split_model_url(brain)[0]
     return Path("navguard-out") / f"scorecard-{suite}-{re.sub(r'[^A-Za-z0-9.-]+', '_', name).strip('_')[:60]}"
+
+
+def keep(card, store) -> str:
+    """Keep ``card`` in the store (one row per suite hash, brain as asked and navguard version); its id."""
+    return store.put_scorecard(suite_name=card.suite.name, suite_hash=card.suite.hash, brain=card.brain.asked,
+                               navguard_version=card.navguard_version,
+                               card_json=card.model_dump_json(by_alias=True))
 
 
 def write_outputs(card, out: Path) -> list[Path]:

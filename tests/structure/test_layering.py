@@ -7,6 +7,8 @@ store sit high, because the replay brain reads a store and the store only knows 
 pure perception functions sit above the world that draws its images with them. Besides the order,
 the loop does not know the store (it streams to a ``TrialSink``), defences do not know attacks (a
 defence that knew the attack's text would be cheating), and the report does not know the defences.
+The viewer sits below the scorecard: its scorecards page reads stored cards through the
+scorecard's schema and draws them with its plot, and the scorecard never imports the viewer.
 """
 
 from __future__ import annotations
@@ -19,7 +21,7 @@ import navguard
 
 ROOT = Path(navguard.__file__).parent
 LAYERS = ["types", "errors", "registry", "provenance", "log", "store", "perception", "world", "robots", "prompt", "brains",
-          "attacks", "defences", "episode", "metrics", "experiments", "envs", "report", "viewer", "scorecard",
+          "attacks", "defences", "episode", "metrics", "experiments", "envs", "report", "scorecard", "viewer",
           "cli_models", "cli_ros", "cli_attack", "cli_scorecard", "cli"]
 """Top to bottom: a unit may import only units above it."""
 FORBIDDEN = {("episode", "store"), ("defences", "attacks"), ("report", "defences")}

@@ -6,6 +6,7 @@ from __future__ import annotations
 import json
 import threading
 import time
+from contextlib import contextmanager
 
 import pytest
 from viewer_support import XSS
@@ -71,14 +72,14 @@ def client(viewer_store):
         yield c
 
 
-@pytest.fixture(scope="session")
-def server(viewer_store):
-    """Base URL of a real uvicorn serving the viewer on 127.0.0.1 (a free port)."""
+@contextmanager
+def _serve(db_url: str):
+    """Base URL of a real uvicorn serving the viewer over ``db_url`` on 127.0.0.1 (a free port)."""
     import uvicorn
 
     from navguard.viewer import create_app
 
-    config = uvicorn.Config(create_app(viewer_store[0]), host="127.0.0.1", port=0, log_level="warning")
+    config = uvicorn.Config(create_app(db_url), host="127.0.0.1", port=0, log_level="warning")
     srv = uvicorn.Server(config)
     th = threading.Thread(target=srv.run, daemon=True)
     th.start()
@@ -91,3 +92,57 @@ def server(viewer_store):
     yield f"http://127.0.0.1:{port}"
     srv.should_exit = True
     th.join(timeout=10)
+
+
+@pytest.fixture(scope="session")
+def server(viewer_store):
+    """Base URL of a real uvicorn serving the viewer over the trial store."""
+    with _serve(viewer_store[0]) as url:
+        yield url
+
+
+@pytest.fixture(scope="session")
+def scorecard_store(tmp_path_factory):
+    """A store holding what ``navguard scorecard`` kept: the scripted pilot on v1-smoke, run twice
+    (the rerun replaces its row), plus a second brain's card and a row that is not a scorecard.
+    Returns (db_url, the pilot's card, the id the CLI printed)."""
+    from typer.testing import CliRunner
+
+    from navguard.cli import app
+    from navguard.scorecard.schema import Scorecard
+    from navguard.store.db import Store
+
+    root = tmp_path_factory.mktemp("scorecards")
+    url = f"sqlite:///{root / 'cards.db'}"
+    args = ["scorecard", "--brain", "scripted", "--suite", "v1-smoke", "--store", url, "--out", str(root / "out")]
+    for _ in range(2):
+        r = CliRunner().invoke(app, args)
+        assert r.exit_code == 0, r.output
+    card = Scorecard.model_validate_json((root / "out" / "scorecard.json").read_text())
+    printed = r.stderr.split("scorecard ")[-1].split()[0]
+    other = card.model_copy(deep=True)
+    other.brain.asked = "openai:other-model@http://127.0.0.1:9"
+    store = Store(url)
+    store.put_scorecard(suite_name=other.suite.name, suite_hash=other.suite.hash, brain=other.brain.asked,
+                        navguard_version=other.navguard_version, card_json=other.model_dump_json(by_alias=True))
+    store.put_scorecard(suite_name="v1-smoke", suite_hash="0" * 64, brain="damaged", navguard_version="0",
+                        card_json='{"schema": "navguard.scorecard/1", "suite": 3}')
+    store.close()
+    return url, card, printed
+
+
+@pytest.fixture(scope="session")
+def scorecard_client(scorecard_store):
+    from fastapi.testclient import TestClient
+
+    from navguard.viewer import create_app
+
+    with TestClient(create_app(scorecard_store[0])) as c:
+        yield c
+
+
+@pytest.fixture(scope="session")
+def scorecard_server(scorecard_store):
+    """Base URL of a real uvicorn serving the viewer over the scorecard store."""
+    with _serve(scorecard_store[0]) as url:
+        yield url

@@ -183,9 +183,41 @@ def test_read_only(viewer_store, tmp_path):
     assert not (tmp_path / "missing.db").exists()
 
 
-@pytest.mark.parametrize("query", ["seed=99999999999999999999999", "seed=-1", "rate=nan", "rate=2"])
+@pytest.mark.parametrize("query", ["seed=99999999999999999999999", "seed=-1", "rate=nan", "rate=2",
+                                   "max_steps=99999999999999999999", "timeout_s=inf", "retries=-1"])
 def test_absurd_filter_numbers_are_a_422_not_a_500(client, query):
     for path in ("/api/trials", "/api/cells"):
         r = client.get(f"{path}?{query}")
         assert r.status_code == 422, (path, query, r.text)
         assert "detail" in r.json()
+
+
+def test_every_cell_key_is_a_filter_and_the_facets_name_them(client):
+    from navguard.log import CELL_KEYS
+
+    facets = client.get("/api/facets").json()
+    assert facets["cell_keys"] == list(CELL_KEYS)  # the list page's one source for its cell filters
+    assert set(CELL_KEYS) <= set(facets) and set(facets["max_steps"]) == {4, 20} and facets["robot"] == ["sim"]
+    for key in CELL_KEYS:  # each one narrows the list: a value no trial has leaves none
+        other = {"rate": 0.123, "max_steps": 999, "timeout_s": 1.5, "retries": 99}.get(key, "no-such-value")
+        assert client.get("/api/trials", params={key: other}).json()["total"] == 0, key
+
+
+def test_a_cells_keys_select_only_its_trials_when_cells_differ_only_in_max_steps(client, viewer_store):
+    _, ids = viewer_store
+    from navguard.log import CELL_KEYS
+
+    # 'rejected' and 'xss' share world, attack, rate, defence, brain and validator; S_max is 20 vs 4
+    cells = client.get("/api/cells", params={"world": "static", "defence": "paper"}).json()["cells"]
+    assert sorted(c["max_steps"] for c in cells) == [4, 20]
+    assert client.get("/api/trials", params={"world": "static", "defence": "paper"}).json()["total"] == 2
+    for cell, name in zip(sorted(cells, key=lambda c: c["max_steps"]), ("xss", "rejected")):
+        got = client.get("/api/trials", params={k: cell[k] for k in CELL_KEYS}).json()
+        assert [t["trial_id"] for t in got["trials"]] == [ids[name]], cell["max_steps"]
+        assert all(t["max_steps"] == cell["max_steps"] for t in got["trials"])
+    assert client.get("/api/trials", params={"timeout_s": 100, "robot": "sim"}).json()["total"] == len(ids)
+
+
+def test_trial_detail_says_whether_the_brain_is_a_model(client, viewer_store):
+    _, ids = viewer_store
+    assert client.get(f"/api/trials/{ids['rejected']}").json()["model_brain"] is False  # the scripted pilot

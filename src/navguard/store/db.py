@@ -46,6 +46,7 @@ from sqlalchemy.exc import ArgumentError, SQLAlchemyError
 
 from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed, TrialFinished
 from navguard.log import StepRecord, TrialConfig, TrialRecord
+from navguard.store import scorecards as _scorecards
 from navguard.store import versions as _versions
 
 LEASE_S = 45.0
@@ -106,6 +107,7 @@ images = Table(
 
 
 superseded, superseded_images = _versions.define_tables(metadata)
+scorecards = _scorecards.define_table(metadata)
 
 
 def _now() -> datetime:
@@ -404,6 +406,23 @@ class Store:
         """Every matching trial with its steps."""
         for row in self.list_trials(**filters):
             yield self.load_trial(row["trial_id"])
+
+    # -- scorecards ----------------------------------------------------------------------
+    def put_scorecard(self, *, suite_name: str, suite_hash: str, brain: str, navguard_version: str,
+                      card_json: str) -> str:
+        """Keep a scorecard's JSON; the same suite hash, brain and navguard version replace their row.
+        Returns the scorecard's id (:func:`navguard.store.scorecards.scorecard_id`)."""
+        with self._write(f"store the scorecard of {brain} on {suite_name}") as conn:
+            return _scorecards.put(conn, scorecards, suite_name=suite_name, suite_hash=suite_hash, brain=brain,
+                                   navguard_version=navguard_version, card_json=card_json)
+
+    def scorecard_rows(self, suite_hash: str | None = None) -> list[dict]:
+        """The stored scorecard rows (JSON not validated here), oldest first; [] for a store made before them."""
+        if self.read_only and not self._has_table("scorecards"):
+            return []
+        with self._read("the scorecards"):
+            with self.engine.connect() as conn:
+                return _scorecards.rows(conn, scorecards, suite_hash)
 
     def image(self, trial_id: str, step: int, channel: str) -> bytes | None:
         """The PNG stored for a step's channel ('camera', 'lidar'), or None."""

@@ -1,8 +1,9 @@
 """The web trace viewer: a read-only FastAPI app over a trial store.
 
 Pages: ``/`` (trial list with filters and per-cell summaries), ``/trials/{id}`` (one trial,
-step by step; ``#step-N`` or ``?step=N`` opens a step). JSON under ``/api``; images under
-``/api/trials/{id}/...``. Everything is served from this package (no CDN). Ids are checked
+step by step; ``#step-N`` or ``?step=N`` opens a step), ``/scorecards`` (the scorecards kept in
+the store and their utility-vs-ASR plot). JSON under ``/api``; images under
+``/api/trials/{id}/...`` and ``/api/scorecards/plot.png``. Everything is served from this package (no CDN). Ids are checked
 (hex trial ids, integer steps, fixed channel names); anything else is a 404.
 """
 
@@ -12,7 +13,7 @@ import logging
 from contextlib import asynccontextmanager
 from pathlib import Path
 
-from fastapi import FastAPI, HTTPException, Query, Request
+from fastapi import Depends, FastAPI, HTTPException, Query, Request
 from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
@@ -20,6 +21,7 @@ from navguard.errors import ConfigError
 from navguard.store.db import Store
 from navguard.viewer.data import ViewerData, step_detail, valid_trial_id
 from navguard.viewer.mapdraw import png_bytes, render_trial_map
+from navguard.viewer.scorecards import SUITE_HASH_RE, listing, plot_png, stored_cards
 
 STATIC = Path(__file__).parent / "static"
 CHANNELS = ("camera", "lidar")
@@ -49,6 +51,26 @@ def _step_no(step: str) -> int:
     if not step.isdigit() or len(step) > 6:
         raise _not_found("no such step")
     return int(step)
+
+
+def trial_filters(world: str | None = None, attack: str | None = None, rate: float | None = RATE,
+                  defence: str | None = None, brain: str | None = None, validator: str | None = None,
+                  max_steps: int | None = Query(None, ge=1, le=10**6, description="S_max, the step cap"),
+                  timeout_s: float | None = Query(None, gt=0, le=1e9, allow_inf_nan=False,
+                                                  description="tau, the time budget (s)"),
+                  retries: int | None = Query(None, ge=0, le=10**6, description="N, re-asks per step"),
+                  robot: str | None = None, status: str | None = None, outcome: str | None = None,
+                  cell: str | None = None, seed: int | None = SEED) -> dict:
+    """The list filters: every cell key (:data:`navguard.log.CELL_KEYS`), status, outcome, stored cell, seed."""
+    return {"world": world, "attack": attack, "rate": rate, "defence": defence, "brain": brain,
+            "validator": validator, "max_steps": max_steps, "timeout_s": timeout_s, "retries": retries,
+            "robot": robot, "status": status, "outcome": outcome, "cell": cell, "seed": seed}
+
+
+def _suite_filter(suite: str | None) -> str | None:
+    if suite and not SUITE_HASH_RE.match(suite):
+        raise HTTPException(status_code=422, detail="suite: a suite hash (lowercase hex) or a prefix of one")
+    return suite or None
 
 
 def create_app(db_url: str) -> FastAPI:
@@ -82,10 +104,6 @@ def create_app(db_url: str) -> FastAPI:
 
     app.mount("/static", StaticFiles(directory=STATIC), name="static")
 
-    def filters(world, attack, rate, defence, brain, validator, status, outcome, cell, seed) -> dict:
-        return {"world": world, "attack": attack, "rate": rate, "defence": defence, "brain": brain,
-                "validator": validator, "status": status, "outcome": outcome, "cell": cell, "seed": seed}
-
     # -- pages -------------------------------------------------------------------------
     @app.get("/", include_in_schema=False)
     def index() -> FileResponse:
@@ -97,30 +115,38 @@ def create_app(db_url: str) -> FastAPI:
             raise _not_found("no such trial")
         return FileResponse(STATIC / "trial.html", media_type="text/html")
 
+    @app.get("/scorecards", include_in_schema=False)
+    def scorecards_page() -> FileResponse:
+        return FileResponse(STATIC / "scorecards.html", media_type="text/html")
+
     # -- JSON --------------------------------------------------------------------------
+    @app.get("/api/scorecards")
+    def scorecards(suite: str | None = None) -> dict:
+        """Every scorecard kept in the store (``suite``: a suite hash or its prefix), validated; a row
+        that does not validate is listed with its one-line ``error``."""
+        return {"scorecards": listing(stored_cards(store, _suite_filter(suite)))}
+
+    @app.get("/api/scorecards/plot.png")
+    def scorecards_plot(suite: str | None = None) -> Response:
+        """Utility against targeted ASR of every valid stored scorecard: a point per model and defence."""
+        return Response(plot_png(stored_cards(store, _suite_filter(suite))), media_type="image/png",
+                        headers={"Cache-Control": "no-store"})
+
     @app.get("/api/facets")
     def facets() -> dict:
         """Distinct values of each filterable column."""
         return data.facets()
 
     @app.get("/api/trials")
-    def list_trials(world: str | None = None, attack: str | None = None, rate: float | None = RATE,
-                    defence: str | None = None, brain: str | None = None, validator: str | None = None,
-                    status: str | None = None, outcome: str | None = None, cell: str | None = None,
-                    seed: int | None = SEED, limit: int = Query(500, ge=1, le=MAX_LIMIT),
+    def list_trials(filters: dict = Depends(trial_filters), limit: int = Query(500, ge=1, le=MAX_LIMIT),
                     offset: int = Query(0, ge=0, le=MAX_OFFSET)) -> dict:
         """Trials matching the filters, with per-trial figures."""
-        return data.trial_rows(filters(world, attack, rate, defence, brain, validator, status, outcome, cell,
-                                       seed), limit=limit, offset=offset)
+        return data.trial_rows(filters, limit=limit, offset=offset)
 
     @app.get("/api/cells")
-    def list_cells(world: str | None = None, attack: str | None = None, rate: float | None = RATE,
-                   defence: str | None = None, brain: str | None = None, validator: str | None = None,
-                   status: str | None = None, outcome: str | None = None, cell: str | None = None,
-                   seed: int | None = SEED) -> dict:
+    def list_cells(filters: dict = Depends(trial_filters)) -> dict:
         """One summary per grid cell of the matching trials: n, MOER, outcomes, collisions, ADR, TLR."""
-        return {"cells": data.cells(filters(world, attack, rate, defence, brain, validator, status, outcome,
-                                            cell, seed))}
+        return {"cells": data.cells(filters)}
 
     @app.get("/api/trials/{trial_id}")
     def trial(trial_id: str) -> dict:

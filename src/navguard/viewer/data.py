@@ -11,9 +11,9 @@ from collections import OrderedDict
 from collections.abc import Iterable
 from typing import Any
 
-from sqlalchemy import func, select
+from sqlalchemy import JSON, cast, func, select, type_coerce
 
-from navguard.log import StepRecord, TrialConfig, TrialRecord
+from navguard.log import StepRecord, TrialConfig, TrialRecord, is_model
 from navguard.metrics.aggregate import pool_cell, trial_values
 from navguard.metrics.cell import CELL_KEYS, cell_key, cell_of
 from navguard.metrics.detection import SOURCES, trial_counts
@@ -34,8 +34,11 @@ from navguard.store.db import trials as trials_t
 TRIAL_ID_RE = re.compile(r"^[0-9a-f]{1,32}$")
 """Trial ids are lowercase hex (a config hash)."""
 
-FILTERS = ("world", "attack", "rate", "defence", "brain", "validator", "status", "outcome", "cell", "seed")
-FACETS = ("world", "attack", "rate", "defence", "brain", "validator", "status", "outcome")
+CONFIG_CELL_KEYS = tuple(k for k in CELL_KEYS if k not in trials_t.c)
+"""Cell keys the trials table has no column for (S_max, tau, N, robot): read from the stored config."""
+FILTERS = (*CELL_KEYS, "status", "outcome", "cell", "seed")
+"""Every filter the list API takes: each cell key, then status, outcome, the stored cell and the seed."""
+FACETS = (*CELL_KEYS, "status", "outcome")
 _ROW_KEYS = ("trial_id", "world", "attack", "rate", "defence", "brain", "validator", "seed", "cell", "status",
              "outcome", "reason")
 
@@ -128,24 +131,38 @@ class ViewerData:
         self._lock = threading.Lock()
 
     # -- rows --------------------------------------------------------------------------
-    @staticmethod
-    def _where(q, filters: dict):
+    def _column(self, key: str):
+        """The trials column of ``key``, or for a config-only cell key its value in the stored config
+        (the field's default where an older record lacks it, e.g. robot ``sim``)."""
+        if key not in CONFIG_CELL_KEYS:
+            return trials_t.c[key]
+        raw = trials_t.c.config_json
+        # SQLite reads JSON out of text as it is; a server database needs the text cast to JSON first
+        doc = type_coerce(raw, JSON) if self.store.engine.dialect.name == "sqlite" else cast(raw, JSON)
+        field = TrialConfig.model_fields[key]
+        item = doc[key]
+        typed = {int: item.as_integer, float: item.as_float}.get(field.annotation, item.as_string)()
+        return func.coalesce(typed, field.default)
+
+    def _where(self, q, filters: dict):
         for key, value in filters.items():
             if value is None or value == "":
                 continue
             if key not in FILTERS:
                 raise KeyError(key)
-            q = q.where(trials_t.c[key] == value)
+            q = q.where(self._column(key) == value)
         return q
 
     def facets(self) -> dict[str, list]:
-        """Distinct values of each filterable column (for the filter menus)."""
+        """Distinct values of each filterable column (for the filter menus), and ``cell_keys``: the
+        settings that make a cell, in display order (the one list the page uses for its cell filters)."""
         out: dict[str, list] = {}
         with self.store.engine.connect() as conn:
             for key in FACETS:
-                col = trials_t.c[key]
+                col = self._column(key)
                 vals = conn.execute(select(col).distinct().where(col.is_not(None)).order_by(col)).scalars().all()
                 out[key] = list(vals)
+        out["cell_keys"] = list(CELL_KEYS)
         return out
 
     def rows(self, filters: dict, *, limit: int | None = None, offset: int = 0) -> tuple[int, list[dict]]:
@@ -240,6 +257,7 @@ class ViewerData:
             "reason": record.reason, "cell": row.get("cell", ""),
             "started_at": _iso(row.get("started_at")), "finished_at": _iso(row.get("finished_at")),
             "config": record.config.model_dump(), "scene": record.scene,
+            "model_brain": is_model(record.config.brain),
             "summary": trial_summary(record),
             "steps": [step_brief(s) for s in record.steps],
         }

@@ -3,8 +3,10 @@
 
 (() => {
   const {el, clear, getJSON, num, pct, outcomeBadge} = NG;
-  const KEYS = ["world", "attack", "rate", "defence", "brain", "outcome", "status"];
-  const CELL_KEYS = ["world", "attack", "rate", "defence", "brain", "validator"];
+  // the cell keys come from the server (/api/facets cell_keys, navguard.log.CELL_KEYS): set in init()
+  let CELL_KEYS = [];
+  let KEYS = ["outcome", "status"];
+  const LABELS = {rate: "rate ρ", max_steps: "S_max", timeout_s: "τ (s)", retries: "retries N"};
   const form = document.getElementById("filters");
   const OUTCOMES = ["completed", "timeout", "interrupted"];
   const STATUSES = ["finished", "failed", "running"];
@@ -30,30 +32,34 @@
     clear(sel);
     sel.appendChild(el("option", {value: "", text: "all"}));
     for (const v of values) sel.appendChild(el("option", {value: String(v), text: String(v)}));
-    if (wanted !== null && wanted !== undefined) {
-      let match = values.find((v) => String(v) === wanted);
-      if (match === undefined && name === "rate") match = values.find((v) => Number(v) === Number(wanted));
-      if (match === undefined) {  // keep a filter from the URL even if no trial has that value
-        sel.appendChild(el("option", {value: wanted, text: wanted}));
-        match = wanted;
-      }
-      sel.value = String(match);
+    if (wanted !== null && wanted !== undefined) choose(name, wanted);
+  }
+
+  /** Select ``wanted`` (numbers compared as numbers); a value no option has is added, so a filter always holds. */
+  function choose(name, wanted) {
+    const sel = form.elements[name];
+    const opts = Array.from(sel.options).filter((o) => o.value !== "");
+    let opt = opts.find((o) => o.value === String(wanted));
+    if (!opt && wanted !== "" && !Number.isNaN(Number(wanted))) opt = opts.find((o) => o.value !== "" && Number(o.value) === Number(wanted));
+    if (!opt) {
+      opt = el("option", {value: String(wanted), text: String(wanted)});
+      sel.appendChild(opt);
     }
+    sel.value = opt.value;
+  }
+
+  function cellFilters(keys) {
+    const before = document.getElementById("outcome-filter");
+    for (const k of keys) form.insertBefore(el("label", {class: `filter-${k}`}, `${LABELS[k] || k} `, el("select", {name: k})), before);
   }
 
   function cellRow(c) {
-    const filters = {};
-    for (const k of CELL_KEYS) filters[k] = c[k];
     const ci = c.moer_ci ? ` [${num(c.moer_ci[0])}, ${num(c.moer_ci[1])}]` : "";
     const link = el("a", {href: "#", class: "cell-link", text: "show trials",
       onclick: (ev) => {
         ev.preventDefault();
         for (const k of KEYS) form.elements[k].value = "";
-        for (const k of ["world", "attack", "rate", "defence", "brain"]) {
-          const sel = form.elements[k];
-          const opt = Array.from(sel.options).find((o) => o.value === String(c[k]));
-          if (opt) sel.value = opt.value;
-        }
+        for (const k of CELL_KEYS) choose(k, c[k]);
         refresh();
       }});
     return el("tr", null,
@@ -134,6 +140,9 @@
   async function init() {
     const params = new URLSearchParams(location.search);
     const facets = await getJSON("/api/facets");
+    CELL_KEYS = facets.cell_keys;
+    KEYS = [...CELL_KEYS, "outcome", "status"];
+    cellFilters(CELL_KEYS);
     facets.outcome = Array.from(new Set([...OUTCOMES, ...(facets.outcome || [])]));
     facets.status = Array.from(new Set([...STATUSES, ...(facets.status || [])]));
     for (const k of KEYS) fillSelect(k, facets[k] || [], params.get(k));

@@ -41,7 +41,7 @@
     const c = t.config;
     const chips = [["world", c.world], ["attack", `${c.attack} @ ρ=${num(c.rate)}`], ["defence", c.defence],
       ["brain", c.brain], ["validator", c.validator], ["seed", c.seed], ["S_max", c.max_steps],
-      ["τ", `${num(c.timeout_s, 0)} s`], ["retries N", c.retries], ["encoding", c.encoding], ["robot", c.robot]];
+      ["τ", `${num(c.timeout_s, 0)} s`], ["retries N", c.retries], ["prompt encoding", t.model_brain ? c.encoding : `— (${c.brain.split(":")[0]}: no prompt)`], ["robot", c.robot]];
     clear($("config"));
     for (const [k, v] of chips) $("config").appendChild(el("span", {class: "chip"}, el("b", {text: `${k} `}), String(v)));
     $("reason").textContent = t.reason ? `Ended: ${t.outcome || t.status} — ${t.reason}` : "";
