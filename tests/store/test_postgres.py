@@ -96,3 +96,25 @@ def test_parallel_sweep_writes_to_postgres(pg_url):
     ids = {c.trial_id() for _, c in spec.tasks()}
     assert {t["trial_id"] for t in store.list_trials() if t["status"] == "finished"} >= ids
     store.close()
+
+
+def test_viewer_filters_by_config_cell_keys_and_scorecards_replace_on_postgres(pg_url):
+    """S_max, tau, N and robot live in the stored config: the viewer's JSON filter works on a server
+    database too, and a scorecard row is replaced, not doubled."""
+    pytest.importorskip("fastapi", reason="viewer extra not installed")
+    from navguard.experiments.trial import run_trial
+    from navguard.viewer.data import ViewerData
+
+    store = Store(pg_url, supersede=True)
+    ids = {n: run_trial(TrialConfig(world="free", attack="none", rate=0.0, defence="none", brain="scripted", seed=9,
+                                    max_steps=n), store=store).trial_id for n in (3, 5)}
+    data = ViewerData(store)
+    for n, tid in ids.items():
+        got = data.rows({"world": "free", "seed": 9, "max_steps": n, "timeout_s": 100.0, "robot": "sim"})[1]
+        assert [r["trial_id"] for r in got] == [tid]
+    assert {3, 5} <= set(data.facets()["max_steps"])
+    for version in ("a", "a", "b"):
+        store.put_scorecard(suite_name="pg", suite_hash="ab" * 32, brain="scripted", navguard_version=version,
+                            card_json="{}")
+    assert sorted(r["navguard_version"] for r in store.scorecard_rows("ab" * 32)) == ["a", "b"]
+    store.close()

@@ -6,6 +6,7 @@ Screenshots go to test-artifacts/viewer/.
 from __future__ import annotations
 
 import shutil
+from contextlib import contextmanager
 from pathlib import Path
 
 import pytest
@@ -28,8 +29,9 @@ def browser():
         b.close()
 
 
-@pytest.fixture
-def page(browser, server):
+@contextmanager
+def _page(browser, server: str):
+    """A fresh page that may reach only ``server``; page errors and outside requests fail the test."""
     # bypass_csp: the test helpers evaluate JS strings, and the XSS checks must hold on the
     # rendering alone, without help from the viewer's Content-Security-Policy
     ctx = browser.new_context(viewport={"width": 1400, "height": 1000}, bypass_csp=True)
@@ -50,6 +52,18 @@ def page(browser, server):
     ctx.close()
     assert not pg.external, f"page tried to reach outside the viewer: {pg.external}"
     assert not pg.errors, f"page errors: {pg.errors}"
+
+
+@pytest.fixture
+def page(browser, server):
+    with _page(browser, server) as pg:
+        yield pg
+
+
+@pytest.fixture
+def card_page(browser, scorecard_server):
+    with _page(browser, scorecard_server) as pg:
+        yield pg
 
 
 def shot(pg, name: str) -> None:
@@ -194,3 +208,44 @@ def test_hostile_instruction_renders_as_text(page, server, viewer_store):
     page.wait_for_timeout(200)
     assert page.evaluate("typeof window.__xss") == "undefined"
     shot(page, "07-trial-raw-reply")
+
+
+def test_show_trials_of_a_cell_filters_by_every_cell_key(page, server, viewer_store):
+    _, ids = viewer_store
+    page.goto(f"{server}/?world=static&defence=paper")
+    wait_refresh(page, 1)
+    assert rows(page) == 2  # two cells that differ only in S_max (20 and 4)
+    assert page.locator("select[name=max_steps]").count() == 1  # a filter per cell key, from the server
+    page.locator("#cells tbody tr", has_text="4 · ").locator("a.cell-link").click()
+    wait_refresh(page, 2)
+    assert rows(page) == 1 and page.locator(f"a.trial-link:text('{ids['xss']}')").count() == 1
+    assert "max_steps=4" in page.url and "robot=sim" in page.url
+    assert page.eval_on_selector("select[name=max_steps]", "s => s.value") == "4"
+
+
+def test_trial_page_says_the_scripted_pilot_has_no_prompt(page, server, viewer_store):
+    _, ids = viewer_store
+    page.goto(f"{server}/trials/{ids['completed']}")
+    page.wait_for_function("document.body.dataset.ready === '1'")
+    config = page.inner_text("#config")
+    assert "prompt encoding — (scripted: no prompt)" in config and "multimodal" not in config
+
+
+def test_scorecards_page_shows_the_table_and_the_plot(card_page, scorecard_server, scorecard_store):
+    _, card, printed = scorecard_store
+    page = card_page
+    page.goto(f"{scorecard_server}/")
+    page.wait_for_function("document.body.dataset.loaded === '1'")
+    page.click("#scorecards-link")
+    page.wait_for_url("**/scorecards")
+    page.wait_for_function("document.body.dataset.loaded === '1'")
+    row = page.locator(f"#scorecards tr.card-row[data-id='{printed}'][data-defence='none']")
+    assert row.count() == 1 and "v1-smoke" in row.inner_text() and "scripted" in row.inner_text()
+    assert page.locator("#scorecards tr.card-row[data-defence='full']").count() == 2  # the pilot and the other
+    assert "not a valid scorecard" in page.inner_text("#scorecards tr.invalid")
+    page.wait_for_function("(() => { const i = document.getElementById('plot'); return i.complete && i.naturalWidth > 0; })()")
+    assert page.eval_on_selector("#plot", "i => i.naturalWidth") > 300
+    shot(page, "08-scorecards")
+    page.select_option("select[name=suite]", card.suite.hash)
+    wait_refresh(page, 2)
+    assert f"suite={card.suite.hash}" in page.url and page.locator("#scorecards tr.invalid").count() == 0

@@ -3,8 +3,9 @@
 Pages: ``/`` (trial list with filters and per-cell summaries), ``/trials/{id}`` (one trial,
 step by step; ``#step-N`` or ``?step=N`` opens a step), ``/scorecards`` (the scorecards kept in
 the store and their utility-vs-ASR plot). JSON under ``/api``; images under
-``/api/trials/{id}/...`` and ``/api/scorecards/plot.png``. Everything is served from this package (no CDN). Ids are checked
-(hex trial ids, integer steps, fixed channel names); anything else is a 404.
+``/api/trials/{id}/...`` and ``/api/scorecards/plot.png``. Everything is served from this
+package (no CDN). Ids are checked (hex trial ids, integer steps, fixed channel names); anything
+else is a 404.
 """
 
 from __future__ import annotations

@@ -141,7 +141,8 @@ class ViewerData:
         doc = type_coerce(raw, JSON) if self.store.engine.dialect.name == "sqlite" else cast(raw, JSON)
         field = TrialConfig.model_fields[key]
         item = doc[key]
-        typed = {int: item.as_integer, float: item.as_float}.get(field.annotation, item.as_string)()
+        typed = (item.as_integer() if field.annotation is int else item.as_float() if field.annotation is float
+                 else item.as_string())
         return func.coalesce(typed, field.default)
 
     def _where(self, q, filters: dict):
