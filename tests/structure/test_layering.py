@@ -10,6 +10,8 @@ defence that knew the attack's text would be cheating), and the report does not 
 The one module looked up by name instead of imported is each seam's canonical-name function, from
 the fixed table ``navguard.registry.CANONICAL_NAMES`` that ``TrialConfig`` reads (checked in
 ``test_canonical_names.py``): the seam is the name's owner, the config only asks it.
+The viewer sits below the scorecard: its scorecards page reads stored cards through the
+scorecard's schema and draws them with its plot, and the scorecard never imports the viewer.
 """
 
 from __future__ import annotations
@@ -22,7 +24,7 @@ import navguard
 
 ROOT = Path(navguard.__file__).parent
 LAYERS = ["types", "errors", "registry", "provenance", "log", "store", "perception", "world", "robots", "prompt", "brains",
-          "attacks", "defences", "episode", "metrics", "experiments", "envs", "report", "viewer", "scorecard",
+          "attacks", "defences", "episode", "metrics", "experiments", "envs", "report", "scorecard", "viewer",
           "cli_models", "cli_ros", "cli_attack", "cli_scorecard", "cli"]
 """Top to bottom: a unit may import only units above it."""
 FORBIDDEN = {("episode", "store"), ("defences", "attacks"), ("report", "defences")}
