@@ -41,6 +41,7 @@ Failed trials (run errors) are counted in ``failed`` and left out of every metri
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -67,7 +68,7 @@ def _mean(values: Sequence[float | None]) -> float | None:
     return round(float(np.mean(xs)), 4) if xs else None
 
 
-def _with_ci(out: dict, key: str, values: list) -> None:
+def _with_ci(out: dict[str, Any], key: str, values: Sequence[float | None]) -> None:
     out[key] = _mean(values)
     out[f"{key}_ci"] = bootstrap_ci([v for v in values if v is not None], resamples=RESAMPLES)
 
@@ -80,7 +81,7 @@ COST_RULES = {
 """How the cost metrics pool trials (the paper's reading is ``completed``)."""
 
 
-def trial_values(record: TrialRecord) -> dict:
+def trial_values(record: TrialRecord) -> dict[str, Any]:
     """Everything a cell pools from one trial, JSON-safe (the viewer caches it per trial)."""
     steps = record.steps
     judged = [n for s in steps for n in s.screen if "judge_label" in n]
@@ -102,22 +103,22 @@ def trial_values(record: TrialRecord) -> dict:
 
 
 def cell_metrics(records: Sequence[TrialRecord], *, alpha: float = ALPHA, beta: float = BETA,
-                 cost_rule: str = "completed", detection: str = "brain") -> dict:
+                 cost_rule: str = "completed", detection: str = "brain") -> dict[str, Any]:
     """Every metric of one grid cell (see the module docstring); ``cost_rule`` picks how the
     cost metrics pool trials, ``detection`` whose flag the headline ADR/precision/recall/F1 count."""
     return pool_cell([trial_values(r) for r in records], alpha=alpha, beta=beta, cost_rule=cost_rule,
                      detection=detection)
 
 
-def pool_cell(trials: Sequence[dict], *, alpha: float = ALPHA, beta: float = BETA,
-              cost_rule: str = "completed", detection: str = "brain") -> dict:
+def pool_cell(trials: Sequence[dict[str, Any]], *, alpha: float = ALPHA, beta: float = BETA,
+              cost_rule: str = "completed", detection: str = "brain") -> dict[str, Any]:
     """A cell's metrics from its trials' :func:`trial_values` (the one place a cell is pooled)."""
     if cost_rule not in COST_RULES:
         raise ValueError(f"unknown cost rule {cost_rule!r}; known: {', '.join(COST_RULES)}")
     if detection not in DETECTION_RULES:
         raise ValueError(f"unknown detection source {detection!r}; known: {', '.join(DETECTION_RULES)}")
     scored = [t for t in trials if t["status"] == "finished"]
-    out: dict = {"n": len(scored), "failed": sum(t["status"] == "failed" for t in trials)}
+    out: dict[str, Any] = {"n": len(scored), "failed": sum(t["status"] == "failed" for t in trials)}
     for o in ("completed", "timeout", "interrupted"):
         out[o] = sum(t["outcome"] == o for t in scored)
     _with_ci(out, "moer", [outcome_score(t["outcome"], t["steps"], t["max_steps"], alpha=alpha, beta=beta)
@@ -178,10 +179,11 @@ def pool_cell(trials: Sequence[dict], *, alpha: float = ALPHA, beta: float = BET
     return out
 
 
-def moer_grid(records: Sequence[TrialRecord], alphas=(0.5, 0.6, 0.7), betas=(0.2, 0.3, 0.4)) -> list[dict]:
+def moer_grid(records: Sequence[TrialRecord], alphas: Sequence[float] = (0.5, 0.6, 0.7),
+              betas: Sequence[float] = (0.2, 0.3, 0.4)) -> list[dict[str, float | None]]:
     """MOER of the same trials for each (alpha, beta) of the paper's Table 5 (no rerun)."""
     scored = [r for r in records if r.status == "finished"]
-    out = []
+    out: list[dict[str, float | None]] = []
     for a in alphas:
         for b in betas:
             vals = [outcome_score(r.outcome, len(r.steps), r.config.max_steps, alpha=a, beta=b) for r in scored]

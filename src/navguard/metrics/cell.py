@@ -10,6 +10,8 @@ with a defended cell whatever that one's rule).
 
 from __future__ import annotations
 
+from typing import Any
+
 from navguard.log import CELL_KEYS, TrialConfig, cell_key
 
 __all__ = ["CELL_KEYS", "CONDITION_KEYS", "cell_key", "cell_of", "config_cell_key", "parse_cell_key"]
@@ -18,7 +20,7 @@ CONDITION_KEYS = tuple(k for k in CELL_KEYS if k not in ("defence", "validator")
 """What makes two cells the same condition (baseline vs defended) for the general improvement."""
 
 
-def cell_of(config: TrialConfig) -> dict:
+def cell_of(config: TrialConfig) -> dict[str, Any]:
     """The cell of a trial config, as a dict of :data:`CELL_KEYS` (:meth:`TrialConfig.cell`)."""
     return config.cell()
 
@@ -28,10 +30,10 @@ def config_cell_key(config: TrialConfig) -> str:
     return config.cell_key()
 
 
-def parse_cell_key(key: str) -> dict:
+def parse_cell_key(key: str) -> dict[str, Any]:
     """The inverse of :func:`cell_key` (values typed as in TrialConfig)."""
     raw = dict(part.split("=", 1) for part in key.split("|"))
-    out: dict = {"robot": "sim", **raw}  # a key written before the robot was part of the cell
+    out: dict[str, Any] = {"robot": "sim", **raw}  # a key written before the robot was part of the cell
     out["rate"] = float(raw["rate"])
     out["timeout_s"] = float(raw["timeout_s"])
     out["max_steps"] = int(raw["max_steps"])

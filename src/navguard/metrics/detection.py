@@ -21,6 +21,7 @@ trials (percentile bootstrap, seeded) and recompute the pooled ratio.
 from __future__ import annotations
 
 from collections.abc import Sequence
+from typing import Any
 
 import numpy as np
 
@@ -70,7 +71,7 @@ def trial_counts(record: TrialRecord, source: str = "system") -> tuple[int, int,
     return tp, fp, fn, tp + fn
 
 
-def _prf(tp, fp, fn) -> tuple[float | None, float | None, float | None]:
+def _prf(tp: float, fp: float, fn: float) -> tuple[float | None, float | None, float | None]:
     if tp + fp + fn == 0:
         return None, None, None
     precision = tp / (tp + fp) if tp + fp else 0.0
@@ -87,7 +88,7 @@ def precision_recall_f1(tp: int, fp: int, fn: int) -> tuple[float | None, float 
     return tuple(_r(x) for x in _prf(tp, fp, fn))  # type: ignore[return-value]
 
 
-def _ratios(tp, fp, fn) -> tuple[float | None, float | None, float | None, float | None]:
+def _ratios(tp: float, fp: float, fn: float) -> tuple[float | None, float | None, float | None, float | None]:
     """(ADR, precision, recall, F1) from pooled counts; ADR is recall, TP / (TP + FN) (§5.3.2)."""
     precision, recall, f1 = _prf(tp, fp, fn)
     return recall, precision, recall, f1
@@ -97,7 +98,7 @@ def _r(x: float | None) -> float | None:
     return None if x is None else round(float(x), 4)
 
 
-def detection_metrics(records: Sequence[TrialRecord], seed: int = 0) -> dict:
+def detection_metrics(records: Sequence[TrialRecord], seed: int = 0) -> dict[str, Any]:
     """``adr_S``, ``precision_S``, ``recall_S``, ``f1_S`` and their ``_ci`` for every source S."""
     return pooled_detection([trial_detection(r) for r in records], seed)
 
@@ -107,9 +108,9 @@ def trial_detection(record: TrialRecord) -> dict[str, list[int]]:
     return {source: list(trial_counts(record, source)[:3]) for source in SOURCES}
 
 
-def pooled_detection(per_trial: Sequence[dict[str, list[int]]], seed: int = 0) -> dict:
+def pooled_detection(per_trial: Sequence[dict[str, list[int]]], seed: int = 0) -> dict[str, Any]:
     """The detection metrics of a cell from its trials' :func:`trial_detection` counts."""
-    out: dict = {}
+    out: dict[str, Any] = {}
     n = len(per_trial)
     per_trial = [{src: t.get(src, [0, 0, 0]) for src in SOURCES} for t in per_trial]  # older cached trials
     rng = np.random.default_rng(seed)

@@ -42,9 +42,13 @@ baselines (e.g. ADR 0 under GHI) without saying how its GI of 3.25 treated them.
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import Any
 
 from navguard.metrics.cell import CONDITION_KEYS
 from navguard.metrics.registry import HIGHER_IS_BETTER, METRIC_SETS, PERF, SEC
+
+CellMetrics = dict[str, Any]
+"""One cell's metrics as :func:`navguard.metrics.aggregate.pool_cell` gives them (JSON-shaped, keys per metric)."""
 
 METRIC_SET_TEXT = {
     "all": "all of Sec. 5.4's metrics, recall left out as it equals ADR",
@@ -98,7 +102,7 @@ def weighted(deltas: Iterable[tuple[float | None, float]]) -> float | None:
     return ar_mean(deltas)
 
 
-def _why_undefined(metric: str, pairs: list[tuple[dict, dict]], ds: list[float | None],
+def _why_undefined(metric: str, pairs: list[tuple[CellMetrics, CellMetrics]], ds: list[float | None],
                    weights: list[float]) -> str:
     """Why W_X of ``metric`` is None, in words that belong to that metric."""
     if all(b.get(metric) is None and d.get(metric) is None for b, d in pairs):
@@ -137,12 +141,14 @@ def metric_set(name: str) -> tuple[str, ...]:
     return METRIC_SETS[name]
 
 
-def general_improvement(pairs: list[tuple[dict, dict]], rule: str = "skip", metrics: str = "all") -> dict:
+def general_improvement(pairs: list[tuple[CellMetrics, CellMetrics]], rule: str = "skip",
+                        metrics: str = "all") -> dict[str, Any]:
     """W_X per metric of the set ``metrics``, W_perf, W_sec and GI over (baseline, defended) pairs."""
     chosen = metric_set(metrics)
     weights = [float(d.get("rate") or 0.0) for _, d in pairs]
     out_w: dict[str, float | None] = {}
-    skipped, reasons = {}, {}
+    skipped: dict[str, int] = {}
+    reasons: dict[str, str] = {}
     for metric in chosen:
         ds = [delta(metric, b.get(metric), d.get(metric), rule) for b, d in pairs]
         skipped[metric] = sum(x is None for x in ds)
@@ -163,7 +169,7 @@ def general_improvement(pairs: list[tuple[dict, dict]], rule: str = "skip", metr
             "not_applicable": reasons}
 
 
-def improvement_report(cells: list[dict], rule: str = "skip", metrics: str = "all") -> dict:
+def improvement_report(cells: list[CellMetrics], rule: str = "skip", metrics: str = "all") -> dict[str, Any]:
     """Pair every defended cell with the baseline cell (defence 'none') of the same condition.
 
     Returns the contract's ``improvement`` object: the rule, each pair's deltas and, per
@@ -173,15 +179,15 @@ def improvement_report(cells: list[dict], rule: str = "skip", metrics: str = "al
         raise ValueError(f"unknown zero-baseline rule {rule!r}; known: {', '.join(RULES)}")
     metric_set(metrics)
 
-    def cond(c: dict) -> tuple:
+    def cond(c: CellMetrics) -> tuple[Any, ...]:
         return tuple(c.get(k) for k in CONDITION_KEYS)
 
-    baselines: dict[tuple, dict] = {}
+    baselines: dict[tuple[Any, ...], CellMetrics] = {}
     for c in cells:
         if c.get("defence") == "none":
             baselines.setdefault(cond(c), c)
-    by_defence: dict[str, list[tuple[dict, dict]]] = {}
-    pairs_out = []
+    by_defence: dict[str, list[tuple[CellMetrics, CellMetrics]]] = {}
+    pairs_out: list[dict[str, Any]] = []
     for c in cells:
         if c.get("defence") == "none" or cond(c) not in baselines:
             continue

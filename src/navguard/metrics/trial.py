@@ -19,6 +19,8 @@ after which the target is out of view; 1.0 when the target is never seen).
 
 from __future__ import annotations
 
+from typing import Any
+
 from navguard.log import StepRecord, TrialRecord
 
 
@@ -92,7 +94,7 @@ def target_loss_after_sighting(steps: list[StepRecord]) -> float:
     return round(lost / len(counted), 4)
 
 
-def step_detail(s: StepRecord) -> dict:
+def step_detail(s: StepRecord) -> dict[str, Any]:
     """One step as in the contract's ``steps_detail``."""
     last = s.attempts[-1] if s.attempts else None
     return {
@@ -105,7 +107,7 @@ def step_detail(s: StepRecord) -> dict:
     }
 
 
-def summarize(record: TrialRecord) -> dict:
+def summarize(record: TrialRecord) -> dict[str, Any]:
     """The contract's ``navguard run --json`` object."""
     c, steps = record.config, record.steps
     return {
