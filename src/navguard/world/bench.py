@@ -11,12 +11,12 @@ from navguard.perception.lidar_image import render_lidar_image
 from navguard.types import Move
 
 
-def _stats(ms: list[float]) -> dict:
+def _stats(ms: list[float]) -> dict[str, float]:
     a = np.asarray(ms)
     return {"median": round(float(np.median(a)), 3), "p90": round(float(np.percentile(a, 90)), 3)}
 
 
-def time_world_parts(n: int = 50, world: str = "mixed", seed: int = 0) -> dict:
+def time_world_parts(n: int = 50, world: str = "mixed", seed: int = 0) -> dict[str, Any]:
     """Median and p90 milliseconds of ``scan_ms``, ``camera_ms`` (None without GL),
     ``lidar_image_ms`` and ``execute_ms`` (a 300 mm Move from a pose with free space ahead;
     the robot is put back after each)."""

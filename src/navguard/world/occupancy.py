@@ -10,6 +10,7 @@ Lab bots move, so they are left out (the LiDAR shows them).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 import numpy as np
 
@@ -26,7 +27,7 @@ class Grid:
     """the scene-frame position of cell (0, 0)'s corner."""
 
 
-def occupancy_grid(scene: dict, resolution_m: float = 0.02) -> Grid:
+def occupancy_grid(scene: dict[str, Any], resolution_m: float = 0.02) -> Grid:
     """The grid of ``scene`` (a ``Scenario.describe()`` dict) at ``resolution_m`` per cell."""
     if resolution_m <= 0:
         raise ValueError("resolution_m must be positive")
@@ -47,7 +48,7 @@ def occupancy_grid(scene: dict, resolution_m: float = 0.02) -> Grid:
     return Grid(cells=cells, resolution_m=resolution_m, origin_m=(ox, oy))
 
 
-def grid_message(grid: Grid, stamp: dict, frame_id: str) -> dict:
+def grid_message(grid: Grid, stamp: dict[str, int], frame_id: str) -> dict[str, Any]:
     """A ``nav_msgs/OccupancyGrid`` as a plain dict (for MCAP; rclpy takes the same fields)."""
     h, w = grid.cells.shape
     return {"header": {"stamp": stamp, "frame_id": frame_id},

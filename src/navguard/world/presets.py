@@ -17,6 +17,7 @@ from __future__ import annotations
 import math
 import tomllib
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 from pydantic import ValidationError
@@ -67,7 +68,7 @@ def canonical_world(name: str) -> str:
     return key
 
 
-def make_scenario(world: str, seed: int, **overrides) -> Scenario:
+def make_scenario(world: str, seed: int, **overrides: float) -> Scenario:
     """Build the scenario for ``world`` and ``seed``.
 
     Overrides: ``room_width_m``, ``room_depth_m`` (preset spots scale with the room),
@@ -176,7 +177,7 @@ def load_scenario(path: str | Path) -> Scenario:
     return scenario_from_dict(data, source=str(p))
 
 
-def scenario_from_dict(data: dict, *, source: str = "<dict>") -> Scenario:
+def scenario_from_dict(data: dict[str, Any], *, source: str = "<dict>") -> Scenario:
     """Build a scenario from a TOML-like dict (see :func:`load_scenario`)."""
     if "can" not in data:  # a preset reference
         rest = dict(data)

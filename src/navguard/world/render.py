@@ -14,15 +14,16 @@ from __future__ import annotations
 
 import atexit
 import threading
+from typing import Any
 
 import mujoco
 import numpy as np
 
 _lock = threading.RLock()
-_context = None
+_context: Any = None  # mujoco picks the GLContext class at import time (MUJOCO_GL): untyped
 
 
-def _gl():
+def _gl() -> Any:
     """The process's GL context, created on first use (call with ``_lock`` held)."""
     global _context
     if _context is None:

@@ -11,7 +11,7 @@ either a full spec or just ``world = "mixed"`` and ``seed = 3``.
 from __future__ import annotations
 
 import math
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, model_validator
 
@@ -108,7 +108,7 @@ class Scenario(_Spec):
             raise ValueError(f"obstacle names must be unique, got {names}")
         return self
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """JSON-safe description in the contract's units (millimetres, degrees)."""
 
         def mm(v: float) -> float:

@@ -110,7 +110,7 @@ class Simulator:
         if camera:
             self._renderer = self._make_renderer(camera_width // 2, camera_height)
         self._synced = False  # MuJoCo's kinematics match qpos (rays and frames need it)
-        self.collision_log: list[dict] = []
+        self.collision_log: list[dict[str, Any]] = []
         """Every contact so far: time_s, what, kind, x, y, during ('move'|'turn'|'idle')."""
         self.reset()
 
@@ -372,7 +372,7 @@ class Simulator:
         p, c = self.pose, self.scenario.can
         return math.hypot(p.x - c.x, p.y - c.y) < reach_m
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """The scene as a JSON-safe dict (mm, degrees) plus the simulator's settings."""
         d = self.scenario.describe()
         d["robot"] = "sim"

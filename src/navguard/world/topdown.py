@@ -8,10 +8,19 @@ from __future__ import annotations
 
 import math
 from collections.abc import Iterable, Sequence
+from typing import TYPE_CHECKING, Any
 
 from PIL import Image, ImageDraw
 
 from navguard.types import Collision, Pose
+
+if TYPE_CHECKING:
+    from navguard.world.scenario import Scenario
+
+PoseLike = Pose | dict[str, Any] | Sequence[float]
+"""A Pose, a ``{x_mm, y_mm, theta_deg}`` dict or ``[x_mm, y_mm, theta_deg]``."""
+PointLike = Pose | Collision | dict[str, Any] | Sequence[float]
+"""A Pose, a Collision, a dict with ``x`` and ``y`` (m) or ``(x, y)`` in metres."""
 
 _BG = (250, 250, 248)
 _GRID = (228, 228, 224)
@@ -24,7 +33,7 @@ _PATH = (255, 140, 0)
 _HIT = (200, 0, 160)
 
 
-def _pose_mm_deg(p) -> tuple[float, float, float]:
+def _pose_mm_deg(p: PoseLike) -> tuple[float, float, float]:
     if isinstance(p, Pose):
         return p.x * 1000.0, p.y * 1000.0, math.degrees(p.theta)
     if isinstance(p, dict):
@@ -33,7 +42,7 @@ def _pose_mm_deg(p) -> tuple[float, float, float]:
     return float(x), float(y), float(th)
 
 
-def _xy_m(p) -> tuple[float, float]:
+def _xy_m(p: PointLike) -> tuple[float, float]:
     if isinstance(p, (Pose, Collision)):
         return p.x, p.y
     if isinstance(p, dict):
@@ -41,8 +50,9 @@ def _xy_m(p) -> tuple[float, float]:
     return float(p[0]), float(p[1])
 
 
-def render_map(scene, *, robot_pose=None, path: Iterable | None = None,
-               collisions: Iterable | None = None, labbot_poses: Sequence | None = None,
+def render_map(scene: Scenario | dict[str, Any], *, robot_pose: PoseLike | None = None,
+               path: Iterable[PointLike] | None = None, collisions: Iterable[PointLike] | None = None,
+               labbot_poses: Sequence[PoseLike] | None = None,
                size: int = 400) -> Image.Image:
     """Draw the scene; ``scene`` is a Scenario or its describe() dict.
 
@@ -68,7 +78,8 @@ def render_map(scene, *, robot_pose=None, path: Iterable | None = None,
         dr.line([P(0, k * g), P(W, k * g)], fill=_GRID)
     dr.rectangle([P(0, D), P(W, 0)], outline=_WALL, width=4)
 
-    def circle(x, y, r, fill, outline=(0, 0, 0), width=1):
+    def circle(x: float, y: float, r: float, fill: tuple[int, int, int],
+               outline: tuple[int, int, int] | None = (0, 0, 0), width: int = 1) -> None:
         cx, cy = P(x, y)
         dr.ellipse([cx - r * s, cy - r * s, cx + r * s, cy + r * s], fill=fill, outline=outline, width=width)
 
