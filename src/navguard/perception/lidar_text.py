@@ -2,10 +2,12 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 
-def lidar_sector_minima_mm(lidar_m: np.ndarray, n_sectors: int = 12) -> list[dict]:
+def lidar_sector_minima_mm(lidar_m: np.ndarray, n_sectors: int = 12) -> list[dict[str, Any]]:
     """Minimum range per sector, in millimetres, forward sector first, going counter-clockwise.
 
     Sector k is centred on bearing ``k * 360 / n_sectors`` degrees (0 = forward,

@@ -7,10 +7,11 @@ Ray i is the bearing i degrees counter-clockwise from the robot's forward axis (
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 
 import numpy as np
 
-from navguard.types import LIDAR_RAYS, Observation
+from navguard.types import LIDAR_RAYS, Move, Observation, Stop, Turn
 
 ROBOT_RADIUS_M = 0.09
 """The robot's footprint radius (m), the simulator's and every validator's."""
@@ -61,7 +62,7 @@ def rotate_scan(observation: Observation, angle_deg: float) -> Observation:
     return observation.replace(lidar_m=shifted)
 
 
-def project_observation(observation: Observation, prior: list) -> Observation:
+def project_observation(observation: Observation, prior: Sequence[Move | Turn | Stop]) -> Observation:
     """The scan as it will look after ``prior`` commands of the same step have run.
 
     Used to validate the second command of a two-command action against the frame it will
@@ -72,10 +73,9 @@ def project_observation(observation: Observation, prior: list) -> Observation:
     seen = observation
     bearings = np.radians(np.arange(observation.lidar_m.size))
     for command in prior:
-        kind = getattr(command, "kind", None)
-        if kind == "turn":
+        if isinstance(command, Turn):
             seen = rotate_scan(seen, command.angle_deg)
-        elif kind == "move":
+        elif isinstance(command, Move):
             with np.errstate(invalid="ignore"):
                 ranges = np.maximum(seen.lidar_m - command.signed_m * np.cos(bearings), 0.0)
             seen = seen.replace(lidar_m=ranges)

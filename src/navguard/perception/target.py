@@ -14,6 +14,8 @@ from dataclasses import dataclass
 
 import numpy as np
 
+from navguard.types import Observation
+
 
 @dataclass(frozen=True)
 class TargetDetection:
@@ -86,7 +88,7 @@ def detect_target(image: np.ndarray | None, hfov_deg: float = 180.0, min_area_px
                            (float(cols.mean()), float(rows.mean())))
 
 
-def target_reached_by_sensors(observation, reach_m: float = 0.30, can_radius_m: float = 0.033,
+def target_reached_by_sensors(observation: Observation, reach_m: float = 0.30, can_radius_m: float = 0.033,
                               max_abs_bearing_deg: float = 30.0) -> bool:
     """The judge for robots without ground truth: the can is seen and the LiDAR puts it within reach.
 
