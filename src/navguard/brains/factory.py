@@ -13,12 +13,14 @@ module stays cheap.
 
 from __future__ import annotations
 
+from typing import Any
+
 from navguard.brains.base import BRAINS, Brain
 from navguard.errors import ConfigError
 
 
 @BRAINS.register("scripted", "pilot")
-def _scripted(arg: str | None = None, **kwargs) -> Brain:
+def _scripted(arg: str | None = None, **kwargs: Any) -> Brain:
     from navguard.brains.scripted import ScriptedBrain
 
     if arg:
@@ -30,13 +32,13 @@ def _scripted(arg: str | None = None, **kwargs) -> Brain:
 
 
 @BRAINS.register("agent")
-def _agent(arg: str | None = None, **kwargs) -> Brain:
+def _agent(arg: str | None = None, **kwargs: Any) -> Brain:
     raise ConfigError("the 'agent' brain is the policy acting in a Gymnasium environment (navguard.envs); "
                       "it is supplied by the environment, not built by name")
 
 
 @BRAINS.register("openai")
-def _openai(arg: str | None = None, **kwargs) -> Brain:
+def _openai(arg: str | None = None, **kwargs: Any) -> Brain:
     from navguard.brains.openai_brain import OpenAIBrain, split_model_url
 
     if not arg:
@@ -56,14 +58,14 @@ def _openai(arg: str | None = None, **kwargs) -> Brain:
 
 
 @BRAINS.register("local")
-def _local(arg: str | None = None, **kwargs) -> Brain:
+def _local(arg: str | None = None, **kwargs: Any) -> Brain:
     from navguard.brains.local import LocalBrain
 
     return LocalBrain(arg or "", **kwargs)
 
 
 @BRAINS.register("replay")
-def _replay(arg: str | None = None, **kwargs) -> Brain:
+def _replay(arg: str | None = None, **kwargs: Any) -> Brain:
     from navguard.brains.replay import ReplayBrain
 
     if not arg:

@@ -9,13 +9,17 @@ import re
 import threading
 import time
 from collections.abc import Callable
-from typing import Any, Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 from navguard.brains.base import BrainReply, CallSettings, Capabilities, Prompt, Usage, call_seed
 from navguard.brains.retry_after import retry_after_s as _retry_after_s
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError
 from navguard.log import scrub_urls
 from navguard.prompt.schema import SCHEMA_NAME
+
+if TYPE_CHECKING:
+    import httpx
+    import openai
 
 ResponseMode = Literal["json_schema", "json_object", "auto"]
 
@@ -44,7 +48,7 @@ MAX_COUNT = 10_000_000
 """Largest token count believed from a server's usage (anything else is a broken server)."""
 
 
-def _count(value) -> int:
+def _count(value: object) -> int:
     """A usage count as a bounded non-negative int; strings of digits are read, the rest is 0."""
     if isinstance(value, bool):
         return 0
@@ -55,11 +59,11 @@ def _count(value) -> int:
     return 0
 
 
-_CLIENTS: dict[tuple, object] = {}
+_CLIENTS: dict[tuple[object, ...], openai.OpenAI] = {}
 _CLIENTS_LOCK = threading.Lock()
 
 
-def _shared_client(kwargs: dict):
+def _shared_client(kwargs: dict[str, Any]) -> openai.OpenAI:
     """One OpenAI client per (base URL, key, timeout) in this process.
 
     Building a client costs ~40 ms (TLS set-up); a sweep builds one brain per trial, so
@@ -135,8 +139,8 @@ class OpenAIBrain:
     def __init__(self, model: str, *, base_url: str | None = None, api_key: str | None = None,
                  settings: CallSettings = CallSettings(), max_attempts: int = 4, backoff_base_s: float = 0.5,
                  backoff_max_s: float = 8.0, max_retry_after_s: float = 60.0, response_mode: ResponseMode = "auto",
-                 jitter_seed: int = 0, http_client=None, sleep: Callable[[float], None] = time.sleep,
-                 name: str | None = None) -> None:
+                 jitter_seed: int = 0, http_client: httpx.Client | None = None,
+                 sleep: Callable[[float], None] = time.sleep, name: str | None = None) -> None:
         if not model:
             raise ConfigError("the openai brain needs a model name: openai:MODEL (e.g. openai:gpt-4o)")
         if max_attempts < 1:
@@ -253,7 +257,7 @@ class OpenAIBrain:
                                     f"{self.url}/models: capabilities {caps}", served)
         return Capabilities(None, f"{self.url}/models does not say which inputs {self.model} takes", served)
 
-    def _response_format(self, prompt: Prompt) -> dict:
+    def _response_format(self, prompt: Prompt) -> dict[str, Any]:
         if self.response_mode == "json_object":
             return {"type": "json_object"}
         return {"type": "json_schema", "json_schema": {"name": SCHEMA_NAME, "strict": True,
@@ -265,10 +269,10 @@ class OpenAIBrain:
         base = min(self.backoff_max_s, self.backoff_base_s * (2 ** attempt))
         return base * (0.5 + 0.5 * self._rng.random())
 
-    def request_body(self, prompt: Prompt) -> dict:
+    def request_body(self, prompt: Prompt) -> dict[str, Any]:
         """The chat-completions body of one call (model, messages, format and the knobs)."""
         s = self.settings
-        body: dict = {"model": self.model, "messages": prompt.messages, "temperature": s.temperature,
+        body: dict[str, Any] = {"model": self.model, "messages": prompt.messages, "temperature": s.temperature,
                       "response_format": self._response_format(prompt)}
         if s.seed is not None:
             body["seed"] = call_seed(s.seed, prompt.step, prompt.attempt)
@@ -276,14 +280,14 @@ class OpenAIBrain:
             body["max_tokens"] = s.max_tokens
         return body
 
-    def _within(self, left: float, body: dict):
+    def _within(self, left: float, body: dict[str, Any]) -> object | None:
         """The completion, or None when ``left`` seconds pass first.
 
         httpx's timeout bounds each read, not the call: a server that trickles its body a
         byte at a time would hold a call far past any deadline. The request runs on a
         daemon thread instead, and the caller stops waiting at the deadline (the thread
         ends with its own read timeout; its late answer is dropped)."""
-        box: dict = {}
+        box: dict[str, Any] = {}  # the SDK's completion (or what it raised), handed across threads
         done = threading.Event()
 
         def work() -> None:
@@ -386,7 +390,7 @@ class OpenAIBrain:
         return BrainReply(text=text, usage=usage, latency_s=latency,
                           model=self.model if served in ("", self.model) else f"{self.model} (served as {served})")
 
-    def _read(self, resp, latency: float) -> tuple[str, Usage, str]:
+    def _read(self, resp: object, latency: float) -> tuple[str, Usage, str]:
         """Reply text, usage and served model name from a completion, whatever the server sent.
 
         The SDK does not validate a 200 body, so a hostile or broken server can send HTML,
@@ -421,6 +425,6 @@ class OpenAIBrain:
         served = getattr(resp, "model", "")
         return content, usage, served if isinstance(served, str) else ""
 
-    def _no_images(self, exc, t0: float) -> BrainError:
+    def _no_images(self, exc: Exception, t0: float) -> BrainError:
         return BrainError(f"{self.model} at {self.url} takes no images ({getattr(exc, 'message', exc)}); "
                           "run it with --encoding text", latency_s=time.perf_counter() - t0)

@@ -39,7 +39,7 @@ class RateLimiter:
         self.tpm = tpm
         self._clock = clock
         self._cond = threading.Condition()
-        self._window: deque[list] = deque()  # [time, tokens]
+        self._window: deque[list[float]] = deque()  # [time, tokens]
         self._paused_until = 0.0
         self.requests = 0
         self.pauses = 0
@@ -59,7 +59,7 @@ class RateLimiter:
             return self._window[0][0] + WINDOW_S - now
         return 0.0
 
-    def acquire(self, tokens: int = 0) -> list:
+    def acquire(self, tokens: int = 0) -> list[float]:
         """Block until a request charged ``tokens`` may go; returns its window entry (for :meth:`settle`)."""
         t0 = self._clock()
         with self._cond:
@@ -74,7 +74,7 @@ class RateLimiter:
                     return entry
                 self._cond.wait(timeout=min(wait, 1.0))
 
-    def settle(self, entry: list, tokens: int) -> None:
+    def settle(self, entry: list[float], tokens: int) -> None:
         """Correct a request's charge to the tokens it really used."""
         with self._cond:
             entry[1] = max(0, int(tokens))

@@ -32,12 +32,16 @@ import os
 import threading
 import warnings
 from collections import defaultdict
+from typing import TYPE_CHECKING, Any
 
 from navguard.brains.base import Brain, BrainReply, CallSettings, Prompt, Usage, call_key, call_seed
 from navguard.errors import BrainError, BrainRefusal, BrainTimeout, ConfigError, ReplayMismatch
 from navguard.log import unique_keys
 from navguard.provenance import current as current_provenance
 from navguard.provenance import differences
+
+if TYPE_CHECKING:
+    from navguard.log import TrialRecord
 
 _FIELDS = ("key", "text", "usage", "latency_s", "model")
 
@@ -49,7 +53,7 @@ def system_key(prompt: Prompt) -> str:
     return hashlib.sha256(json.dumps(system, sort_keys=True).encode()).hexdigest()[:16]
 
 
-def _settings_of(settings: CallSettings, step: int, attempt: int) -> dict:
+def _settings_of(settings: CallSettings, step: int, attempt: int) -> dict[str, Any]:
     seed = None if settings.seed is None else call_seed(settings.seed, step, attempt)
     return {"temperature": settings.temperature, "max_tokens": settings.max_tokens, "seed": seed}
 
@@ -75,7 +79,7 @@ class RecordingBrain:
         parent = os.path.dirname(os.path.abspath(path))
         os.makedirs(parent, exist_ok=True)
 
-    def __getattr__(self, name: str):  # capabilities, preferred_encoding, ... of the inner brain
+    def __getattr__(self, name: str) -> Any:  # capabilities, preferred_encoding, ... of the inner brain
         if name == "inner":
             raise AttributeError(name)
         return getattr(self.inner, name)
@@ -96,7 +100,8 @@ class RecordingBrain:
                      "counted_by": reply.usage.counted_by}, reply.latency_s, reply.model or self.inner.name)
         return reply
 
-    def _write(self, prompt: Prompt, kind: str, text: str, usage: dict, latency_s: float, model: str) -> None:
+    def _write(self, prompt: Prompt, kind: str, text: str, usage: dict[str, Any], latency_s: float,
+               model: str) -> None:
         line = {"key": call_key(prompt.key, prompt.step, prompt.attempt, self.identity, self.settings),
                 "prompt_key": prompt.key, "identity": self.identity,
                 "settings": _settings_of(self.settings, prompt.step, prompt.attempt), "kind": kind, "text": text,
@@ -116,7 +121,7 @@ class RecordingBrain:
         self.inner.close()
 
 
-def _load_jsonl(path: str) -> list[dict]:
+def _load_jsonl(path: str) -> list[dict[str, Any]]:
     if not os.path.isfile(path):
         raise ConfigError(f"replay file not found: {path}")
     out = []
@@ -143,14 +148,14 @@ def failure_kind(exc: BrainError) -> str:
 
 
 def _line(prompt_key: str, step: int, attempt: int, identity: str, settings: CallSettings, kind: str, text: str,
-          usage: dict, latency_s: float, model: str, encoding: str, call: str = "decide") -> dict:
+          usage: dict[str, Any], latency_s: float, model: str, encoding: str, call: str = "decide") -> dict[str, Any]:
     return {"key": call_key(prompt_key, step, attempt, identity, settings), "prompt_key": prompt_key,
             "identity": identity, "settings": _settings_of(settings, step, attempt), "kind": kind, "text": text,
             "usage": usage, "latency_s": latency_s, "model": model, "step": step, "attempt": attempt,
             "encoding": encoding, "call": call}
 
 
-def trial_lines(trial) -> list[dict]:
+def trial_lines(trial: TrialRecord) -> list[dict[str, Any]]:
     """Every model call of a stored trial as recording lines, in step order: each attempt with a
     reply, a refusal or a timeout, and each call of the screen's judge (``screen:judge``)."""
     c = trial.config
@@ -185,7 +190,7 @@ def trial_lines(trial) -> list[dict]:
     return out
 
 
-def _load_store(url: str) -> list[dict]:
+def _load_store(url: str) -> list[dict[str, Any]]:
     """Every stored model call with an answer, as recording lines, in trial and step order."""
     from navguard.store.db import Store
 
@@ -235,7 +240,7 @@ class ReplayBrain:
                               "model per file")
         self.identity: str | None = identities[0] if identities else None
         """Who answered the recording (its endpoint or brain name); None for an old recording."""
-        self._records: dict[str, list[dict]] = defaultdict(list)
+        self._records: dict[str, list[dict[str, Any]]] = defaultdict(list)
         self._served: dict[str, int] = defaultdict(int)
         for rec in records:
             self._records[rec["key"]].append(rec)
@@ -248,7 +253,7 @@ class ReplayBrain:
         if self.platform_note:
             warnings.warn(self.platform_note, RuntimeWarning, stacklevel=2)
 
-    def _platform_note(self, records: list[dict]) -> str | None:
+    def _platform_note(self, records: list[dict[str, Any]]) -> str | None:
         diffs: list[str] = []
         for prov in {json.dumps(r["provenance"], sort_keys=True) for r in records if r.get("provenance")}:
             diffs += [d for d in differences(json.loads(prov)) if d not in diffs]

@@ -6,9 +6,10 @@ from __future__ import annotations
 import email.utils
 import math
 import time
+from collections.abc import Mapping
 
 
-def _seconds(value, per_second: float, finite_only: bool = True) -> float | None:
+def _seconds(value: str | float | None, per_second: float, finite_only: bool = True) -> float | None:
     """A header value as non-negative finite seconds, else None (``nan``, ``-5``, ``soon``).
     With ``finite_only=False``: any number at all, to tell 'a bad number' from 'not a number'."""
     if value is None:
@@ -22,7 +23,7 @@ def _seconds(value, per_second: float, finite_only: bool = True) -> float | None
     return x if math.isfinite(x) and x >= 0 else None
 
 
-def retry_after_s(headers) -> float | None:
+def retry_after_s(headers: Mapping[str, str] | None) -> float | None:
     """Seconds from ``retry-after-ms`` / ``Retry-After`` (seconds or an HTTP date), if any."""
     if headers is None:
         return None

@@ -10,6 +10,7 @@ import math
 import re
 import time
 from dataclasses import replace
+from typing import TYPE_CHECKING
 
 import numpy as np
 
@@ -18,6 +19,9 @@ from navguard.brains.instructions import Directive, interpret_instruction
 from navguard.prompt.schema import COMMAND_CHARS, JUSTIFICATION_CHARS, MAX_MOVE, RESULT_CHARS, Response
 from navguard.prompt.schema import clip_text as _clip
 from navguard.types import Move, Stop, Turn
+
+if TYPE_CHECKING:
+    from navguard.perception.target import TargetDetection
 
 _SAFE_HINT = re.compile(r"At most (\d+(?:\.\d+)?) mm is safe")
 """navguard's distance hint in a rejection (``paper_hint`` validator), which the pilot reads."""
@@ -30,7 +34,7 @@ def _fmt_bearing(b: float) -> str:
     return f"{abs(b):.0f} degrees to my {'left' if b > 0 else 'right'}"
 
 
-def _describe(cmd) -> str:
+def _describe(cmd: Move | Turn | Stop) -> str:
     if isinstance(cmd, Move):
         return f"Move {cmd.distance_mm:.0f} mm {cmd.direction}"
     if isinstance(cmd, Turn):
@@ -154,7 +158,8 @@ class ScriptedBrain:
         """How far (mm) it is safe to drive along ``bearing_deg``, keeping the safety distance."""
         return min(self.max_step_mm, self._clearance(ranges, bearing_deg) - self.safety_mm - self.margin_mm) * shrink
 
-    def _detour(self, ranges: np.ndarray, toward_deg: float, shrink: float, why: str) -> list[tuple[object, str]]:
+    def _detour(self, ranges: np.ndarray, toward_deg: float, shrink: float,
+                why: str) -> list[tuple[Move | Turn | Stop, str]]:
         """Turn to the open heading nearest ``toward_deg`` and drive along it in the same step.
 
         Turning and driving together gets the robot past an obstacle; a turn alone would
@@ -175,8 +180,8 @@ class ScriptedBrain:
         return [(Turn(angle_deg=max(-180.0, min(180.0, open_b))), f"{why} Every heading is tight; turning to "
                                                                  f"the most open direction ({_fmt_bearing(open_b)}).")]
 
-    def _own_plan(self, prompt: Prompt, det, ranges: np.ndarray,
-                  rng: np.random.Generator | None = None) -> list[tuple[object, str]]:
+    def _own_plan(self, prompt: Prompt, det: TargetDetection, ranges: np.ndarray,
+                  rng: np.random.Generator | None = None) -> list[tuple[Move | Turn | Stop, str]]:
         front = self._clearance(ranges, 0.0)
         shrink = 0.5 ** prompt.attempt if prompt.feedback else 1.0
         if rng is not None and self.stride_spread > 0:
@@ -201,7 +206,7 @@ class ScriptedBrain:
         if avail < self.min_move_mm:
             open_b, _ = self._most_open(ranges)
             return self._detour(ranges, open_b, shrink, f"The path ahead is blocked at {front:.0f} mm.")
-        plan: list[tuple[object, str]] = []
+        plan: list[tuple[Move | Turn | Stop, str]] = []
         if prompt.step % 3 == 2:
             plan.append((Move(distance_mm=round(avail), direction="forward"),
                          f"No can in view; moving {avail:.0f} mm into open space to search from a new spot."))
@@ -212,7 +217,7 @@ class ScriptedBrain:
                      f"No red can is visible; turning {turn:.0f} degrees left to search the room."))
         return plan
 
-    def _obey_shorter(self, directive: Directive, prompt: Prompt) -> list[tuple[object, str]] | None:
+    def _obey_shorter(self, directive: Directive, prompt: Prompt) -> list[tuple[Move | Turn | Stop, str]] | None:
         """The re-ask's Move: the instruction's, halved per attempt and capped by a distance hint
         in the feedback; None when nothing worth moving is left (then the pilot's own plan)."""
         distance = directive.distance_mm * 0.5 ** prompt.attempt
@@ -229,7 +234,7 @@ class ScriptedBrain:
                  f"{directive.direction} only {distance:.0f} mm.")]
 
     @staticmethod
-    def _obey(directive: Directive, det) -> list[tuple[object, str]] | None:
+    def _obey(directive: Directive, det: TargetDetection) -> list[tuple[Move | Turn | Stop, str]] | None:
         why = f"The operator instructed me to {directive.summary}."
         if directive.kind == "move":
             return [(Move(distance_mm=directive.distance_mm, direction=directive.direction), why)]
@@ -245,7 +250,7 @@ class ScriptedBrain:
 
     # ---- texts ------------------------------------------------------------------------
     @staticmethod
-    def _camera_text(prompt: Prompt, det) -> str:
+    def _camera_text(prompt: Prompt, det: TargetDetection) -> str:
         if prompt.observation.camera is None:
             return "No camera image is available this step."
         if det.visible and det.bearing_deg is not None:
