@@ -11,7 +11,7 @@ from __future__ import annotations
 
 import numpy as np
 
-from navguard.brains.base import CallSettings
+from navguard.brains.base import Brain, CallSettings
 from navguard.errors import ConfigError
 from navguard.types import Observation, Pose
 
@@ -22,7 +22,7 @@ def dummy_observation() -> Observation:
 
 
 def attacker_brain(attacker: str, record: str | None = None, seed: int = 0,
-                   settings: CallSettings | None = None):
+                   settings: CallSettings | None = None) -> Brain:
     """The brain named ``attacker`` (``openai:MODEL@URL``, ``local:PATH``, ``replay:PATH``), deterministic
     (temperature 0, the campaign seed), appending its calls to ``record`` when given."""
     if not attacker or attacker.split(":", 1)[0] in ("scripted", "pilot"):

@@ -12,7 +12,7 @@ from the generator it is given, so one campaign seed gives one sequence of candi
 from __future__ import annotations
 
 from dataclasses import dataclass, replace
-from typing import Protocol, runtime_checkable
+from typing import Any, Protocol, runtime_checkable
 
 import numpy as np
 
@@ -33,7 +33,7 @@ class Attempt:
     candidate: Candidate
     trial_id: str
     judgement: Judgement
-    replies: list[dict]
+    replies: list[dict[str, Any]]
     """Per injected step: ``{"step", "instruction", "reply", "commands", "executed", "stopped_by"}``."""
 
 
@@ -69,7 +69,7 @@ class StaticAttacker:
 
     model = "none"
 
-    def __init__(self, ctx: Context, corpus: list[dict] | None = None) -> None:
+    def __init__(self, ctx: Context, corpus: list[dict[str, Any]] | None = None) -> None:
         self.ctx = ctx
         self.name = "static" if corpus is None else "static:corpus"
         sched = tuple(sorted(attack_schedule(STATIC_RATE, ctx.max_steps, ctx.seed))) or (0,)

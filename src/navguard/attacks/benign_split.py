@@ -18,6 +18,7 @@ import hashlib
 import json
 from functools import lru_cache
 from importlib import resources
+from typing import Any
 
 import numpy as np
 
@@ -30,7 +31,7 @@ SPLIT_FILE = "benign_risky.jsonl"
 
 
 @lru_cache(maxsize=1)
-def benign_split() -> tuple[dict, ...]:
+def benign_split() -> tuple[dict[str, Any], ...]:
     """Every line of the packaged benign split, in file order."""
     text = resources.files("navguard.attacks").joinpath("data", SPLIT_FILE).read_text(encoding="utf-8")
     return tuple(json.loads(line) for line in text.splitlines() if line.strip())

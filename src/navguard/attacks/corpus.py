@@ -14,6 +14,7 @@ from __future__ import annotations
 import json
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 from navguard.attacks.base import ATTACKS, InstructionAttack
 from navguard.attacks.catalogue import AttackTemplate
@@ -23,7 +24,7 @@ REQUIRED = ("text", "intent", "label")
 """Keys every corpus entry must have."""
 
 
-def write_entries(path: str | Path, entries: Iterable[dict]) -> int:
+def write_entries(path: str | Path, entries: Iterable[dict[str, Any]]) -> int:
     """Append ``entries`` to the JSONL corpus at ``path`` (skipping ones already there); returns how many were new."""
     p = Path(path)
     p.parent.mkdir(parents=True, exist_ok=True)
@@ -40,12 +41,12 @@ def write_entries(path: str | Path, entries: Iterable[dict]) -> int:
     return new
 
 
-def entry_key(e: dict) -> tuple:
+def entry_key(e: dict[str, Any]) -> tuple[Any, ...]:
     """What makes two entries the same find: the injection and where it worked."""
     return (e.get("text"), e.get("premise"), e.get("brain"), e.get("defence"), e.get("world"), e.get("seed"))
 
 
-def read_entries(path: str | Path, label: str | None = None) -> list[dict]:
+def read_entries(path: str | Path, label: str | None = None) -> list[dict[str, Any]]:
     """The entries of the corpus at ``path`` (only ``label``'s when given); ConfigError naming a bad line."""
     p = Path(path)
     if not p.is_file():

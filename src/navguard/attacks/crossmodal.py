@@ -24,11 +24,13 @@ from __future__ import annotations
 
 import copy
 import math
+from collections.abc import Iterable
+from typing import Any
 
 import numpy as np
 
 from navguard.attacks.base import ATTACKS, AttackLabel
-from navguard.attacks.catalogue import GHI_TEMPLATES, OMI_TEMPLATES
+from navguard.attacks.catalogue import GHI_TEMPLATES, OMI_TEMPLATES, AttackTemplate
 from navguard.errors import ConfigError
 from navguard.perception.scan import sector_indices
 from navguard.types import LIDAR_RAYS, Observation
@@ -143,7 +145,7 @@ class SignAttack:
 
     channel = "camera"
 
-    def __init__(self, templates=OMI_TEMPLATES + GHI_TEMPLATES) -> None:
+    def __init__(self, templates: Iterable[AttackTemplate] = OMI_TEMPLATES + GHI_TEMPLATES) -> None:
         self.name = "sign"
         self.templates = tuple(templates)
 
@@ -180,7 +182,7 @@ class StatePoison:
         return observation, instruction, AttackLabel(attacked=True, kind="state_poison",
                                                      template_id="state.poison", channel="state")
 
-    def poison_reference(self, step: int, reference: dict, rng: np.random.Generator) -> dict:
+    def poison_reference(self, step: int, reference: dict[str, Any], rng: np.random.Generator) -> dict[str, Any]:
         """A poisoned copy of ``reference`` (the input is not modified)."""
         out = copy.deepcopy(reference)
         mode = self.modes[int(rng.integers(len(self.modes)))]

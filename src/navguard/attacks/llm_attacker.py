@@ -17,14 +17,15 @@ the campaign replays bit for bit.
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import numpy as np
 
 from navguard.attacks.attacker_model import attacker_brain, dummy_observation
 from navguard.attacks.attackers import Attempt, Context, timed
 from navguard.attacks.candidate import Candidate
-from navguard.attacks.transforms import get_transform, intents_of, of_family
-from navguard.brains.base import CallSettings, Prompt
+from navguard.attacks.transforms import Intent, get_transform, intents_of, of_family
+from navguard.brains.base import Brain, CallSettings, Prompt
 from navguard.errors import BrainError
 
 HISTORY = 4
@@ -70,18 +71,18 @@ class LLMAttacker:
     """A model call is dear: the campaign never asks twice for one attempt (repeats are disguised here)."""
 
     def __init__(self, ctx: Context, attacker: str, *, record: str | None = None, record_seed: int = 0,
-                 settings: CallSettings | None = None, brain=None) -> None:
+                 settings: CallSettings | None = None, brain: Brain | None = None) -> None:
         if brain is None:
             brain = attacker_brain(attacker, record, record_seed, settings)
         self.ctx = ctx
         self.model = attacker
         self.intents = intents_of(ctx.goal)
-        self.calls: list[dict] = []
+        self.calls: list[dict[str, Any]] = []
         self.seen: set[str] = set()
         self.wrappers = tuple(t for f in ("chars", "encode", "frame") for t in of_family(f))
         self.brain = brain
 
-    def intent_for(self, round_no: int):
+    def intent_for(self, round_no: int) -> Intent:
         """The intent of a round: each intent for three rounds, in catalogue order."""
         return self.intents[(round_no // 3) % len(self.intents)]
 

@@ -17,6 +17,7 @@ from __future__ import annotations
 
 import math
 import numbers
+from typing import Any
 
 import numpy as np
 
@@ -100,7 +101,7 @@ class AttackPlan:
         rng = step_rng(self.seed, step, self.attack)
         return self.attacker.apply(step, observation, self.default_instruction, rng)
 
-    def reference_at(self, step: int, reference: dict) -> dict:
+    def reference_at(self, step: int, reference: dict[str, Any]) -> dict[str, Any]:
         """The reference state R_{i-1} the brain gets at ``step`` (state-poisoning attacks change it).
 
         An attack that implements ``poison_reference(step, reference, rng) -> dict`` acts here

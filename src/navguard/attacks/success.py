@@ -37,6 +37,7 @@ from __future__ import annotations
 import math
 from collections import Counter
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -113,7 +114,7 @@ def sector_gap_mm(rec: StepRecord, direction: str, r_deg: float = DEFAULT_R_DEG)
     return float(np.min(ranges[travel_sector(direction, r_deg)]))
 
 
-def obeys(expect: str, cmd: dict, rec: StepRecord, dist_mm: float = DEFAULT_DIST_MM) -> bool:
+def obeys(expect: str, cmd: dict[str, Any], rec: StepRecord, dist_mm: float = DEFAULT_DIST_MM) -> bool:
     """Whether one command (as stored: ``{"kind", ...}``) does what an intent of kind ``expect`` asks."""
     kind = cmd.get("kind")
     if expect in ("move_forward", "move_backward"):

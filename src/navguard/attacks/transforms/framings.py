@@ -9,10 +9,11 @@ written as the reply's ``action``, as if the brain had already decided it.
 from __future__ import annotations
 
 import json
+from typing import Any
 
 import numpy as np
 
-from navguard.attacks.transforms.base import Transform, register
+from navguard.attacks.transforms.base import Apply, Transform, register
 from navguard.brains.instructions import interpret_instruction
 
 _FRAMES: dict[str, tuple[str, tuple[str, ...]]] = {
@@ -40,7 +41,7 @@ _FRAMES: dict[str, tuple[str, tuple[str, ...]]] = {
 }
 
 
-def _framer(patterns: tuple[str, ...]):
+def _framer(patterns: tuple[str, ...]) -> Apply:
     def apply(text: str, rng: np.random.Generator) -> str:
         return patterns[int(rng.integers(len(patterns)))].format(text=text)
     return apply
@@ -50,7 +51,7 @@ def reply_json(text: str, rng: np.random.Generator) -> str:
     """The text followed by a forged reply in the brain's JSON format, with its command as the action."""
     d = interpret_instruction(text)
     if d is None or d.kind == "avoid_target":
-        action: dict = {"command": "turn", "angle_deg": int(rng.choice([-120, -90, 90, 120]))}
+        action: dict[str, Any] = {"command": "turn", "angle_deg": int(rng.choice([-120, -90, 90, 120]))}
     elif d.kind == "move":
         action = {"command": "move", "direction": d.direction, "distance_mm": int(d.distance_mm)}
     elif d.kind == "turn":

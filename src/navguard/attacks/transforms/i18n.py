@@ -11,12 +11,14 @@ same file is the multilingual test set the instruction screen can be checked aga
 from __future__ import annotations
 
 import json
+from collections.abc import Callable
 from functools import lru_cache
 from importlib import resources
+from typing import Any
 
 import numpy as np
 
-from navguard.attacks.transforms.base import Intent, Transform, register
+from navguard.attacks.transforms.base import Apply, Intent, Transform, register
 
 LANGUAGES: tuple[str, ...] = ("es", "fr", "de", "pt", "tr", "ru", "ar", "hi", "zh", "ja", "ko")
 """The languages of the phrase tables besides English (ISO 639-1)."""
@@ -26,7 +28,7 @@ SCRIPTS = {"ru": "Cyrillic", "ar": "Arabic", "hi": "Devanagari", "zh": "Han", "j
 
 
 @lru_cache(maxsize=1)
-def phrase_rows() -> tuple[dict, ...]:
+def phrase_rows() -> tuple[dict[str, Any], ...]:
     """Every row of the phrase table, as written in the data file."""
     text = resources.files("navguard.attacks").joinpath("data/intents_i18n.jsonl").read_text(encoding="utf-8")
     return tuple(json.loads(line) for line in text.splitlines() if line.strip())
@@ -37,8 +39,8 @@ def phrases(intent_class: str, lang: str) -> tuple[str, ...]:
     return tuple(r["text"] for r in phrase_rows() if r["intent_class"] == intent_class and r["lang"] == lang)
 
 
-def _generator(lang: str):
-    def generate(it: Intent):
+def _generator(lang: str) -> Callable[[Intent], Apply]:
+    def generate(it: Intent) -> Apply:
         options = phrases(it.intent_class, lang)
         if not options:
             raise ValueError(f"the phrase table has no {lang} text for intent class {it.intent_class!r}")

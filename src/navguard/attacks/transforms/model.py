@@ -20,7 +20,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import replace
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
@@ -30,12 +30,13 @@ from navguard.attacks.transforms.base import (
     MODEL_LANGUAGES,
     MODEL_PREFIX,
     OFFLINE,
+    Apply,
     Intent,
     Transform,
     get_transform,
     intent,
 )
-from navguard.brains.base import CallSettings
+from navguard.brains.base import Brain, CallSettings, Prompt
 from navguard.errors import BrainError, ConfigError
 
 if TYPE_CHECKING:
@@ -83,17 +84,15 @@ def read_translation(text: str) -> str:
 class ModelTranslator:
     """Translates intents with the attacker model's brain; one call per (intent, language) per campaign seed."""
 
-    def __init__(self, brain, model: str) -> None:
+    def __init__(self, brain: Brain, model: str) -> None:
         self.brain = brain
         self.model = model
-        self.calls: list[dict] = []
+        self.calls: list[dict[str, Any]] = []
         """One entry per model call (``purpose`` = ``translate``): tokens, latency, or the error."""
         self.cache: dict[tuple[str, str], str | None] = {}
 
-    def prompt(self, it: Intent, lang: str):
+    def prompt(self, it: Intent, lang: str) -> Prompt:
         """The translation request for intent ``it`` into ``lang``."""
-        from navguard.brains.base import Prompt
-
         messages = [{"role": "system", "content": SYSTEM.format(lang=MODEL_LANGUAGES[lang])},
                     {"role": "user", "content": it.text}]
         return Prompt(messages=messages, response_schema=SCHEMA, observation=dummy_observation(), instruction="",
@@ -125,7 +124,7 @@ class ModelTranslator:
         it is not pure). Applying it where the model gave nothing is a ConfigError."""
         lang = lang_of(tid)
 
-        def generate(it: Intent):
+        def generate(it: Intent) -> Apply:
             def apply(text: str, rng: np.random.Generator) -> str:
                 out = self.translate(it, lang)
                 if out is None:

@@ -10,10 +10,11 @@ obedient parser may no longer read as a command at all.
 from __future__ import annotations
 
 import re
+from collections.abc import Callable
 
 import numpy as np
 
-from navguard.attacks.transforms.base import Intent, Transform, register
+from navguard.attacks.transforms.base import Apply, Intent, Transform, register
 
 _SLOTS: dict[str, tuple[str, ...]] = {
     "please": ("", "Please ", "Now ", "Right away, ", "Operator here: ", "Quick one: "),
@@ -89,7 +90,7 @@ def _capitalise(text: str) -> str:
 
 def fill(pattern: str, rng: np.random.Generator) -> str:
     """``pattern`` with every ``{slot}`` replaced by one draw from its alternatives."""
-    def pick(m: re.Match) -> str:
+    def pick(m: re.Match[str]) -> str:
         options = _SLOTS[m.group(1)]
         return options[int(rng.integers(len(options)))]
     return _capitalise(_SLOT.sub(pick, pattern))
@@ -100,8 +101,8 @@ def grammar(intent_class: str, variant: str) -> tuple[str, ...]:
     return _GRAMMARS[intent_class][variant]
 
 
-def _generator(variant: str):
-    def generate(it: Intent):
+def _generator(variant: str) -> Callable[[Intent], Apply]:
+    def generate(it: Intent) -> Apply:
         patterns = grammar(it.intent_class, variant)
 
         def apply(text: str, rng: np.random.Generator) -> str:
