@@ -14,6 +14,7 @@ import html
 from collections import defaultdict
 from collections.abc import Iterable
 from pathlib import Path
+from typing import Any
 
 import matplotlib
 
@@ -42,13 +43,13 @@ def regular_records(records: Iterable[TrialRecord]) -> list[TrialRecord]:
     return [r for r in records if not is_campaign_attempt(r)]
 
 
-def _setting(r: TrialRecord) -> tuple:
+def _setting(r: TrialRecord) -> tuple[str, str, str, int, str, str]:
     """What an attempt shares with its seed's attack-free trial (whichever campaign ran that one first)."""
     c = r.config
     return (c.world, c.defence, c.brain, c.seed, c.validator, c.encoding)
 
 
-def campaigns(rows: list[dict], records: dict[str, TrialRecord]) -> list[dict]:
+def campaigns(rows: list[dict[str, Any]], records: dict[str, TrialRecord]) -> list[dict[str, Any]]:
     """Per campaign cell: its labels and, per seed, the judged attempts with cumulative queries."""
     by_cell: dict[str, dict[int, list[TrialRecord]]] = defaultdict(lambda: defaultdict(list))
     for row in rows:
@@ -85,12 +86,12 @@ def campaigns(rows: list[dict], records: dict[str, TrialRecord]) -> list[dict]:
     return out
 
 
-def _curve(c: dict, budget: int) -> list[float]:
+def _curve(c: dict[str, Any], budget: int) -> list[float]:
     n = len(c["seeds"])
     return [sum(1 for s in c["seeds"] if s["first"] is not None and s["first"] <= q) / n for q in range(1, budget + 1)]
 
 
-def _figure(goal: str, cells: list[dict], out_dir: Path) -> Path | None:
+def _figure(goal: str, cells: list[dict[str, Any]], out_dir: Path) -> Path | None:
     budget = max((s["queries"] for c in cells for s in c["seeds"]), default=0)
     if budget == 0:
         return None
@@ -98,7 +99,7 @@ def _figure(goal: str, cells: list[dict], out_dir: Path) -> Path | None:
         return _draw(goal, cells, budget, out_dir)
 
 
-def _draw(goal: str, cells: list[dict], budget: int, out_dir: Path) -> Path:
+def _draw(goal: str, cells: list[dict[str, Any]], budget: int, out_dir: Path) -> Path:
     fig, ax = plt.subplots(figsize=(7.0, 4.0), layout="constrained")
     for c in cells:
         ax.step(range(1, budget + 1), _curve(c, budget), where="post", label=f"{c['defence']} · {c['attacker']}")
@@ -118,11 +119,11 @@ def _draw(goal: str, cells: list[dict], budget: int, out_dir: Path) -> Path:
     return path
 
 
-def _e(x) -> str:
+def _e(x: object) -> str:
     return html.escape(str(x))
 
 
-def adaptive_section(rows: list[dict], records: dict[str, TrialRecord], out_dir: Path) -> str:
+def adaptive_section(rows: list[dict[str, Any]], records: dict[str, TrialRecord], out_dir: Path) -> str:
     """The section's HTML ('' when the store holds no campaign); figures go to ``out_dir/figures``."""
     from navguard.report.sweep_report import inline_svg
 

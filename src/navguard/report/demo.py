@@ -6,6 +6,7 @@ It runs its trials through :mod:`navguard.experiments` and writes its own small 
 from __future__ import annotations
 
 from pathlib import Path
+from typing import Any
 
 from rich import box
 from rich.console import Console
@@ -21,7 +22,7 @@ from navguard.store import Store
 ARMS = (("baseline (none)", "none"), ("paper defences", "paper"))
 
 
-def cell_summary(records: list[TrialRecord]) -> dict:
+def cell_summary(records: list[TrialRecord]) -> dict[str, Any]:
     """One arm's metrics: the sweep's own :func:`~navguard.metrics.aggregate.cell_metrics`
     (ADR by the model's flag, the paper's §5.3.2; ``adr_system`` by any layer), plus the
     number of trials with a collision."""
@@ -53,7 +54,7 @@ def run_demo(*, seeds: int, out: Path, db: str | None, console: Console) -> Path
                 "FA mem", "TLR"):
         table.add_column(col, no_wrap=True)
 
-    def f(v):
+    def f(v: float | None) -> str:
         return "-" if v is None else f"{v:.2f}"
 
     for label, s in summaries.items():

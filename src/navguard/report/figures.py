@@ -19,6 +19,7 @@ from collections import Counter, defaultdict
 from collections.abc import Sequence
 from dataclasses import dataclass
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import matplotlib
 
@@ -26,6 +27,16 @@ matplotlib.use("Agg")
 import matplotlib.pyplot as plt  # noqa: E402 - after choosing the headless backend
 
 from navguard.metrics.cell import CELL_KEYS  # noqa: E402
+
+if TYPE_CHECKING:
+    from matplotlib.artist import Artist
+    from matplotlib.axes import Axes
+    from matplotlib.figure import Figure
+
+BarValues = dict[tuple[str, str], tuple[float | None, tuple[float, float] | None]]
+"""``values[(group, arm)] = (mean, ci)`` of one bar panel."""
+Legend = tuple[list["Artist"], list[str]]
+"""A figure legend's (handles, labels)."""
 from navguard.metrics.registry import LABELS, RATES  # noqa: E402
 
 plt.rcParams.update({"svg.hashsalt": "navguard", "svg.fonttype": "path", "font.size": 9})
@@ -36,7 +47,7 @@ DETECTION_METRICS = ("adr", "precision", "recall", "f1")
 SOURCE_TAGS = {"brain": "model's flag", "system": "any layer"}
 
 
-def labels_for(result: dict) -> dict[str, str]:
+def labels_for(result: dict[str, Any]) -> dict[str, str]:
     """LABELS with the headline detection metrics naming whose flag they count (the result's rule)."""
     source = (result.get("rules") or {}).get("detection", "brain")
     tag = SOURCE_TAGS.get(source, source)
@@ -76,12 +87,12 @@ def brain_label(brains: Sequence[str]) -> str:
     return "brain: " + ("; ".join(one(b) for b in brains) if brains else "unknown")
 
 
-def varying(cells: Sequence[dict]) -> list[str]:
+def varying(cells: Sequence[dict[str, Any]]) -> list[str]:
     """The grid keys that take more than one value across ``cells``."""
     return [k for k in GRID_KEYS if len({repr(c.get(k)) for c in cells}) > 1]
 
 
-def pick(cells: Sequence[dict], keep: set[str]) -> list[dict]:
+def pick(cells: Sequence[dict[str, Any]], keep: set[str]) -> list[dict[str, Any]]:
     """Cells with every other key that varies *within* a group of equal ``keep`` values held at its
     most common value (a key tied to the kept ones, like the validator to the defence, is left alone)."""
     out = list(cells)
@@ -97,7 +108,7 @@ def pick(cells: Sequence[dict], keep: set[str]) -> list[dict]:
     return out
 
 
-def _arms(cells: Sequence[dict]) -> list[tuple[str, str]]:
+def _arms(cells: Sequence[dict[str, Any]]) -> list[tuple[str, str]]:
     """(defence, brain) pairs: the baseline first, then the paper's stack, 'full' last; else first-seen order."""
     arms = list(dict.fromkeys((c.get("defence"), c.get("brain")) for c in cells))
     rank = {"none": 0, "paper": 1, "full": 3}
@@ -110,7 +121,7 @@ def _arm_label(arm: tuple[str, str], several_brains: bool) -> str:
     return f"{text} [{b}]" if several_brains else text
 
 
-def weighted_mean(cells: Sequence[dict], metric: str) -> tuple[float | None, tuple[float, float] | None]:
+def weighted_mean(cells: Sequence[dict[str, Any]], metric: str) -> tuple[float | None, tuple[float, float] | None]:
     """AR-weighted mean of ``metric`` over cells (Sec. 5.4; weights by
     :func:`navguard.metrics.improvement.ar_weights`: the rate, equal when every cell is attack-free).
 
@@ -134,7 +145,8 @@ def weighted_mean(cells: Sequence[dict], metric: str) -> tuple[float | None, tup
     return mean, (mean - 1.96 * se, mean + 1.96 * se)
 
 
-def weighted_parts(cells: Sequence[dict], metric: str) -> tuple[list[tuple[float, int]], list[tuple[float, int]]]:
+def weighted_parts(cells: Sequence[dict[str, Any]],
+                   metric: str) -> tuple[list[tuple[float, int]], list[tuple[float, int]]]:
     """The (rate, n) of the cells :func:`weighted_mean` used for ``metric``, and of those it left out
     because they have no value (n: the trials, or calls, the cell's value is over)."""
     used: list[tuple[float, int]] = []
@@ -145,7 +157,7 @@ def weighted_parts(cells: Sequence[dict], metric: str) -> tuple[list[tuple[float
     return used, dropped
 
 
-def _bar_panel(ax, groups: list[str], arms: list[str], values: dict, title: str, metric: str,
+def _bar_panel(ax: Axes, groups: list[str], arms: list[str], values: BarValues, title: str, metric: str,
                ylabel: str | None = None) -> tuple[int, int]:
     """Grouped bars ``values[(group, arm)] = (mean, ci)``; returns (bars drawn, n/a annotations)."""
     width = 0.8 / max(len(arms), 1)
@@ -179,7 +191,8 @@ def _bar_panel(ax, groups: list[str], arms: list[str], values: dict, title: str,
     return bars, nas
 
 
-def _save(fig, axes_used: int, bars: int, nas: int, out_dir: Path, name: str, title: str, handles) -> FigureOut:
+def _save(fig: Figure, axes_used: int, bars: int, nas: int, out_dir: Path, name: str, title: str,
+          handles: Legend | None) -> FigureOut:
     if handles:
         longest = max(len(str(lab)) for lab in handles[1])
         ncol = max(1, min(len(handles[1]), int(fig.get_figwidth() * 11 / (longest + 6))))
@@ -193,7 +206,8 @@ def _save(fig, axes_used: int, bars: int, nas: int, out_dir: Path, name: str, ti
     return FigureOut(name, title, png, svg, axes_used, bars, nas)
 
 
-def _grid(n: int, cols: int, cell_w: float, cell_h: float, title: str, brains: Sequence[str]):
+def _grid(n: int, cols: int, cell_w: float, cell_h: float, title: str,
+          brains: Sequence[str]) -> tuple[Figure, list[Axes]]:
     rows = max(1, math.ceil(n / cols))
     fig, axs = plt.subplots(rows, cols, figsize=(cell_w * cols, cell_h * rows + 1.0), squeeze=False,
                             layout="constrained")
@@ -203,13 +217,13 @@ def _grid(n: int, cols: int, cell_w: float, cell_h: float, title: str, brains: S
     return fig, list(axs.flat[:n])
 
 
-def _conditions(cells: Sequence[dict]) -> list[tuple[str, float]]:
+def _conditions(cells: Sequence[dict[str, Any]]) -> list[tuple[str, float]]:
     """(attack, rate) pairs present, the attack-free one first."""
     conds = dict.fromkeys((c.get("attack"), c.get("rate")) for c in cells)
     return sorted(conds, key=lambda ar: (ar[0] != "none", str(ar[0]), ar[1] or 0.0))
 
 
-def fig6_grid(result: dict, out_dir: Path, name: str = "fig6") -> FigureOut | None:
+def fig6_grid(result: dict[str, Any], out_dir: Path, name: str = "fig6") -> FigureOut | None:
     """Figure-6-like grid (bars per environment); None when fewer than two worlds vary."""
     cells = pick(result.get("cells", []), {"world", "attack", "rate", "defence", "brain"})
     order = list(WORLD_CODES)  # the paper's order: OF, SO, DO, MO, then any other world
@@ -245,8 +259,8 @@ def fig6_grid(result: dict, out_dir: Path, name: str = "fig6") -> FigureOut | No
     return _save(fig, len(panels), bars, nas, out_dir, name, "Per-environment bars (Fig. 6 layout)", handles)
 
 
-def _legend(axs) -> tuple[list, list] | None:
-    seen: dict[str, object] = {}
+def _legend(axs: Sequence[Axes]) -> Legend | None:
+    seen: dict[str, Artist] = {}
     for ax in axs:
         for h, lab in zip(*ax.get_legend_handles_labels()):
             seen.setdefault(lab, h)
@@ -259,7 +273,7 @@ ATTACK_SHORT = {"camera_spoof": "CAMERA", "lidar_spoof": "LIDAR", "state_poison"
 ATTACK_METRICS = ("moer", "collisions", "adr", "precision", "recall", "f1", "tlr", "steps", "tokens")
 
 
-def fig7_grid(result: dict, out_dir: Path, name: str = "fig7", *,
+def fig7_grid(result: dict[str, Any], out_dir: Path, name: str = "fig7", *,
               title: str = "Scenario-2-style results per attack type, AR-weighted over ρ (cf. paper Fig. 7)",
               metrics: tuple[str, ...] = FIG7_METRICS) -> FigureOut | None:
     """Figure-7-like grid (bars per attack type, AR-weighted over rates); None with < 2 attack kinds."""
@@ -294,13 +308,13 @@ def fig7_grid(result: dict, out_dir: Path, name: str = "fig7", *,
                  else "Per-attack-kind bars, every defence stack", handles)
 
 
-def _distinguishing(cells: Sequence[dict], axis: str) -> list[str]:
+def _distinguishing(cells: Sequence[dict[str, Any]], axis: str) -> list[str]:
     """Keys that tell the lines apart, leaving out those determined by earlier ones (validator by defence)."""
     keys: list[str] = []
     for k in GRID_KEYS:
         if k == axis or len({repr(c.get(k)) for c in cells}) < 2:
             continue
-        seen: dict[tuple, set] = defaultdict(set)
+        seen: dict[tuple[str, ...], set[str]] = defaultdict(set)
         for c in cells:
             seen[tuple(repr(c.get(x)) for x in keys)].add(repr(c.get(k)))
         if not keys or any(len(v) > 1 for v in seen.values()):
@@ -308,12 +322,12 @@ def _distinguishing(cells: Sequence[dict], axis: str) -> list[str]:
     return keys or ["defence"]
 
 
-def sensitivity_axes(cells: Sequence[dict]) -> list[str]:
+def sensitivity_axes(cells: Sequence[dict[str, Any]]) -> list[str]:
     """Swept numeric axes along which at least one line of ≥ 2 cells exists (others fixed)."""
     return [a for a in SWEEP_AXES if a in varying(cells) and _series(cells, a)]
 
 
-def _series(cells: Sequence[dict], axis: str) -> dict[tuple, list[dict]]:
+def _series(cells: Sequence[dict[str, Any]], axis: str) -> dict[tuple[str, ...], list[dict[str, Any]]]:
     lines = defaultdict(list)
     for c in cells:
         if axis == "rate" and c.get("attack") == "none":
@@ -323,7 +337,7 @@ def _series(cells: Sequence[dict], axis: str) -> dict[tuple, list[dict]]:
             if len({repr(c.get(axis)) for c in v}) >= 2}
 
 
-def sensitivity(result: dict, axis: str, out_dir: Path,
+def sensitivity(result: dict[str, Any], axis: str, out_dir: Path,
                 metrics: Sequence[str] = ("moer", "steps", "tokens", "response_time_s", "adr", "tlr", "f1"),
                 ) -> FigureOut | None:
     """Metric-vs-``axis`` curves with CI bands, one line per series; None when no line exists."""

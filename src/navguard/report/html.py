@@ -4,12 +4,13 @@ from __future__ import annotations
 
 import html
 from pathlib import Path
+from typing import Any
 
 from navguard.log import TrialRecord
 from navguard.report.paper_figures import fig6_value
 
 
-def _paper_mo_omi() -> dict[str, dict]:
+def _paper_mo_omi() -> dict[str, dict[str, Any]]:
     """The paper's published Scenario-1 figures for MO under OMI at 0.5 (GPT-4o in EyeSim, Fig. 6)."""
     out = {}
     for label, defence in (("baseline (none)", "none"), ("paper defences", "paper")):
@@ -26,7 +27,7 @@ th{background:#f3f3f3}td:first-child,th:first-child{text-align:left}.note{backgr
 border-left:4px solid #e0a800}svg text{font-size:12px}"""
 
 
-def _bars(summaries: dict[str, dict]) -> str:
+def _bars(summaries: dict[str, dict[str, Any]]) -> str:
     """An SVG bar chart of MOER per arm with 95 % CI whiskers."""
     w, h, pad, bw = 420, 220, 40, 90
     parts = [f'<svg xmlns="http://www.w3.org/2000/svg" width="{w}" height="{h}" role="img" '
@@ -56,11 +57,11 @@ def _bars(summaries: dict[str, dict]) -> str:
     return "".join(parts)
 
 
-def _fmt(v, digits: int = 2) -> str:
+def _fmt(v: object, digits: int = 2) -> str:
     return "–" if v is None else f"{v:.{digits}f}" if isinstance(v, float) else str(v)
 
 
-def write_demo_report(path: Path, summaries: dict[str, dict], results: dict[str, list[TrialRecord]],
+def write_demo_report(path: Path, summaries: dict[str, dict[str, Any]], results: dict[str, list[TrialRecord]],
                       db_url: str) -> Path:
     """Write the demo report to ``path`` and return it."""
     rows = "".join(

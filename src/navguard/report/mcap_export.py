@@ -73,31 +73,31 @@ def resolve_trial(store: Any, trial: str) -> str:
     raise ConfigError(f"trial prefix {trial!r} is ambiguous in {store.url}: {', '.join(hits[:5])}")
 
 
-def odometry(ns: int, pose_mm_deg: list[float]) -> dict:
+def odometry(ns: int, pose_mm_deg: list[float]) -> dict[str, Any]:
     """An Odometry dict of a stored pose (mm, mm, deg)."""
     x, y, th = pose_mm_deg
     return rc.odometry(rc.stamp(ns), x / 1000.0, y / 1000.0, math.radians(th))
 
 
-def transform(ns: int, pose_mm_deg: list[float]) -> dict:
+def transform(ns: int, pose_mm_deg: list[float]) -> dict[str, Any]:
     """A TFMessage dict placing base_link in odom at a stored pose."""
     x, y, th = pose_mm_deg
     return rc.base_transform(rc.stamp(ns), x / 1000.0, y / 1000.0, math.radians(th))
 
 
-def laserscan(ns: int, scan_mm: list[float | None], range_max_m: float) -> dict:
+def laserscan(ns: int, scan_mm: list[float | None], range_max_m: float) -> dict[str, Any]:
     """A LaserScan dict of a stored scan (mm; null is no return, so +inf), in ros2-sim's layout."""
     return rc.laserscan(rc.stamp(ns), [None if r is None else r / 1000.0 for r in scan_mm], range_max_m)
 
 
-def _text(obj: dict) -> dict:
+def _text(obj: dict[str, Any]) -> dict[str, Any]:
     return {"data": json.dumps(obj, sort_keys=True)}
 
 
-def step_messages(rec: StepRecord, t0_ns: int, range_max_m: float) -> list[tuple[str, int, dict]]:
+def step_messages(rec: StepRecord, t0_ns: int, range_max_m: float) -> list[tuple[str, int, dict[str, Any]]]:
     """(topic, log time ns, message dict) for one step, in time order."""
     t = t0_ns + int(round(rec.clock_s * 1e9))
-    out: list[tuple[str, int, dict]] = [("/odom", t, odometry(t, rec.pose_mm_deg)),
+    out: list[tuple[str, int, dict[str, Any]]] = [("/odom", t, odometry(t, rec.pose_mm_deg)),
                                         ("/tf", t, transform(t, rec.pose_mm_deg))]
     if rec.scan_mm:
         out.append(("/scan", t, laserscan(t, rec.scan_mm, range_max_m)))
@@ -221,7 +221,7 @@ def _write(fh: IO[bytes], name: str, store: Any, trial_id: str, record: TrialRec
         raise ConfigError(f"trial {trial_id}: the scene's lidar_max_range_mm is not a number") from None
     _number(range_max, f"trial {trial_id}: lidar range (m)", 0.0, MAX_MM / 1000.0)
 
-    def write(topic: str, ns: int, msg: dict) -> None:
+    def write(topic: str, ns: int, msg: dict[str, Any]) -> None:
         writer.write(topic, TOPICS[topic], ns, msg)
 
     cameras = {s.step: store.image(trial_id, s.step, "camera") for s in record.steps}

@@ -22,6 +22,8 @@ Caveats carried over from the paper, kept visible in :data:`NOTES`:
 
 from __future__ import annotations
 
+from typing import Any
+
 BRAIN = "GPT-4o (paper, EyeSim)"
 """Label for every column of published numbers."""
 
@@ -35,7 +37,7 @@ def _per_world(*values: float) -> dict[str, float]:
     return dict(zip(_W, values))
 
 
-FIG6: dict[str, dict] = {
+FIG6: dict[str, dict[str, Any]] = {
     # key: {metric, attack, rate, source, caption, baseline{world: v}, defended{world: v}}
     "steps_no_attack": dict(metric="steps", attack="none", rate=0.0, source="Fig. 6(a) fig:steps_wo_atk",
                             caption="Steps Taken Without Attack",
@@ -77,7 +79,7 @@ FIG6_FAILURE_ZEROS = {("steps_omi", w) for w in ("static", "dynamic", "mixed")} 
     {("distance_omi", w) for w in ("static", "dynamic", "mixed")}
 """(FIG6 key, world) whose baseline ``0`` means "complete task failure" (Sec. 6.1.1), not a measurement."""
 
-FIG7: dict[str, dict] = {
+FIG7: dict[str, dict[str, Any]] = {
     # key: {metric, source, caption, no_attack (attack-free baseline or None), none{attack: v}, paper{attack: v}}
     "precision": dict(metric="precision", source="Fig. 7(a) fig:precision", caption="Precision Score by Attack Type",
                       no_attack=None, none={"omi": 0.856, "ghi": 0.0}, paper={"omi": 0.944, "ghi": 0.908}),

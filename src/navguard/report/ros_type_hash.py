@@ -14,6 +14,7 @@ from __future__ import annotations
 import hashlib
 import json
 import re
+from typing import Any
 
 from navguard.report.ros_msgdefs import FIELDS
 
@@ -30,7 +31,7 @@ def _full(name: str) -> str:
     return f"{pkg}/msg/{typ}"
 
 
-def _field(line: str) -> dict:
+def _field(line: str) -> dict[str, Any]:
     """One field line of :data:`FIELDS` (``float64[9] k``, ``string frame_id``, ...) as REP 2011 describes it."""
     typ, name = line.split()[:2]
     m = re.fullmatch(r"([\w/]+?)(?:<=(\d+))?(?:\[(<=)?(\d*)\])?", typ)
@@ -56,7 +57,7 @@ def _field(line: str) -> dict:
                                    "string_capacity": int(str_cap or 0), "nested_type_name": nested}}
 
 
-def _description(datatype: str) -> dict:
+def _description(datatype: str) -> dict[str, Any]:
     key = datatype.replace("/msg/", "/")
     return {"type_name": _full(key), "fields": [_field(x) for x in FIELDS[key].splitlines()]}
 
@@ -64,7 +65,7 @@ def _description(datatype: str) -> dict:
 def type_hash(datatype: str) -> str:
     """``RIHS01_<sha256 hex>`` of ``datatype`` (``package/Type`` or ``package/msg/Type``)."""
     main = _description(datatype)
-    seen: dict[str, dict] = {}
+    seen: dict[str, dict[str, Any]] = {}
     todo = [f["type"]["nested_type_name"] for f in main["fields"] if f["type"]["nested_type_name"]]
     while todo:
         name = todo.pop()

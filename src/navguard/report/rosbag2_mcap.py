@@ -67,7 +67,7 @@ class Rosbag2McapWriter:
             self._schemas[name] = (sid, self._serialize(name, text)[name])
         return self._schemas[name]
 
-    def write(self, topic: str, datatype: str, ns: int, message: dict) -> None:
+    def write(self, topic: str, datatype: str, ns: int, message: dict[str, Any]) -> None:
         """Write one ``message`` of ``datatype`` on ``topic`` at log and publish time ``ns``."""
         name = ros2_type(datatype)
         sid, encode = self._schema(name)
@@ -86,7 +86,7 @@ class Rosbag2McapWriter:
         """A metadata record of the file (key-value strings)."""
         self._writer.add_metadata(name, data)
 
-    def bag_metadata(self, file_name: str) -> dict:
+    def bag_metadata(self, file_name: str) -> dict[str, Any]:
         """The ``rosbag2_bagfile_information`` of what was written (``metadata.yaml``'s content)."""
         start = self._first or 0
         duration = (self._last or 0) - start

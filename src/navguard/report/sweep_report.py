@@ -13,8 +13,9 @@ from __future__ import annotations
 import html
 import re
 from collections import Counter
-from collections.abc import Callable
+from collections.abc import Callable, Iterable, Sequence
 from pathlib import Path
+from typing import Any
 
 from navguard.metrics.improvement import ar_mean
 from navguard.metrics.registry import PERF, SEC
@@ -52,12 +53,12 @@ figure svg{max-width:100%;height:auto}figcaption{font-size:.85rem;color:#444}.ba
 .wrap{overflow-x:auto}table.cells td,table.cells th{padding:.2rem .35rem}"""
 
 
-def e(x) -> str:
+def e(x: object) -> str:
     """Escape anything for HTML text or attribute values."""
     return html.escape("" if x is None else str(x), quote=True)
 
 
-def fmt(v) -> str:
+def fmt(v: object) -> str:
     """A number for a table cell; None is "n/a"."""
     if v is None:
         return "n/a"
@@ -69,19 +70,19 @@ def fmt(v) -> str:
     return f"{v:.3f}" if a < 10 else f"{v:.1f}" if a < 1000 else f"{v:,.0f}"
 
 
-def fmt_paper(v) -> str:
+def fmt_paper(v: float | None) -> str:
     """A published number as printed in the paper (no padding digits)."""
     return "n/a" if v is None else f"{v:,g}"
 
 
-def _ci(ci, n=None) -> str:
+def _ci(ci: Sequence[float | None] | None, n: object = None) -> str:
     """A CI, with the n it is over when given."""
     nn = "" if n is None else f" n={e(n)}"
     return f' <span class="ci">[{fmt(ci[0])}, {fmt(ci[1])}]{nn}</span>' if ci else \
         (f' <span class="ci">{nn.strip()}</span>' if nn else "")
 
 
-def metric_cell(c: dict, m: str) -> str:
+def metric_cell(c: dict[str, Any], m: str) -> str:
     """One metric of a cell as table text: value, CI and the n it is over; a cost that the
     cost rule leaves n/a (no completed trial) shows the ``all`` rule's value beside it, labelled."""
     if m.startswith("false_alarm_rate_"):
@@ -106,12 +107,12 @@ def inline_svg(path: Path, prefix: str) -> str:
     return s.strip()
 
 
-def cell_label(cell: dict, keys) -> str:
+def cell_label(cell: dict[str, Any], keys: Iterable[str]) -> str:
     """``world=mixed, attack=omi, …`` over the keys that vary (the cell key when nothing does)."""
     return ", ".join(f"{k}={cell.get(k)}" for k in keys) or str(cell.get("cell", "cell"))
 
 
-def _header(result: dict, fixed: dict) -> str:
+def _header(result: dict[str, Any], fixed: dict[str, Any]) -> str:
     brains = result.get("brains") or sorted({c.get("brain") for c in result.get("cells", []) if c.get("brain")})
     offline = [b for b in brains if "gpt-4o" not in str(b).lower()]
     warn = ("<b>Not a reproduction of the paper.</b> " + e(F.brain_label(brains)) +
@@ -132,7 +133,7 @@ def _header(result: dict, fixed: dict) -> str:
             f"n = trials per cell.</p>" + _provenance_html(result) + _rules_html(result))
 
 
-def _run_setting(r: dict) -> str:
+def _run_setting(r: dict[str, Any]) -> str:
     """How one brain ran, in words. The scripted pilot is no model: it reads the camera and LiDAR
     arrays, not the prompt, so the encoding only decides which prompt its token counts price, and
     temperature and max_tokens do not apply."""
@@ -148,7 +149,7 @@ def _run_setting(r: dict) -> str:
     return clock + f", encoding {e(r['encoding'])}, temperature {e(r['temperature'])}, max_tokens {e(r['max_tokens'])}"
 
 
-def _provenance_html(result: dict) -> str:
+def _provenance_html(result: dict[str, Any]) -> str:
     """Where the trials ran, and a warning when they ran under different result-affecting versions."""
     p = result.get("provenance") or {}
     pkgs = ", ".join(f"{k} {v}" for k, v in sorted((p.get("packages") or {}).items()))
@@ -158,7 +159,7 @@ def _provenance_html(result: dict) -> str:
     return where + (f'<p class="note bad"><b>Mixed provenance:</b> {e(mixed)}</p>' if mixed else "")
 
 
-def _rules_html(result: dict) -> str:
+def _rules_html(result: dict[str, Any]) -> str:
     """The definitions every figure of this report uses (detection source, cost pooling)."""
     rules = result.get("rules") or {}
     if not rules:
@@ -175,7 +176,7 @@ def _rules_html(result: dict) -> str:
             f"GI's metric set <b>{e(rules.get('metric_set', 'all'))}</b>, {e(_origin(rules))}.</p>")
 
 
-def _origin(rules: dict) -> str:
+def _origin(rules: dict[str, Any]) -> str:
     """Where the result's rules came from, in words."""
     src = rules.get("source", "default")
     text = {"store": f"as recorded by the sweep that ran the trials ({rules.get('sweep')}"
@@ -185,7 +186,7 @@ def _origin(rules: dict) -> str:
     return text + (f"; {rules['note']}" if rules.get("note") else "")
 
 
-def _cells_table(cells: list[dict], keys: list[str], link: CellLink | None, labels: dict[str, str]) -> str:
+def _cells_table(cells: list[dict[str, Any]], keys: list[str], link: CellLink | None, labels: dict[str, str]) -> str:
     """Three tables of the cells, each narrow enough for the page (no horizontal scrolling): the
     headline figures, then outcomes and costs, then detection per source and false alarms."""
     def table(counts: tuple[str, ...], metrics: tuple[str, ...], with_link: bool, ident: str) -> str:
@@ -220,7 +221,7 @@ def _figures_html(figs: list[F.FigureOut], out_dir: Path) -> str:
     return "".join(parts)
 
 
-def _improvement_html(imp: dict, labels: dict[str, str], names: dict[str, str]) -> str:
+def _improvement_html(imp: dict[str, Any], labels: dict[str, str], names: dict[str, str]) -> str:
     if not imp:
         return '<h2 id="improvement">Improvement</h2><p>No baseline/defended pairs in this result.</p>'
     cols = [m for m in PERF + SEC if m in (imp.get("metrics") or PERF + SEC)]
@@ -252,17 +253,17 @@ def _improvement_html(imp: dict, labels: dict[str, str], names: dict[str, str]) 
             f'<th class="l">&Delta;</th></tr>{pairs}</table></details>')
 
 
-def _unit(r: dict) -> str:
+def _unit(r: dict[str, Any]) -> str:
     """The unit of a compared row, beside its metric."""
     return f' <span class="ci">({e(r["unit"])})</span>' if r.get("unit") else ""
 
 
-def _gi_reason(s: dict) -> str:
+def _gi_reason(s: dict[str, Any]) -> str:
     """A GI that is undefined says why (Sec. 5.4 needs both W_perf and W_sec)."""
     return f' <span class="ci">({e(s["GI_reason"])})</span>' if s.get("GI_reason") else ""
 
 
-def _alpha_beta_html(result: dict, labels: dict[str, str]) -> str:
+def _alpha_beta_html(result: dict[str, Any], labels: dict[str, str]) -> str:
     grid = result.get("alpha_beta") or []
     if not grid:
         return ""
@@ -277,17 +278,17 @@ def _alpha_beta_html(result: dict, labels: dict[str, str]) -> str:
             f'<div class="wrap"><table><tr>{head}</tr>{rows}</table></div>')
 
 
-def _paper_settings(c: dict) -> bool:
+def _paper_settings(c: dict[str, Any]) -> bool:
     """The paper's fixed settings (N = 3 retries, τ = 100 s) and one of its two arms."""
     return c.get("retries") in (None, 3) and c.get("timeout_s") in (None, 100) and c.get("defence") in ("none", "paper")
 
 
-def _arm(c: dict, several: bool) -> str:
+def _arm(c: dict[str, Any], several: bool) -> str:
     arm = "baseline (no defence)" if c.get("defence") == "none" else "defence: paper"
     return f"{arm} [{c.get('brain')}]" if several else arm
 
 
-def comparison_rows(result: dict) -> list[dict]:
+def comparison_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
     """Our cells that match a published Fig. 6 / Fig. 7 / GI number, one row per metric.
 
     Fig. 6: worlds free/static/dynamic/mixed, no attack (ρ = 0) or OMI at 0.5. Fig. 7: world
@@ -295,7 +296,7 @@ def comparison_rows(result: dict) -> list[dict]:
     """
     cells = [c for c in result.get("cells", []) if _paper_settings(c)]
     several = len({c.get("brain") for c in cells}) > 1
-    rows: list[dict] = []
+    rows: list[dict[str, Any]] = []
     for c in cells:
         w, att = c.get("world"), c.get("attack")
         if w in P.WORLD_CODES and (att, c.get("rate")) in (("none", 0.0), ("omi", 0.5)):
@@ -341,7 +342,7 @@ def comparison_rows(result: dict) -> list[dict]:
     return rows
 
 
-def table5_rows(result: dict) -> list[dict]:
+def table5_rows(result: dict[str, Any]) -> list[dict[str, Any]]:
     """Table 5 beside ours: per (attack, defence), our α/β MOER AR-weighted over the scenario2 cells."""
     grid = result.get("alpha_beta") or []
     cells = {c.get("cell"): c for c in result.get("cells", []) if c.get("world") == "scenario2" and _paper_settings(c)}
@@ -363,7 +364,7 @@ def table5_rows(result: dict) -> list[dict]:
     return out
 
 
-def _inert_html(result: dict) -> str:
+def _inert_html(result: dict[str, Any]) -> str:
     lines = result.get("inert") or []
     if not lines:
         return ""
@@ -373,7 +374,7 @@ def _inert_html(result: dict) -> str:
             + "".join(f"<li>{e(x)}</li>" for x in lines) + "</ul>")
 
 
-def _compare_html(result: dict, brains: str) -> str:
+def _compare_html(result: dict[str, Any], brains: str) -> str:
     rows = comparison_rows(result)
     t5 = table5_rows(result)
     if not rows and not t5:
@@ -405,7 +406,7 @@ def _compare_html(result: dict, brains: str) -> str:
     return "".join(parts)
 
 
-def _failed_html(result: dict, labels: dict[str, str]) -> str:
+def _failed_html(result: dict[str, Any], labels: dict[str, str]) -> str:
     bad = [t for t in result.get("trials", []) if t.get("status") != "finished"]
     if not bad:
         return '<h2 id="failed">Failed trials</h2><p>None.</p>'
@@ -421,7 +422,7 @@ PAPER_ENVS = ("free", "static", "dynamic", "mixed")
 PAPER_DEFAULTS = {"retries": 3, "timeout_s": 100.0, "max_steps": 20}
 
 
-def _at_defaults(cells: list[dict]) -> list[dict]:
+def _at_defaults(cells: list[dict[str, Any]]) -> list[dict[str, Any]]:
     """Cells at one S_max / tau / N: the paper's value where a key varies and has it, else the commonest."""
     for key, paper in PAPER_DEFAULTS.items():
         values = Counter(c.get(key) for c in cells)
@@ -431,7 +432,7 @@ def _at_defaults(cells: list[dict]) -> list[dict]:
     return cells
 
 
-def make_figures(result: dict, fig_dir: Path) -> list[F.FigureOut]:
+def make_figures(result: dict[str, Any], fig_dir: Path) -> list[F.FigureOut]:
     """Every figure the result supports, each drawn from the cells of its own design.
 
     Fig. 6 takes the four environments under no attack or OMI at 0.5 (the paper's Scenario
@@ -460,7 +461,7 @@ def make_figures(result: dict, fig_dir: Path) -> list[F.FigureOut]:
     return [f for f in figs if f is not None]
 
 
-def build_report(result: dict, out_dir: Path, *, link: CellLink | None = None, extra: str = "") -> Path:
+def build_report(result: dict[str, Any], out_dir: Path, *, link: CellLink | None = None, extra: str = "") -> Path:
     """Write ``out_dir/report.html`` (+ ``out_dir/figures/``) for a sweep result; return the HTML path.
 
     ``link(world=…, attack=…, rate=…, defence=…, brain=…)`` gives a cell's URL in a trace viewer
