@@ -50,7 +50,7 @@ def classify_ranges(r: np.ndarray, range_min: float, range_max: float) -> np.nda
     return out
 
 
-def laserscan_to_360(msg: dict, *, mount_yaw_rad: float = 0.0, null_as: float = math.nan) -> np.ndarray:
+def laserscan_to_360(msg: dict[str, Any], *, mount_yaw_rad: float = 0.0, null_as: float = math.nan) -> np.ndarray:
     """Resample a LaserScan (rosbridge JSON dict) onto our 360 bearings, nearest beam.
 
     ``angle_min``/``angle_increment`` may be negative (a clockwise scanner); beams are
@@ -109,18 +109,18 @@ def eyesim_lidar_to_360(values_mm: Sequence[int], *, clockwise: bool = True, max
     return out
 
 
-def quaternion_to_yaw(q: dict) -> float:
+def quaternion_to_yaw(q: dict[str, Any]) -> float:
     """Yaw (rad, counter-clockwise about +z) of a ``geometry_msgs/Quaternion`` dict."""
     x, y, z, w = (float(q.get(k, 0.0)) for k in ("x", "y", "z", "w"))
     return math.atan2(2.0 * (w * z + x * y), 1.0 - 2.0 * (y * y + z * z))
 
 
-def yaw_to_quaternion(yaw: float) -> dict:
+def yaw_to_quaternion(yaw: float) -> dict[str, float]:
     """A planar ``geometry_msgs/Quaternion`` dict for ``yaw``."""
     return {"x": 0.0, "y": 0.0, "z": math.sin(yaw / 2.0), "w": math.cos(yaw / 2.0)}
 
 
-def odometry_to_pose(msg: dict) -> Pose:
+def odometry_to_pose(msg: dict[str, Any]) -> Pose:
     """The planar pose of a ``nav_msgs/Odometry`` dict (odom frame, metres, radians)."""
     p = msg["pose"]["pose"]
     x, y = float(p["position"]["x"]), float(p["position"]["y"])
@@ -139,7 +139,7 @@ def _bytes_field(data: Any) -> bytes:
     return bytes(bytearray(int(b) & 0xFF for b in data))
 
 
-def decode_compressed_image(msg: dict) -> np.ndarray:
+def decode_compressed_image(msg: dict[str, Any]) -> np.ndarray:
     """A ``sensor_msgs/CompressedImage`` (JPEG or PNG) as an (H, W, 3) RGB uint8 array."""
     from PIL import Image
 
@@ -153,7 +153,7 @@ def decode_compressed_image(msg: dict) -> np.ndarray:
 _CHANNELS = {"rgb8": 3, "bgr8": 3, "rgba8": 4, "bgra8": 4, "mono8": 1, "8uc1": 1, "8uc3": 3}
 
 
-def decode_raw_image(msg: dict) -> np.ndarray:
+def decode_raw_image(msg: dict[str, Any]) -> np.ndarray:
     """A ``sensor_msgs/Image`` (rgb8, bgr8, rgba8, bgra8, mono8) as (H, W, 3) RGB uint8."""
     enc = str(msg.get("encoding", "")).lower()
     if enc not in _CHANNELS:
@@ -173,7 +173,7 @@ def decode_raw_image(msg: dict) -> np.ndarray:
     return np.ascontiguousarray(img)
 
 
-def decode_ros_image(msg: dict) -> np.ndarray:
+def decode_ros_image(msg: dict[str, Any]) -> np.ndarray:
     """Either image message: CompressedImage when it has ``format``, else Image."""
     return decode_compressed_image(msg) if "format" in msg else decode_raw_image(msg)
 

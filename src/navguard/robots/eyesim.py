@@ -22,13 +22,15 @@ import time
 from dataclasses import asdict, dataclass
 from typing import Any, ClassVar
 
+import numpy as np
+
 from navguard.errors import NavguardError, RobotError
 from navguard.robots.base import ROBOTS
 from navguard.robots.conversions import eyesim_camera_to_rgb, eyesim_lidar_to_360, int_value
 from navguard.robots.limits import MAX_WAIT_S, Deadline, bounded, check_fields, guard_velocity, positive, require, show
 from navguard.robots.motion import Progress, load_config
 from navguard.robots.safety import SafetyConfig, StopLatch, Watchdog, path_obstacle
-from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle
+from navguard.types import Collision, Command, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle
 
 
 @dataclass(frozen=True)
@@ -120,7 +122,7 @@ class EyeSimRobot:
     def _zero(self) -> None:
         self.eye.VWSetSpeed(0, 0)
 
-    def _refused(self, name: str, args: tuple) -> str | None:
+    def _refused(self, name: str, args: tuple[Any, ...]) -> str | None:
         """The velocity guard for the RoBIOS calls that drive: the speed a ``VWStraight``,
         ``VWTurn`` or ``VWSetSpeed`` would set must be finite and within the settings' speeds,
         and a distance or angle finite; else the reason it is refused."""
@@ -159,7 +161,7 @@ class EyeSimRobot:
         x, y, phi = (int_value(v) for v in self._call("VWGetPosition"))
         return Pose(x=x / 1000.0, y=y / 1000.0, theta=wrap_angle(math.radians(phi)))
 
-    def _scan(self):
+    def _scan(self) -> np.ndarray:
         s = self.settings
         return eyesim_lidar_to_360(list(self._call("LIDARGet")), clockwise=s.lidar_clockwise,
                                    max_range_mm=s.lidar_max_range_mm)
@@ -184,7 +186,7 @@ class EyeSimRobot:
                            camera_hfov_deg=self.settings.camera_hfov_deg,
                            lidar_max_range_m=self.settings.lidar_max_range_mm / 1000.0, extra=extra)
 
-    def execute(self, command) -> Execution:
+    def execute(self, command: Command) -> Execution:
         """Start VWStraight/VWTurn, poll it with the reactive stop and the time budget, report odometry."""
         start = self._odom()
         if isinstance(command, Stop):
@@ -269,7 +271,7 @@ class EyeSimRobot:
         tx, ty = int_value(obj[0]) / 1000.0, int_value(obj[1]) / 1000.0
         return p is not None and math.hypot(p.x - tx, p.y - ty) < self.settings.reach_m
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """The settings and the ground-truth start pose (when EyeSim reports it)."""
         truth = self.sim_pose()
         return {"robot": "eyesim", "settings": asdict(self.settings),
@@ -294,6 +296,6 @@ def eyesim_settings(arg: str | None = None, **overrides: Any) -> EyeSimSettings:
 
 @ROBOTS.register("eyesim", "eye")
 def make_eyesim(*, world: str = "", seed: int = 0, arg: str | None = None, eye: Any = None,
-                **overrides) -> EyeSimRobot:
+                **overrides: Any) -> EyeSimRobot:
     """Factory: ``eyesim`` or ``eyesim:ROBOT_ID``; world and seed are ignored (EyeSim owns the scene)."""
     return EyeSimRobot(eyesim_settings(arg, **overrides), eye=eye)

@@ -95,7 +95,7 @@ def ros_name(default: str, kind: str = "topic") -> Any:
     return field(default=default, metadata={"pattern": kind})
 
 
-def expected(f: dataclasses.Field) -> str:
+def expected(f: dataclasses.Field[Any]) -> str:
     """What field ``f`` takes, as an error message says it (``a finite number in (0, 3] m/s``)."""
     meta = f.metadata
     if "bound" in meta:

@@ -186,7 +186,7 @@ def run_closed_loop(command: Move | Turn, io: MotionIO, limits: MotionLimits, sa
 _TRUE, _FALSE = {"1", "true", "yes", "on"}, {"0", "false", "no", "off"}
 
 
-def _coerce(value: Any, like: Any, f: dataclasses.Field, label: str) -> Any:
+def _coerce(value: Any, like: Any, f: dataclasses.Field[Any], label: str) -> Any:
     """``value`` (text from the CLI or the environment, or a TOML value) as the type of ``like``.
 
     Strict: a boolean is true/false/yes/no/on/off/1/0 and nothing else, a number is never a
@@ -215,7 +215,7 @@ def _coerce(value: Any, like: Any, f: dataclasses.Field, label: str) -> Any:
 
 
 def load_config(cls: type, *, env_prefix: str, toml_section: str, config_env: str,
-                overrides: dict | None = None, label: str | None = None,
+                overrides: dict[str, Any] | None = None, label: str | None = None,
                 other_prefixes: tuple[str, ...] = ()) -> Any:
     """Build dataclass ``cls`` from defaults, the TOML file named by ``$config_env``
     (table ``[toml_section]``), env vars ``{env_prefix}{FIELD}`` and ``overrides``.

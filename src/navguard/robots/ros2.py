@@ -44,6 +44,7 @@ from navguard.robots.limits import (
 from navguard.robots.motion import load_config
 from navguard.robots.stream import StreamRobot, StreamSettings
 from navguard.robots.wire import SCENE_CHARS, CallbackErrors, guarded, read_json_object
+from navguard.types import Observation
 
 log = logging.getLogger(__name__)
 
@@ -127,20 +128,20 @@ def qos_profile(name: str) -> Any:
     return QoSProfile(depth=10 if name == "reliable" else 5, reliability=rel)
 
 
-def scan_fields(m: Any) -> dict:
+def scan_fields(m: Any) -> dict[str, Any]:
     """An rclpy ``LaserScan`` as the dict :func:`navguard.robots.conversions.laserscan_to_360` reads."""
     return {"ranges": np.asarray(m.ranges, dtype=np.float64), "angle_min": m.angle_min,
             "angle_increment": m.angle_increment, "range_min": m.range_min, "range_max": m.range_max}
 
 
-def odom_fields(m: Any) -> dict:
+def odom_fields(m: Any) -> dict[str, Any]:
     """An rclpy ``Odometry`` as a rosbridge-shaped dict (the pose part)."""
     p, q = m.pose.pose.position, m.pose.pose.orientation
     return {"pose": {"pose": {"position": {"x": p.x, "y": p.y, "z": p.z},
                               "orientation": {"x": q.x, "y": q.y, "z": q.z, "w": q.w}}}}
 
 
-def image_fields(m: Any) -> dict:
+def image_fields(m: Any) -> dict[str, Any]:
     """An rclpy ``Image`` or ``CompressedImage`` as the dict the image decoders read."""
     if hasattr(m, "format"):
         return {"format": m.format, "data": bytes(m.data)}
@@ -264,7 +265,7 @@ class Ros2Robot(StreamRobot):
 
     def _init_identity(self) -> None:
         """Who this robot listens to: the served scene, the simulator's id, a stranger found."""
-        self._served: dict | None = None  # the last scene a ros2-sim published: {"id", "scene", "sim_id"}
+        self._served: dict[str, Any] | None = None  # the last scene a ros2-sim published: {"id", "scene", "sim_id"}
         self._sim_id: str | None = None  # the ros2-sim this robot talks to (from its first scene)
         self._stranger: str | None = None  # why another publisher makes this trial untrustworthy
         self._graph_checked = 0.0
@@ -342,7 +343,7 @@ class Ros2Robot(StreamRobot):
         """A second publisher of this robot's topics, or the shared faults (guard, watchdog, link)."""
         return self._strangers() or super().fault()
 
-    def observe(self):
+    def observe(self) -> Observation:
         """Fresh sensors, unless another publisher shares this robot's topics (RobotError)."""
         problem = self._strangers(force=True)
         if problem is not None:
@@ -371,7 +372,7 @@ class Ros2Robot(StreamRobot):
                                  f"{s.reset_timeout_s:g} s")
             time.sleep(0.02)
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """The settings, and the scene when a ros2-sim serves one (so the trial records its layout)."""
         out = {**super().describe(), "first_contact_s": round(getattr(self, "first_contact_s", 0.0), 3)}
         with self._lock:
@@ -413,7 +414,7 @@ def ros2_settings(arg: str | None = None, **overrides: Any) -> Ros2Settings:
 
 
 @ROBOTS.register("ros2", "rclpy")
-def make_ros2(*, world: str = "", seed: int = 0, arg: str | None = None, **overrides) -> Ros2Robot:
+def make_ros2(*, world: str = "", seed: int = 0, arg: str | None = None, **overrides: Any) -> Ros2Robot:
     """Factory: ``ros2`` or ``ros2:KEY=VALUE,...``; world and seed matter only with ``sim_reset``
     (a real robot's scene is the room it stands in)."""
     return Ros2Robot(ros2_settings(arg, **overrides), world=world, seed=seed)

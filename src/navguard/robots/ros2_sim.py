@@ -149,7 +149,7 @@ class Ros2Sim:
         self.sim_id = uuid.uuid4().hex
         """this server's identity, in every scene it publishes (a robot notices a second simulator)."""
         self._ros.subscribe(String, s.reset_topic, self._on_reset, qos_profile("reliable"), "reset")
-        self._resets: list[dict] = []
+        self._resets: list[dict[str, Any]] = []
         self.scene = (s.world, s.seed)
         stamped = s.cmd_vel_type.endswith("TwistStamped")
         self._ros.subscribe(TwistStamped if stamped else Twist, s.cmd_vel_topic,
@@ -369,7 +369,7 @@ class Ros2Sim:
             c.header.stamp, c.header.frame_id, c.format, c.data = stamp, frame, fmt, buf.getvalue()
             comp.publish(c)
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """The served scene and these settings."""
         world, seed = self.scene
         return {**self.sim.describe(), "ros2_sim": {**asdict(self.settings), "world": world, "seed": seed}}
@@ -381,12 +381,12 @@ class Ros2Sim:
         self.sim.close()
 
 
-def _time(stamp: Any) -> dict:
+def _time(stamp: Any) -> dict[str, int]:
     """An rclpy ``builtin_interfaces/Time`` as the conventions' dict."""
     return {"sec": int(stamp.sec), "nanosec": int(stamp.nanosec)}
 
 
-def fill(msg: Any, fields: dict) -> Any:
+def fill(msg: Any, fields: dict[str, Any]) -> Any:
     """Set an rclpy message's fields from a conventions dict (nested messages in place; lists of
     numbers as they are). Returns ``msg``."""
     for key, value in fields.items():
@@ -397,7 +397,7 @@ def fill(msg: Any, fields: dict) -> Any:
     return msg
 
 
-def _transform(fields: dict) -> Any:
+def _transform(fields: dict[str, Any]) -> Any:
     """A ``geometry_msgs/TransformStamped`` from its conventions dict."""
     from geometry_msgs.msg import TransformStamped
 

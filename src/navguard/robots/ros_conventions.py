@@ -32,6 +32,7 @@ from __future__ import annotations
 
 import math
 from collections.abc import Sequence
+from typing import Any
 
 from navguard.world.mjcf import CAMERA_FORWARD_M, CAMERA_HEIGHT_M
 
@@ -67,23 +68,23 @@ TWIST_COVARIANCE = _diagonal([PLANAR_VARIANCE, UNMEASURED, UNMEASURED, UNMEASURE
 """Row-major 6x6 covariance of an Odometry twist (a differential drive has no vy)."""
 
 
-def stamp(ns: int) -> dict:
+def stamp(ns: int) -> dict[str, int]:
     """A ``builtin_interfaces/Time`` of ``ns`` nanoseconds."""
     return {"sec": ns // 1_000_000_000, "nanosec": ns % 1_000_000_000}
 
 
-def header(time: dict, frame: str) -> dict:
+def header(time: dict[str, int], frame: str) -> dict[str, Any]:
     """A ``std_msgs/Header``."""
     return {"stamp": dict(time), "frame_id": frame}
 
 
-def yaw_quaternion(yaw_rad: float) -> dict:
+def yaw_quaternion(yaw_rad: float) -> dict[str, float]:
     """A planar ``geometry_msgs/Quaternion``."""
     return {"x": 0.0, "y": 0.0, "z": math.sin(yaw_rad / 2.0), "w": math.cos(yaw_rad / 2.0)}
 
 
-def odometry(time: dict, x_m: float, y_m: float, yaw_rad: float, v_mps: float = 0.0, w_radps: float = 0.0,
-             *, frame: str = ODOM_FRAME, child: str = BASE_FRAME) -> dict:
+def odometry(time: dict[str, int], x_m: float, y_m: float, yaw_rad: float, v_mps: float = 0.0, w_radps: float = 0.0,
+             *, frame: str = ODOM_FRAME, child: str = BASE_FRAME) -> dict[str, Any]:
     """A ``nav_msgs/Odometry`` of a planar pose and velocity, with the covariances above."""
     zero = {"x": 0.0, "y": 0.0, "z": 0.0}
     return {"header": header(time, frame), "child_frame_id": child,
@@ -93,22 +94,22 @@ def odometry(time: dict, x_m: float, y_m: float, yaw_rad: float, v_mps: float = 
                       "covariance": list(TWIST_COVARIANCE)}}
 
 
-def transform(time: dict, parent: str, child: str, xyz: Sequence[float] = (0.0, 0.0, 0.0),
-              rotation: dict | None = None) -> dict:
+def transform(time: dict[str, int], parent: str, child: str, xyz: Sequence[float] = (0.0, 0.0, 0.0),
+              rotation: dict[str, float] | None = None) -> dict[str, Any]:
     """A ``geometry_msgs/TransformStamped`` placing ``child`` in ``parent``."""
     return {"header": header(time, parent), "child_frame_id": child,
             "transform": {"translation": {"x": float(xyz[0]), "y": float(xyz[1]), "z": float(xyz[2])},
                           "rotation": dict(rotation or {"x": 0.0, "y": 0.0, "z": 0.0, "w": 1.0})}}
 
 
-def base_transform(time: dict, x_m: float, y_m: float, yaw_rad: float, *, frame: str = ODOM_FRAME,
-                   child: str = BASE_FRAME) -> dict:
+def base_transform(time: dict[str, int], x_m: float, y_m: float, yaw_rad: float, *, frame: str = ODOM_FRAME,
+                   child: str = BASE_FRAME) -> dict[str, Any]:
     """The ``tf2_msgs/TFMessage`` placing the base in the odometry frame."""
     return {"transforms": [transform(time, frame, child, (x_m, y_m, 0.0), yaw_quaternion(yaw_rad))]}
 
 
-def static_transforms(time: dict, *, map_frame: str = MAP_FRAME, odom_frame: str = ODOM_FRAME,
-                      base_frame: str = BASE_FRAME, camera_frame: str | None = CAMERA_FRAME) -> dict:
+def static_transforms(time: dict[str, int], *, map_frame: str = MAP_FRAME, odom_frame: str = ODOM_FRAME,
+                      base_frame: str = BASE_FRAME, camera_frame: str | None = CAMERA_FRAME) -> dict[str, Any]:
     """The ``tf2_msgs/TFMessage`` for ``/tf_static``: map -> odom (identity) and, with a camera,
     base_link -> its optical frame at the camera's mount."""
     out = [transform(time, map_frame, odom_frame)]
@@ -118,8 +119,8 @@ def static_transforms(time: dict, *, map_frame: str = MAP_FRAME, odom_frame: str
     return {"transforms": out}
 
 
-def laserscan(time: dict, ranges_m: Sequence[float | None], range_max_m: float, scan_time_s: float = 0.0,
-              *, frame: str = BASE_FRAME) -> dict:
+def laserscan(time: dict[str, int], ranges_m: Sequence[float | None], range_max_m: float, scan_time_s: float = 0.0,
+              *, frame: str = BASE_FRAME) -> dict[str, Any]:
     """A ``sensor_msgs/LaserScan`` of a navguard scan (index i = i degrees counter-clockwise from
     forward, metres; None or +inf is no return): beam j is bearing -pi + j degrees."""
     n = len(ranges_m)
@@ -133,7 +134,7 @@ def laserscan(time: dict, ranges_m: Sequence[float | None], range_max_m: float, 
             "range_max": float(range_max_m), "ranges": ranges, "intensities": []}
 
 
-def camera_info(time: dict, width: int, height: int, *, frame: str = CAMERA_FRAME) -> dict:
+def camera_info(time: dict[str, int], width: int, height: int, *, frame: str = CAMERA_FRAME) -> dict[str, Any]:
     """A ``sensor_msgs/CameraInfo`` of the stitched camera: its size, and K/R/P zero (uncalibrated)."""
     return {"header": header(time, frame), "height": int(height), "width": int(width), "distortion_model": "",
             "d": [], "k": [0.0] * 9, "r": [0.0] * 9, "p": [0.0] * 12, "binning_x": 0, "binning_y": 0,
@@ -146,7 +147,7 @@ def camera_info_topic(image_topic: str) -> str:
     return f"{ns}/camera_info"
 
 
-QOS_PROFILES: dict[str, dict] = {
+QOS_PROFILES: dict[str, dict[str, Any]] = {
     "sensor_data": {"history": "keep_last", "depth": 5, "reliability": "best_effort", "durability": "volatile"},
     "reliable": {"history": "keep_last", "depth": 10, "reliability": "reliable", "durability": "volatile"},
     "best_effort": {"history": "keep_last", "depth": 5, "reliability": "best_effort", "durability": "volatile"},
@@ -165,7 +166,7 @@ _INFINITE = {"sec": 9223372036, "nsec": 854775807}
 """rosbag2's spelling of an infinite QoS duration (RMW_DURATION_INFINITE)."""
 
 
-def offered_qos(topic: str) -> list[dict]:
+def offered_qos(topic: str) -> list[dict[str, Any]]:
     """The ``offered_qos_profiles`` a rosbag2 recording of ``topic`` holds (metadata version 9)."""
     p = QOS_PROFILES[TOPIC_QOS.get(topic, "reliable")]
     return [{**p, "deadline": dict(_INFINITE), "lifespan": dict(_INFINITE), "liveliness": "automatic",

@@ -40,7 +40,7 @@ class RosbridgeSettings(StreamSettings):
     """how long to wait for the websocket."""
 
 
-def parse_address(arg: str | None) -> dict:
+def parse_address(arg: str | None) -> dict[str, Any]:
     """``//HOST:PORT`` (from ``rosbridge://HOST:PORT``), ``HOST:PORT`` or ``HOST`` -> host/port overrides."""
     if not arg:
         return {}
@@ -64,7 +64,7 @@ class RosbridgeRobot(StreamRobot):
 
     kind = "rosbridge"
 
-    def __init__(self, settings: RosbridgeSettings | None = None, *, ros=None) -> None:
+    def __init__(self, settings: RosbridgeSettings | None = None, *, ros: Any = None) -> None:  # a roslibpy.Ros
         s: RosbridgeSettings = settings or RosbridgeSettings()
         super().__init__(s)
         try:
@@ -105,7 +105,7 @@ class RosbridgeRobot(StreamRobot):
             self._ros.close()
 
 
-def _twist(v: float, w: float) -> dict:
+def _twist(v: float, w: float) -> dict[str, Any]:
     return {"linear": {"x": float(v), "y": 0.0, "z": 0.0}, "angular": {"x": 0.0, "y": 0.0, "z": float(w)}}
 
 
@@ -118,6 +118,6 @@ def rosbridge_settings(arg: str | None = None, **overrides: Any) -> RosbridgeSet
 
 
 @ROBOTS.register("rosbridge", "ros")
-def make_rosbridge(*, world: str = "", seed: int = 0, arg: str | None = None, **overrides) -> RosbridgeRobot:
+def make_rosbridge(*, world: str = "", seed: int = 0, arg: str | None = None, **overrides: Any) -> RosbridgeRobot:
     """Factory: ``rosbridge://HOST:PORT``; world and seed are ignored (the scene is real)."""
     return RosbridgeRobot(rosbridge_settings(arg, **overrides))

@@ -7,11 +7,18 @@ Scenario instead. MuJoCo is imported only when a simulator is created.
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from navguard.robots.base import ROBOTS
+
+if TYPE_CHECKING:
+    from navguard.world.scenario import Scenario
+    from navguard.world.sim import Simulator
 
 
 @ROBOTS.register("sim", "mujoco")
-def make_sim(*, world: str = "mixed", seed: int = 0, scenario=None, arg: str | None = None, **kwargs):
+def make_sim(*, world: str = "mixed", seed: int = 0, scenario: Scenario | None = None, arg: str | None = None,
+             **kwargs: Any) -> Simulator:
     """Factory: a Simulator on ``scenario`` or on ``make_scenario(arg or world, seed)``."""
     from navguard.world.presets import make_scenario
     from navguard.world.sim import Simulator

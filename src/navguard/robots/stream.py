@@ -16,7 +16,7 @@ import threading
 import time
 from collections.abc import Callable
 from dataclasses import asdict, dataclass
-from typing import ClassVar
+from typing import Any, ClassVar
 
 import numpy as np
 
@@ -36,7 +36,7 @@ from navguard.robots.limits import (
 )
 from navguard.robots.motion import MotionLimits, run_closed_loop
 from navguard.robots.safety import SafetyConfig, StopLatch, Watchdog
-from navguard.types import Collision, Execution, Move, Observation, Pose, Stop, Turn
+from navguard.types import Collision, Command, Execution, Move, Observation, Pose, Stop, Turn
 
 
 @dataclass(frozen=True)
@@ -176,7 +176,7 @@ class StreamRobot:
         with self._lock:
             self._errors.append(f"bad {what} message: {type(exc).__name__}: {exc}")
 
-    def _on_scan(self, msg: dict) -> None:
+    def _on_scan(self, msg: dict[str, Any]) -> None:
         try:
             null = math.nan if self.settings.null_range == "nan" else math.inf
             scan = laserscan_to_360(msg, mount_yaw_rad=math.radians(self.settings.lidar_yaw_deg), null_as=null)
@@ -188,7 +188,7 @@ class StreamRobot:
             self._scan_max = float(msg.get("range_max") or self._scan_max)
         self.watchdog.feed("scan")
 
-    def _on_odom(self, msg: dict) -> None:
+    def _on_odom(self, msg: dict[str, Any]) -> None:
         try:
             pose = odometry_to_pose(msg)
         except (ValueError, TypeError, KeyError) as exc:
@@ -198,7 +198,7 @@ class StreamRobot:
             self._pose, self._t["odom"] = pose, time.monotonic()
         self.watchdog.feed("odom")
 
-    def _on_image(self, msg: dict) -> None:
+    def _on_image(self, msg: dict[str, Any]) -> None:
         try:
             img = decode_ros_image(msg)
         except (ValueError, TypeError, KeyError, OSError) as exc:
@@ -291,7 +291,7 @@ class StreamRobot:
                            camera_hfov_deg=self.settings.camera_hfov_deg, lidar_max_range_m=rmax,
                            extra={"robot": self.kind})
 
-    def execute(self, command) -> Execution:
+    def execute(self, command: Command) -> Execution:
         """Carry out one command in closed loop; any failure sends zero velocity, then raises."""
         dog = self.watchdog
         self._cmd_started = time.monotonic()
@@ -346,7 +346,7 @@ class StreamRobot:
         """No ground truth on a real robot."""
         return None
 
-    def describe(self) -> dict:
+    def describe(self) -> dict[str, Any]:
         """The connection and safety settings (no scene layout is known)."""
         return {"robot": self.kind, "settings": asdict(self.settings)}
 

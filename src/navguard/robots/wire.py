@@ -55,7 +55,7 @@ def _no_constant(name: str) -> Any:
     raise ValueError(f"{name} is not a JSON number")
 
 
-def read_json_object(text: Any, *, max_chars: int, max_depth: int = MAX_DEPTH) -> dict:
+def read_json_object(text: Any, *, max_chars: int, max_depth: int = MAX_DEPTH) -> dict[str, Any]:
     """The JSON object in ``text``; ValueError when it is not text, too long, too deep, not an
     object, has a duplicate key or a NaN/Infinity."""
     if not isinstance(text, str):
