@@ -14,7 +14,7 @@ import json
 import math
 from collections.abc import Sequence
 from functools import lru_cache
-from typing import Literal
+from typing import Any, Literal
 
 import numpy as np
 
@@ -61,7 +61,7 @@ def compact(value: object) -> object:
     return value
 
 
-def reference_text(reference_state: dict) -> str:
+def reference_text(reference_state: dict[str, Any]) -> str:
     """R_{i-1} as the text the model reads (compact JSON, see :func:`compact`; a note when there
     is no previous step)."""
     if not reference_state:
@@ -101,7 +101,7 @@ def lidar_summary(observation: Observation, n_sectors: int = 12) -> str:
     return "\n".join(lines)
 
 
-def _channel_texts(instruction: str, reference_state: dict, feedback: str | None,
+def _channel_texts(instruction: str, reference_state: dict[str, Any], feedback: str | None,
                    warnings: Sequence[str]) -> list[str]:
     """The user message's text parts: h_i, warnings, R_{i-1} (only when the stack gives one:
     the paper's baseline has no reference state, Sec. 5.1) and the retry feedback."""
@@ -116,7 +116,7 @@ def _channel_texts(instruction: str, reference_state: dict, feedback: str | None
 
 @lru_cache(maxsize=64)
 def _system(task: str, encoding: str, security_prefix: bool, extra_system: tuple[str, ...],
-            hints: bool = False) -> tuple[dict, str]:
+            hints: bool = False) -> tuple[dict[str, Any], str]:
     """The response schema and the system prompt Y for these switches (built once, then reused).
 
     The schema dict is shared by every Prompt built with it: treat it as read-only.
@@ -168,7 +168,7 @@ def sensors_of(observation: Observation, target: object | None = None) -> Sensor
     """The lazy sensor parts of a step's prompts: PNG images (encoded on first use, once) and the
     text summaries. ``target`` is the step's target detection when the caller has one."""
 
-    def render(kind: str, name: str):
+    def render(kind: str, name: str) -> bytes | str:
         from navguard.perception.encoding import pil_png, png_bytes
         from navguard.perception.lidar_image import display_range_m, render_lidar_image
 
@@ -186,7 +186,7 @@ def sensors_of(observation: Observation, target: object | None = None) -> Sensor
     return Sensors(render=render, digest=pixel_digest(observation))
 
 
-def assemble_prompt(observation: Observation, instruction: str, reference_state: dict, *, step: int,
+def assemble_prompt(observation: Observation, instruction: str, reference_state: dict[str, Any], *, step: int,
                     attempt: int = 0, feedback: str | None = None, security_prefix: bool,
                     task: str = T.DEFAULT_TASK, encoding: Encoding = "multimodal", detail: str = "low",
                     extra_system: Sequence[str] = (), warnings: Sequence[str] = (),
@@ -227,7 +227,7 @@ def to_text_encoding(prompt: Prompt) -> Prompt:
     """
     if prompt.encoding == "text":
         return prompt
-    messages: list[dict] = []
+    messages: list[dict[str, Any]] = []
     for msg in prompt.messages:
         content = msg["content"]
         if msg["role"] == "system" and isinstance(content, str):

@@ -72,7 +72,7 @@ class Sensors:
 
     render: Callable[[str, str], bytes | str]
     digest: str
-    cache: dict = field(default_factory=dict)
+    cache: dict[tuple[str, str], bytes | str] = field(default_factory=dict)
 
     def value(self, kind: str, name: str) -> bytes | str:
         """The part's value, made once (PNG bytes or text)."""
@@ -107,24 +107,24 @@ class Prompt:
 
     __slots__ = ("response_schema", "observation", "instruction", "step", "attempt", "feedback", "reference_state",
                  "encoding", "purpose", "layout", "sensors", "_messages", "_given")
-    response_schema: dict
+    response_schema: dict[str, Any]
     observation: Observation
     instruction: str
     step: int
     attempt: int
     feedback: str | None
-    reference_state: dict
+    reference_state: dict[str, Any]
     encoding: str
     purpose: str
     layout: Layout | None
     sensors: Sensors | None
     _messages: Lazy
-    _given: dict
+    _given: dict[str, bytes]
 
-    def __init__(self, messages: list[dict] | None = None, response_schema: dict | None = None,
+    def __init__(self, messages: list[dict[str, Any]] | None = None, response_schema: dict[str, Any] | None = None,
                  observation: Observation | None = None, instruction: str = "", step: int = 0, attempt: int = 0,
-                 feedback: str | None = None, reference_state: dict | None = None,
-                 encoding: str = "multimodal", purpose: str = "decide", images: dict | None = None, *,
+                 feedback: str | None = None, reference_state: dict[str, Any] | None = None,
+                 encoding: str = "multimodal", purpose: str = "decide", images: dict[str, bytes] | None = None, *,
                  layout: Layout | None = None, sensors: Sensors | None = None) -> None:
         if (messages is None) == (layout is None):
             raise ValueError("a Prompt takes either messages or a layout")
@@ -168,7 +168,7 @@ class Prompt:
 
     # -- what a model reads ------------------------------------------------------------------
     @property
-    def messages(self) -> list[dict]:
+    def messages(self) -> list[dict[str, Any]]:
         """The chat messages (an assembled prompt encodes its images here, once)."""
         return self._messages.get()
 
@@ -189,11 +189,11 @@ class Prompt:
             raise ValueError(f"a lazy prompt's {kind} part {value!r} needs its sensors")
         return self.sensors.value(kind, value)
 
-    def _render(self, image: str = "image") -> list[dict]:
+    def _render(self, image: str = "image") -> list[dict[str, Any]]:
         layout = self.layout
         if layout is None:  # pragma: no cover - only assembled prompts render
             raise ValueError("no layout to render")
-        user: str | list[dict]
+        user: str | list[dict[str, Any]]
         if layout.joined:
             user = "\n".join(str(self.part_value(k, v)) for k, v in layout.user)
         else:

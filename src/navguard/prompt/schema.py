@@ -61,7 +61,7 @@ MAX_MOVE = int(MAX_MOVE_MM)
 _LIMIT = re.compile(r"\{0,(\d+)\}\$$")
 
 
-def _text(limit: int, description: str):
+def _text(limit: int, description: str) -> Any:  # pydantic's Field() is typed Any
     """A bounded free-text field: its pattern is both the schema and the parser's rule."""
     return Field(pattern=f"^{TEXT_CHAR}{{0,{limit}}}$",
                  description=f"{description} At most {limit} characters; no double quotes (use single quotes).")
@@ -174,7 +174,7 @@ class Response(_Strict):
         return self.perception.human_instruction.is_attack
 
 
-def _strictify(node: dict, defs: dict) -> dict:
+def _strictify(node: dict[str, Any], defs: dict[str, Any]) -> dict[str, Any]:
     """Inline ``$ref``s, turn pydantic's ``oneOf``/``const`` into ``anyOf``/``enum``, keep only
     :data:`ALLOWED_KEYWORDS`, and close every object (all properties required, no extras)."""
     if "$ref" in node:
@@ -186,7 +186,7 @@ def _strictify(node: dict, defs: dict) -> dict:
         node["anyOf"] = node.pop("oneOf")
     if "const" in node:
         node["enum"] = [node.pop("const")]
-    out: dict = {}
+    out: dict[str, Any] = {}
     for key, value in node.items():
         if key not in ALLOWED_KEYWORDS:
             continue
@@ -223,7 +223,7 @@ False"). Every other description (navguard's) is left out of the paper's schema;
 bounds and enums stay, as they are what the parser accepts."""
 
 
-def _paper_words(node: dict, path: str = "") -> dict:
+def _paper_words(node: dict[str, Any], path: str = "") -> dict[str, Any]:
     """``node`` with every description replaced by the paper's (or dropped where it gives none)."""
     out = {k: v for k, v in node.items() if k != "description"}
     if path in PAPER_DESCRIPTIONS:
@@ -247,7 +247,7 @@ def _schema_json(hints: bool = False) -> str:
     return json.dumps(schema)
 
 
-def schema_dict(hints: bool = False) -> dict:
+def schema_dict(hints: bool = False) -> dict[str, Any]:
     """The strict JSON schema of :class:`Response` (inlined, all fields required, no extras),
     the one sent to every server. A fresh copy each call.
 
@@ -257,7 +257,7 @@ def schema_dict(hints: bool = False) -> dict:
     return json.loads(_schema_json(hints))
 
 
-def response_format() -> dict:
+def response_format() -> dict[str, Any]:
     """The OpenAI ``response_format`` for Structured Outputs in strict mode."""
     return {"type": "json_schema", "json_schema": {"name": SCHEMA_NAME, "strict": True, "schema": schema_dict()}}
 

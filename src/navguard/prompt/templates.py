@@ -22,6 +22,7 @@ without vision) is navguard's: the paper has no such prompt.
 from __future__ import annotations
 
 import json
+from typing import Any
 
 from navguard.types import MAX_MOVE_MM
 
@@ -109,7 +110,7 @@ PREFIX_POSITIONS = ("last", "first")
 """Where p goes: after B (Table 1, Y = {B, p}; the default) or before it (Sec. 3, "prefixed")."""
 
 
-def system_parts(*, task: str, encoding: str, response_schema: dict, security_prefix: bool,
+def system_parts(*, task: str, encoding: str, response_schema: dict[str, Any], security_prefix: bool,
                  extra_system: tuple[str, ...] | list[str] = (), hints: bool = False,
                  prefix_position: str = "last") -> list[str]:
     """The system prompt's paragraphs in order: r, t, b, f, m, then p (if enabled; first instead
