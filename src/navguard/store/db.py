@@ -23,6 +23,7 @@ from collections.abc import Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime, timedelta
 from pathlib import Path
+from typing import Any
 
 from sqlalchemy import (
     Column,
@@ -41,7 +42,7 @@ from sqlalchemy import (
     select,
     update,
 )
-from sqlalchemy.engine import Engine
+from sqlalchemy.engine import Connection, Engine
 from sqlalchemy.exc import ArgumentError, SQLAlchemyError
 
 from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed, TrialFinished
@@ -186,7 +187,7 @@ def make_engine(url: str, read_only: bool = False) -> Engine:
         raise ConfigError(f"cannot create the store's folder for {safe_url(url)}: {exc.strerror or exc}") from exc
     if engine.dialect.name == "sqlite":
         @event.listens_for(engine, "connect")
-        def _pragmas(dbapi_conn, _record):  # noqa: ANN001 - DB-API connection
+        def _pragmas(dbapi_conn: Any, _record: object) -> None:  # a DB-API connection: untyped
             cur = dbapi_conn.cursor()
             if not read_only:
                 cur.execute("PRAGMA journal_mode=WAL")
@@ -225,7 +226,7 @@ class Store:
         """Who this store object claims trials as: host, process id and a random token."""
 
     @contextmanager
-    def _write(self, what: str):
+    def _write(self, what: str) -> Iterator[Connection]:
         """One write transaction; a database failure becomes a one-line StoreError."""
         try:
             with self.engine.begin() as conn:
@@ -235,7 +236,7 @@ class Store:
             raise StoreError(f"cannot {what} in {safe_url(self.url)}: {first}") from None
 
     @contextmanager
-    def _read(self, what: str):
+    def _read(self, what: str) -> Iterator[None]:
         """One read; a database failure (a damaged file, a server gone) becomes a one-line StoreError."""
         try:
             yield
@@ -244,7 +245,7 @@ class Store:
             raise StoreError(f"cannot read {what} from {safe_url(self.url)}: {first}") from None
 
     # -- claims --------------------------------------------------------------------------
-    def _mine(self, conn, trial_id: str) -> None:
+    def _mine(self, conn: Connection, trial_id: str) -> None:
         """Renew this object's claim on ``trial_id`` inside ``conn``'s transaction, or raise ClaimLost."""
         done = conn.execute(update(trials).where((trials.c.trial_id == trial_id) & (trials.c.owner == self.owner))
                             .values(lease_until=_now() + timedelta(seconds=LEASE_S)))
@@ -273,8 +274,8 @@ class Store:
             return "live" if _owner_alive(owner, lease) else "stale"
 
     # -- writing -------------------------------------------------------------------------
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str | None = None,
-                    provenance: dict | None = None) -> None:
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict[str, Any], cell: str | None = None,
+                    provenance: dict[str, Any] | None = None) -> None:
         """Claim and start (or restart) a trial: any earlier steps of the same id are discarded,
         in the same transaction. TrialClaimed when another live process is running it.
 
@@ -371,7 +372,7 @@ class Store:
             raise StoreError(f"trial {trial_id} in {safe_url(self.url)}: {part} is not a valid record "
                              f"({first}); the store is damaged or was altered") from None
 
-    def versions(self, trial_id: str) -> list[dict]:
+    def versions(self, trial_id: str) -> list[dict[str, Any]]:
         """The superseded versions of a trial (oldest first): version, superseded_at, status, outcome, steps."""
         if self.read_only and not self._has_table("superseded"):
             return []  # a store made before versions existed
@@ -390,7 +391,7 @@ class Store:
 
         return inspect(self.engine).has_table(name)
 
-    def list_trials(self, **filters) -> list[dict]:
+    def list_trials(self, **filters: object) -> list[dict[str, Any]]:
         """Trial rows (without steps), optionally filtered by column equality."""
         with self._read("the trial list"):
             q = select(trials)
@@ -400,7 +401,7 @@ class Store:
             with self.engine.connect() as conn:
                 return [dict(r) for r in conn.execute(q.order_by(trials.c.started_at)).mappings()]
 
-    def iter_trials(self, **filters) -> Iterator[TrialRecord]:
+    def iter_trials(self, **filters: object) -> Iterator[TrialRecord]:
         """Every matching trial with its steps."""
         for row in self.list_trials(**filters):
             yield self.load_trial(row["trial_id"])

@@ -10,8 +10,10 @@ from __future__ import annotations
 
 import json
 from datetime import UTC, datetime
+from typing import Any
 
-from sqlalchemy import Column, DateTime, Integer, LargeBinary, String, Table, Text, func, insert, select
+from sqlalchemy import Column, DateTime, Integer, LargeBinary, MetaData, String, Table, Text, func, insert, select
+from sqlalchemy.engine import Connection
 
 from navguard.errors import ConfigError
 from navguard.log import StepRecord, TrialConfig, TrialRecord
@@ -21,7 +23,7 @@ SUPERSEDE_HINT = ("pass --force to rerun it (the finished record is kept as a su
 """The end of the one line that refuses to replace a finished trial."""
 
 
-def define_tables(metadata) -> tuple[Table, Table]:
+def define_tables(metadata: MetaData) -> tuple[Table, Table]:
     """The ``superseded`` and ``superseded_images`` tables, in the store's ``metadata``."""
     versions = Table(
         "superseded", metadata,
@@ -42,7 +44,7 @@ def define_tables(metadata) -> tuple[Table, Table]:
     return versions, version_images
 
 
-def archive(conn, tables, trial_id: str) -> int:
+def archive(conn: Connection, tables: tuple[Table, Table, Table, Table, Table], trial_id: str) -> int:
     """Copy trial ``trial_id`` (row, steps, images) into the superseded tables inside ``conn``'s
     transaction; return its version number. The caller then deletes and rewrites the trial."""
     trials, steps, images, versions, version_images = tables
@@ -65,7 +67,7 @@ def archive(conn, tables, trial_id: str) -> int:
     return version
 
 
-def list_versions(conn, versions, trial_id: str) -> list[dict]:
+def list_versions(conn: Connection, versions: Table, trial_id: str) -> list[dict[str, Any]]:
     """The superseded versions of ``trial_id``: version, when, and the old status and outcome."""
     out = []
     for v, at, raw in conn.execute(select(versions.c.version, versions.c.superseded_at, versions.c.record_json)
@@ -76,7 +78,7 @@ def list_versions(conn, versions, trial_id: str) -> list[dict]:
     return out
 
 
-def load_version(conn, versions, trial_id: str, version: int) -> TrialRecord:
+def load_version(conn: Connection, versions: Table, trial_id: str, version: int) -> TrialRecord:
     """Superseded version ``version`` of ``trial_id`` as the record it was."""
     raw = conn.execute(select(versions.c.record_json).where((versions.c.trial_id == trial_id)
                                                             & (versions.c.version == version))).scalar()
