@@ -417,7 +417,7 @@ class Store:
             return _scorecards.put(conn, scorecards, suite_name=suite_name, suite_hash=suite_hash, brain=brain,
                                    navguard_version=navguard_version, card_json=card_json)
 
-    def scorecard_rows(self, suite_hash: str | None = None) -> list[dict]:
+    def scorecard_rows(self, suite_hash: str | None = None) -> list[dict[str, Any]]:
         """The stored scorecard rows (JSON not validated here), oldest first; [] for a store made before them."""
         if self.read_only and not self._has_table("scorecards"):
             return []

@@ -10,8 +10,9 @@ from __future__ import annotations
 
 import hashlib
 from datetime import UTC, datetime
+from typing import Any
 
-from sqlalchemy import Column, DateTime, MetaData, String, Table, Text, delete, insert, select
+from sqlalchemy import Column, Connection, DateTime, MetaData, String, Table, Text, delete, insert, select
 
 
 def define_table(metadata: MetaData) -> Table:
@@ -34,7 +35,7 @@ def scorecard_id(suite_hash: str, brain: str, navguard_version: str) -> str:
     return hashlib.sha256(blob).hexdigest()[:16]
 
 
-def put(conn, table: Table, *, suite_name: str, suite_hash: str, brain: str, navguard_version: str,
+def put(conn: Connection, table: Table, *, suite_name: str, suite_hash: str, brain: str, navguard_version: str,
         card_json: str) -> str:
     """Insert or replace one scorecard row inside ``conn``'s transaction; return its id."""
     sid = scorecard_id(suite_hash, brain, navguard_version)
@@ -45,7 +46,7 @@ def put(conn, table: Table, *, suite_name: str, suite_hash: str, brain: str, nav
     return sid
 
 
-def rows(conn, table: Table, suite_hash: str | None = None) -> list[dict]:
+def rows(conn: Connection, table: Table, suite_hash: str | None = None) -> list[dict[str, Any]]:
     """Every stored scorecard row (oldest first), optionally only those of one suite hash."""
     q = select(table)
     if suite_hash:
