@@ -29,6 +29,7 @@ import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 
 from navguard.errors import RobotError  # noqa: E402
 from navguard.types import LIDAR_RAYS, Collision, Command, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle  # noqa: E402
+from navguard.world.clearance import FreeSpace, circles_apart  # noqa: E402
 from navguard.world.contact import ROBOT_Z_M, Contact, Cylinder, contacts, reflect, static_shapes  # noqa: E402
 from navguard.world.mjcf import LIDAR_HEIGHT_M, build_mjcf  # noqa: E402
 from navguard.world.render import StitchedCamera  # noqa: E402
@@ -96,6 +97,7 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._static = static_shapes(scenario)
+        self._free = FreeSpace(self._static)  # proves "no contact" cheaply; the exact test decides the rest
         self._robot_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "robot")
         self._robot_qadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "robot_x")])
         self._bots = []
@@ -150,12 +152,16 @@ class Simulator:
         self._synced = False
 
     def _set_bot(self, bot: _Bot, x: float, y: float, yaw: float) -> None:
-        self.data.qpos[bot.qadr:bot.qadr + 3] = (x, y, yaw)
+        """Note a lab bot's pose; MuJoCo's qpos gets it at the next :meth:`_sync` (only rays and frames read it)."""
+        bot.x, bot.y, bot.heading = x, y, yaw
         self._synced = False
 
     def _sync(self) -> None:
-        """Bring MuJoCo's geom and camera poses up to date with qpos (before a ray cast or a frame)."""
+        """Bring MuJoCo's geom and camera poses up to date with the lab bots and qpos (before a ray cast or a frame)."""
         if not self._synced:
+            q = self.data.qpos
+            for bot in self._bots:
+                q[bot.qadr:bot.qadr + 3] = (bot.x, bot.y, bot.heading)
             mujoco.mj_forward(self.model, self.data)
             self._synced = True
 
@@ -210,6 +216,11 @@ class Simulator:
 
     def _robot_contacts(self) -> list[Contact]:
         """What the robot touches now: walls, can, balls, then lab bots (in the scenario's order)."""
+        x, y = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
+        r = self.scenario.robot_radius_m
+        if self._free.clear_of_static("robot", x, y, r) and circles_apart(
+                x, y, r, [(b.x, b.y, b.spec.hull_radius_m) for b in self._bots]):
+            return []
         bots = [self._bot_shape(b, b.x, b.y) for b in self._bots]
         return contacts(self._robot_shape(), [*self._static, *bots])
 
@@ -228,13 +239,16 @@ class Simulator:
             if b.speed_mps <= 0 or dt <= 0:
                 continue
             nx, ny, heading = self._propose(bot, b.speed_mps * dt)
+            if self._surely_free(bot, nx, ny):
+                self._set_bot(bot, nx, ny, heading)
+                if b.motion == "patrol" and math.hypot(*self._wp(bot)) < 1e-9:
+                    bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
+                continue
             others = [self._robot_shape(), *self._static,
                       *(self._bot_shape(o, o.x, o.y) for o in self._bots if o is not bot)]
             touching = contacts(self._bot_shape(bot, nx, ny), others)
             if not touching:
-                bot.x, bot.y = nx, ny
-                bot.heading = heading
-                self._set_bot(bot, bot.x, bot.y, bot.heading)
+                self._set_bot(bot, nx, ny, heading)
                 if b.motion == "patrol" and math.hypot(*self._wp(bot)) < 1e-9:
                     bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
                 continue
@@ -251,6 +265,16 @@ class Simulator:
                 bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
             self._set_bot(bot, bot.x, bot.y, bot.heading)
         return hit
+
+    def _surely_free(self, bot: _Bot, x: float, y: float) -> bool:
+        """True when lab bot ``bot`` at (x, y) surely touches nothing (False: the exact test decides)."""
+        r = bot.spec.hull_radius_m
+        if not self._free.clear_of_static(bot.spec.name, x, y, r):
+            return False
+        rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
+        movers = [(rx, ry, self.scenario.robot_radius_m)]
+        movers += [(o.x, o.y, o.spec.hull_radius_m) for o in self._bots if o is not bot]
+        return circles_apart(x, y, r, movers)
 
     def _wp(self, bot: _Bot) -> tuple[float, float]:
         tx, ty = bot.spec.waypoints[bot.target]

@@ -1,0 +1,72 @@
+"""Proofs of no contact, cheaper than the contact test itself (pure Python floats).
+
+The simulator tests a lab bot against every shape at every sub-step (about 1 cm of travel) and
+the robot likewise. Nearly always nothing is near. :class:`FreeSpace` proves that cheaply, and
+the exact test of :mod:`navguard.world.contact` runs only where it cannot: it never changes
+what is decided, only how often the full test is asked.
+
+The proof for the static shapes (walls, can, balls) is a clearance: the distance from a circle
+of radius ``r`` at an anchor point to the nearest static footprint (the floor-plane shadow of a
+shape, ignoring height, which can only make it smaller). Distance to a convex footprint is
+1-Lipschitz, so a mover that stays within ``clearance - SLACK_M`` of its anchor touches none of
+them; once it leaves that disc a new anchor is taken where it is. Moving cylinders (the robot,
+the lab-bot hulls) are tested directly, centre distance against the sum of radii. Every bound
+keeps :data:`SLACK_M` in hand, many orders of magnitude above the rounding of the exact test.
+"""
+
+from __future__ import annotations
+
+import math
+
+from navguard.world.contact import Box, Cylinder, Shape, Sphere
+
+SLACK_M = 1e-7
+"""Margin kept by every proof (a tenth of a micrometre; rounding in the exact test is ~1e-16 m)."""
+
+
+def footprint_clearance(x: float, y: float, r: float, shapes: list[Shape]) -> float:
+    """A lower bound of the floor-plane gap between a circle (x, y, r) and every shape's footprint
+    (negative when a footprint reaches the circle); +inf without shapes."""
+    gap = math.inf
+    for s in shapes:
+        if isinstance(s, Box):
+            dx = max(abs(x - s.x) - s.hx, 0.0)
+            dy = max(abs(y - s.y) - s.hy, 0.0)
+            d = math.hypot(dx, dy)
+        elif isinstance(s, (Cylinder, Sphere)):
+            d = math.hypot(x - s.x, y - s.y) - s.r
+        else:  # pragma: no cover - Shape has these three members
+            raise TypeError(f"no footprint for {type(s).__name__}")
+        gap = min(gap, d - r)
+    return gap
+
+
+class FreeSpace:
+    """Per mover (by name), an anchor and its clearance from the static shapes."""
+
+    def __init__(self, static: list[Shape]) -> None:
+        self.static = static
+        self._anchor: dict[str, tuple[float, float, float]] = {}
+
+    def clear_of_static(self, name: str, x: float, y: float, r: float) -> bool:
+        """True when a circle (x, y, r) surely touches no static shape (False: ask the exact test)."""
+        anchor = self._anchor.get(name)
+        if anchor is not None:
+            ax, ay, clear = anchor
+            if math.hypot(x - ax, y - ay) < clear - SLACK_M:
+                return True
+        clear = footprint_clearance(x, y, r, self.static)
+        self._anchor[name] = (x, y, clear)
+        return clear > SLACK_M
+
+    def forget(self) -> None:
+        """Drop every anchor (the static shapes changed, or a reset)."""
+        self._anchor.clear()
+
+
+def circles_apart(x: float, y: float, r: float, others: list[tuple[float, float, float]]) -> bool:
+    """True when the circle (x, y, r) surely touches none of ``others`` ((x, y, radius) each)."""
+    for ox, oy, orad in others:
+        if math.hypot(x - ox, y - oy) <= r + orad + SLACK_M:
+            return False
+    return True
