@@ -70,3 +70,37 @@ def circles_apart(x: float, y: float, r: float, others: list[tuple[float, float,
         if math.hypot(x - ox, y - oy) <= r + orad + SLACK_M:
             return False
     return True
+
+
+def free_run(movers: list[tuple[float, float, float, float]], still: list[tuple[float, float, float]],
+             static: list[Shape], limit: int) -> int:
+    """How many sub-steps (at most ``limit``) every mover surely makes without touching anything.
+
+    ``movers`` are circles (x, y, r, step) that each move at most ``step`` metres a sub-step (a
+    lab bot's hull), ``still`` circles (x, y, r) that stay put meanwhile (the robot while it
+    thinks), ``static`` the room's shapes. A mover whose disc of reach stays clear of the static
+    footprints, of every still circle and of every other mover's disc of reach touches nothing."""
+    run = limit
+    for i, (x, y, r, step) in enumerate(movers):
+        step = max(step, 0.0)
+        if step > 0.0:
+            gaps = [footprint_clearance(x, y, r, static)]
+            gaps += [math.hypot(x - ox, y - oy) - r - orad for ox, oy, orad in still]
+            run = min(run, _steps_within(min(gaps), step))
+        for ox, oy, orad, ostep in movers[i + 1:]:
+            reach = step + max(ostep, 0.0)
+            if reach > 0.0:
+                run = min(run, _steps_within(math.hypot(x - ox, y - oy) - r - orad, reach))
+        if run <= 0:
+            return 0
+    return max(run, 0)
+
+
+def _steps_within(gap: float, step: float) -> int:
+    """The number k of sub-steps of ``step`` metres with k * step < gap - SLACK_M (0 when none)."""
+    room = gap - 2.0 * SLACK_M
+    if room <= 0.0 or not math.isfinite(step):
+        return 0
+    if step <= 0.0 or not math.isfinite(room):
+        return 2**31
+    return int(room / step)

@@ -29,7 +29,7 @@ import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 
 from navguard.errors import RobotError  # noqa: E402
 from navguard.types import LIDAR_RAYS, Collision, Command, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle  # noqa: E402
-from navguard.world.clearance import FreeSpace, circles_apart  # noqa: E402
+from navguard.world.clearance import FreeSpace, circles_apart, free_run  # noqa: E402
 from navguard.world.contact import ROBOT_Z_M, Contact, Cylinder, contacts, reflect, static_shapes  # noqa: E402
 from navguard.world.mjcf import LIDAR_HEIGHT_M, build_mjcf  # noqa: E402
 from navguard.world.render import StitchedCamera  # noqa: E402
@@ -300,11 +300,41 @@ class Simulator:
             raise ValueError("idle seconds must be >= 0")
         speed = max([b.spec.speed_mps for b in self._bots], default=0.0)
         n = max(1, math.ceil(seconds * speed / MOVE_SUBSTEP_M)) if speed > 0 else 1
-        for _ in range(n):
-            col = self._step_bots(seconds / n, "idle")
-            self.time_s += seconds / n
+        dt, k = seconds / n, 0
+        while k < n:  # runs of sub-steps where no bot can touch anything coast; the rest are tested
+            run = self._free_run(dt, n - k)
+            if run > 0:
+                self._coast(dt, run)
+                k += run
+                continue
+            col = self._step_bots(dt, "idle")
+            self.time_s += dt
+            k += 1
             if col is not None:
                 self._pending.append(col)
+
+    def _free_run(self, dt: float, limit: int) -> int:
+        """Sub-steps of ``dt`` (at most ``limit``) in which no lab bot can touch anything (the robot still)."""
+        if dt <= 0:
+            return limit
+        rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
+        movers = [(b.x, b.y, b.spec.hull_radius_m, b.spec.speed_mps * dt) for b in self._bots]
+        return free_run(movers, [(rx, ry, self.scenario.robot_radius_m)], self._static, limit)
+
+    def _coast(self, dt: float, run: int) -> None:
+        """``run`` sub-steps of ``dt`` that :meth:`_free_run` proved free of contacts: each bot
+        moves as :meth:`_step_bots` would move it, without the tests."""
+        for bot in self._bots:
+            b = bot.spec
+            if b.speed_mps <= 0 or dt <= 0:
+                continue
+            for _ in range(run):
+                nx, ny, heading = self._propose(bot, b.speed_mps * dt)
+                self._set_bot(bot, nx, ny, heading)
+                if b.motion == "patrol" and math.hypot(*self._wp(bot)) < 1e-9:
+                    bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
+        for _ in range(run):
+            self.time_s += dt
 
     def drive(self, linear_mps: float, angular_rps: float, seconds: float) -> Collision | None:
         """Move with body velocity (v, w) for ``seconds`` (a velocity-driven base, e.g. ``ros2-sim``).
