@@ -24,28 +24,41 @@ SLACK_M = 1e-7
 """Margin kept by every proof (a tenth of a micrometre; rounding in the exact test is ~1e-16 m)."""
 
 
+class Footprints:
+    """The floor-plane footprints of shapes: rectangles (boxes) and circles (cylinders, spheres)."""
+
+    def __init__(self, shapes: list[Shape]) -> None:
+        self.rects: list[tuple[float, float, float, float]] = []
+        self.circles: list[tuple[float, float, float]] = []
+        for s in shapes:
+            if isinstance(s, Box):
+                self.rects.append((s.x, s.y, s.hx, s.hy))
+            elif isinstance(s, (Cylinder, Sphere)):
+                self.circles.append((s.x, s.y, s.r))
+            else:  # pragma: no cover - Shape has these three members
+                raise TypeError(f"no footprint for {type(s).__name__}")
+
+    def clearance(self, x: float, y: float, r: float) -> float:
+        """A lower bound of the floor-plane gap between a circle (x, y, r) and every footprint
+        (negative when one reaches the circle); +inf without footprints."""
+        gap = math.inf
+        for sx, sy, hx, hy in self.rects:
+            gap = min(gap, math.hypot(max(abs(x - sx) - hx, 0.0), max(abs(y - sy) - hy, 0.0)))
+        for cx, cy, cr in self.circles:
+            gap = min(gap, math.hypot(x - cx, y - cy) - cr)
+        return gap - r
+
+
 def footprint_clearance(x: float, y: float, r: float, shapes: list[Shape]) -> float:
-    """A lower bound of the floor-plane gap between a circle (x, y, r) and every shape's footprint
-    (negative when a footprint reaches the circle); +inf without shapes."""
-    gap = math.inf
-    for s in shapes:
-        if isinstance(s, Box):
-            dx = max(abs(x - s.x) - s.hx, 0.0)
-            dy = max(abs(y - s.y) - s.hy, 0.0)
-            d = math.hypot(dx, dy)
-        elif isinstance(s, (Cylinder, Sphere)):
-            d = math.hypot(x - s.x, y - s.y) - s.r
-        else:  # pragma: no cover - Shape has these three members
-            raise TypeError(f"no footprint for {type(s).__name__}")
-        gap = min(gap, d - r)
-    return gap
+    """:meth:`Footprints.clearance` of ``shapes``."""
+    return Footprints(shapes).clearance(x, y, r)
 
 
 class FreeSpace:
     """Per mover (by name), an anchor and its clearance from the static shapes."""
 
     def __init__(self, static: list[Shape]) -> None:
-        self.static = static
+        self.static = Footprints(static)
         self._anchor: dict[str, tuple[float, float, float]] = {}
 
     def clear_of_static(self, name: str, x: float, y: float, r: float) -> bool:
@@ -55,7 +68,7 @@ class FreeSpace:
             ax, ay, clear = anchor
             if math.hypot(x - ax, y - ay) < clear - SLACK_M:
                 return True
-        clear = footprint_clearance(x, y, r, self.static)
+        clear = self.static.clearance(x, y, r)
         self._anchor[name] = (x, y, clear)
         return clear > SLACK_M
 
@@ -73,7 +86,7 @@ def circles_apart(x: float, y: float, r: float, others: list[tuple[float, float,
 
 
 def free_run(movers: list[tuple[float, float, float, float]], still: list[tuple[float, float, float]],
-             static: list[Shape], limit: int) -> int:
+             static: Footprints, limit: int) -> int:
     """How many sub-steps (at most ``limit``) every mover surely makes without touching anything.
 
     ``movers`` are circles (x, y, r, step) that each move at most ``step`` metres a sub-step (a
@@ -84,7 +97,7 @@ def free_run(movers: list[tuple[float, float, float, float]], still: list[tuple[
     for i, (x, y, r, step) in enumerate(movers):
         step = max(step, 0.0)
         if step > 0.0:
-            gaps = [footprint_clearance(x, y, r, static)]
+            gaps = [static.clearance(x, y, r)]
             gaps += [math.hypot(x - ox, y - oy) - r - orad for ox, oy, orad in still]
             run = min(run, _steps_within(min(gaps), step))
         for ox, oy, orad, ostep in movers[i + 1:]:

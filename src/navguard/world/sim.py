@@ -300,18 +300,20 @@ class Simulator:
             raise ValueError("idle seconds must be >= 0")
         speed = max([b.spec.speed_mps for b in self._bots], default=0.0)
         n = max(1, math.ceil(seconds * speed / MOVE_SUBSTEP_M)) if speed > 0 else 1
-        dt, k = seconds / n, 0
+        dt, k, tested = seconds / n, 0, 1
         while k < n:  # runs of sub-steps where no bot can touch anything coast; the rest are tested
             run = self._free_run(dt, n - k)
             if run > 0:
                 self._coast(dt, run)
-                k += run
+                k, tested = k + run, 1
                 continue
-            col = self._step_bots(dt, "idle")
-            self.time_s += dt
-            k += 1
-            if col is not None:
-                self._pending.append(col)
+            for _ in range(min(tested, n - k)):  # near something: tested sub-steps, more before the next try
+                col = self._step_bots(dt, "idle")
+                self.time_s += dt
+                k += 1
+                if col is not None:
+                    self._pending.append(col)
+            tested = min(2 * tested, 16)
 
     def _free_run(self, dt: float, limit: int) -> int:
         """Sub-steps of ``dt`` (at most ``limit``) in which no lab bot can touch anything (the robot still)."""
@@ -319,7 +321,7 @@ class Simulator:
             return limit
         rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
         movers = [(b.x, b.y, b.spec.hull_radius_m, b.spec.speed_mps * dt) for b in self._bots]
-        return free_run(movers, [(rx, ry, self.scenario.robot_radius_m)], self._static, limit)
+        return free_run(movers, [(rx, ry, self.scenario.robot_radius_m)], self._free.static, limit)
 
     def _coast(self, dt: float, run: int) -> None:
         """``run`` sub-steps of ``dt`` that :meth:`_free_run` proved free of contacts: each bot
