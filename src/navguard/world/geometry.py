@@ -110,21 +110,50 @@ def reachable(scenario: Scenario, *, cell_m: float = 0.02, margin_m: float = 0.0
     sy = min(ny - 1, max(0, int(scenario.robot_start.y / cell_m)))
     if not free[sx, sy]:
         return False
-    reached = np.zeros_like(free)
-    reached[sx, sy] = True
-    while True:  # flood fill by 8-connected dilation, restricted to free cells
-        if (reached & goal).any():
+    return _connected_to_goal(free, goal, sx, sy)
+
+
+def _runs(row: np.ndarray) -> list[tuple[int, int]]:
+    """The runs of True in a 1-D boolean array, as (first, last) indices."""
+    edges = np.flatnonzero(np.diff(np.concatenate(([False], row, [False])).astype(np.int8)))
+    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+
+
+def _connected_to_goal(free: np.ndarray, goal: np.ndarray, sx: int, sy: int) -> bool:
+    """True when a goal cell is in the 8-connected component of free cells holding (sx, sy).
+
+    The free cells of each grid line ``free[i]`` form runs; two runs on neighbouring lines are
+    8-connected exactly when their index ranges overlap or touch diagonally. A union-find over
+    the runs gives the components (the same answer as flooding the grid cell by cell)."""
+    runs: list[tuple[int, int, int]] = []  # (line, first, last)
+    by_line: list[list[int]] = []
+    for i in range(free.shape[0]):
+        ids = []
+        for a, b in _runs(free[i]):
+            ids.append(len(runs))
+            runs.append((i, a, b))
+        by_line.append(ids)
+    parent = list(range(len(runs)))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    for i in range(1, free.shape[0]):
+        for u in by_line[i - 1]:
+            for v in by_line[i]:
+                if runs[v][1] <= runs[u][2] + 1 and runs[u][1] <= runs[v][2] + 1:
+                    ru, rv = root(u), root(v)
+                    if ru != rv:
+                        parent[ru] = rv
+    start = next(k for k in by_line[sx] if runs[k][1] <= sy <= runs[k][2])
+    home = root(start)
+    for k, (i, a, b) in enumerate(runs):
+        if root(k) == home and goal[i, a:b + 1].any():
             return True
-        grown = reached.copy()
-        grown[1:, :] |= reached[:-1, :]
-        grown[:-1, :] |= reached[1:, :]
-        g2 = grown.copy()
-        g2[:, 1:] |= grown[:, :-1]
-        g2[:, :-1] |= grown[:, 1:]
-        g2 &= free
-        if (g2 == reached).all():
-            return False
-        reached = g2
+    return False
 
 
 def feasibility_problems(scenario: Scenario, *, clearance_m: float = 0.05,

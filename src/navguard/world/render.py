@@ -8,11 +8,18 @@ lock: each GL call runs inside ``as_current()``, which binds the context to the 
 thread and unbinds it afterwards. Both camera halves are drawn side by side into one
 offscreen buffer and read back with a single ``mjr_readPixels``. The context is freed at
 interpreter exit.
+
+A closed camera keeps its ``MjrContext`` (40-50 ms to make on llvmpipe) in a small pool, keyed
+by :func:`render_signature`: everything in the model but where its geoms stand. The next camera
+on a model of the same signature (another seed of the same world: the can and the balls
+elsewhere) takes it instead of making one; what a context holds (textures, materials, the
+shapes' display lists, the offscreen buffer) is made from the parts of the model in the key.
 """
 
 from __future__ import annotations
 
 import atexit
+import hashlib
 import threading
 
 import mujoco
@@ -20,6 +27,27 @@ import numpy as np
 
 _lock = threading.RLock()
 _context = None
+_pool: dict[str, list[mujoco.MjrContext]] = {}
+POOL_PER_SIGNATURE = 2
+"""Spare render contexts kept per model signature (more are freed on close)."""
+_POSITIONAL = frozenset({"geom_pos", "bvh_aabb", "bvh_nodeid"})
+"""Model arrays that say where geoms stand (and the ray-cast tree over them): no render context reads them."""
+_array_names: list[str] = []
+
+
+def render_signature(model: mujoco.MjModel) -> str:
+    """A digest of every array of ``model`` but the geoms' positions, and of its visual settings."""
+    if not _array_names:
+        _array_names.extend(k for k in sorted(dir(model)) if not k.startswith("_") and k not in _POSITIONAL
+                            and isinstance(getattr(model, k), np.ndarray))
+    h = hashlib.sha1()
+    for name in _array_names:
+        h.update(name.encode())
+        h.update(np.ascontiguousarray(getattr(model, name)).tobytes())
+    g, q = model.vis.global_, model.vis.quality
+    h.update(repr((g.offwidth, g.offheight, q.shadowsize, q.offsamples, q.numslices, q.numstacks,
+                   q.numquads)).encode())
+    return h.hexdigest()
 
 
 def _gl():
@@ -39,6 +67,11 @@ def _free_context() -> None:
     global _context
     with _lock:
         if _context is not None:
+            with _context.as_current():
+                for spares in _pool.values():
+                    for mjr in spares:
+                        mjr.free()
+            _pool.clear()
             _context.free()
             _context = None
 
@@ -59,8 +92,13 @@ class StitchedCamera:
         self.cam = mujoco.MjvCamera()
         self.cam.type = mujoco.mjtCamera.mjCAMERA_FIXED
         self.ids = [mujoco.mj_name2id(model, mujoco.mjtObj.mjOBJ_CAMERA, c) for c in cameras]
-        with _lock, _gl().as_current():
-            self.mjr: mujoco.MjrContext | None = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
+        self.signature = render_signature(model)
+        with _lock:
+            spares = _pool.get(self.signature)
+            self.mjr: mujoco.MjrContext | None = spares.pop() if spares else None
+            if self.mjr is None:
+                with _gl().as_current():
+                    self.mjr = mujoco.MjrContext(model, mujoco.mjtFontScale.mjFONTSCALE_100)
         self.buffer = np.empty((height, self.width, 3), dtype=np.uint8)
 
     def render(self, data: mujoco.MjData) -> np.ndarray:
@@ -79,8 +117,14 @@ class StitchedCamera:
             return np.flipud(self.buffer).copy()
 
     def close(self) -> None:
-        """Free the model's render context (the process's GL context stays for reuse)."""
+        """Hand the model's render context to the pool, or free it when the pool has enough of its
+        signature (the process's GL context stays for reuse)."""
         if self.mjr is not None:
-            with _lock, _gl().as_current():
-                self.mjr.free()
+            with _lock:
+                spares = _pool.setdefault(self.signature, [])
+                if len(spares) < POOL_PER_SIGNATURE:
+                    spares.append(self.mjr)
+                else:
+                    with _gl().as_current():
+                        self.mjr.free()
             self.mjr = None
