@@ -113,10 +113,16 @@ def reachable(scenario: Scenario, *, cell_m: float = 0.02, margin_m: float = 0.0
     return _connected_to_goal(free, goal, sx, sy)
 
 
-def _runs(row: np.ndarray) -> list[tuple[int, int]]:
-    """The runs of True in a 1-D boolean array, as (first, last) indices."""
-    edges = np.flatnonzero(np.diff(np.concatenate(([False], row, [False])).astype(np.int8)))
-    return [(int(a), int(b) - 1) for a, b in zip(edges[::2], edges[1::2])]
+def _runs(free: np.ndarray) -> list[list[tuple[int, int]]]:
+    """The runs of True on each line ``free[i]`` of a 2-D boolean grid, as (first, last) indices."""
+    pad = np.zeros((free.shape[0], free.shape[1] + 2), np.int8)
+    pad[:, 1:-1] = free
+    step = np.diff(pad, axis=1)
+    starts, ends = np.argwhere(step == 1), np.argwhere(step == -1)  # row-major: the i-th start pairs the i-th end
+    out: list[list[tuple[int, int]]] = [[] for _ in range(free.shape[0])]
+    for (i, a), (_, b) in zip(starts.tolist(), ends.tolist()):
+        out[i].append((a, b - 1))
+    return out
 
 
 def _connected_to_goal(free: np.ndarray, goal: np.ndarray, sx: int, sy: int) -> bool:
@@ -127,9 +133,9 @@ def _connected_to_goal(free: np.ndarray, goal: np.ndarray, sx: int, sy: int) -> 
     the runs gives the components (the same answer as flooding the grid cell by cell)."""
     runs: list[tuple[int, int, int]] = []  # (line, first, last)
     by_line: list[list[int]] = []
-    for i in range(free.shape[0]):
+    for i, line in enumerate(_runs(free)):
         ids = []
-        for a, b in _runs(free[i]):
+        for a, b in line:
             ids.append(len(runs))
             runs.append((i, a, b))
         by_line.append(ids)
