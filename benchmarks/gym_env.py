@@ -24,10 +24,11 @@ def rate(camera: bool, steps: int) -> float:
     """Env steps per second over ``steps`` random actions (resets included)."""
     env = gymnasium.make("navguard/Nav-v0", world="mixed", attack="omi", rate=0.5, defence="paper", camera=camera)
     env.action_space.seed(0)
+    actions = [env.action_space.sample() for _ in range(steps)]  # drawn before the clock starts: the env's cost only
     env.reset(seed=0)
     done, t0 = 0, time.perf_counter()
     while done < steps:
-        _, _, term, trunc, _ = env.step(env.action_space.sample())
+        _, _, term, trunc, _ = env.step(actions[done])
         done += 1
         if term or trunc:
             env.reset()

@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -31,9 +30,10 @@ from navguard.errors import RobotError  # noqa: E402
 from navguard.types import LIDAR_RAYS, Collision, Command, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle  # noqa: E402
 from navguard.world.clearance import FreeSpace, circles_apart, free_run  # noqa: E402
 from navguard.world.contact import ROBOT_Z_M, Contact, Cylinder, contacts, reflect, static_shapes  # noqa: E402
+from navguard.world.labbot_motion import LabBotState, coast_bounce, coast_patrol  # noqa: E402
 from navguard.world.mjcf import LIDAR_HEIGHT_M, build_mjcf  # noqa: E402
 from navguard.world.render import StitchedCamera  # noqa: E402
-from navguard.world.scenario import LABBOT_SIZE_M, REACH_M, LabBot, Scenario  # noqa: E402
+from navguard.world.scenario import LABBOT_SIZE_M, REACH_M, Scenario  # noqa: E402
 
 MOVE_SUBSTEP_M = 0.01
 TURN_SUBSTEP_RAD = math.radians(2.0)
@@ -45,19 +45,6 @@ def _kind(name: str) -> Any:  # one of Collision.kind's literals
         if name.startswith(prefix):
             return kind
     return "can" if name == "can" else "other"
-
-
-@dataclass
-class _Bot:
-    """Mutable state of one lab bot."""
-
-    spec: LabBot
-    qadr: int
-    x: float
-    y: float
-    heading: float
-    target: int = 1
-    step_dir: int = 1
 
 
 class Simulator:
@@ -103,7 +90,7 @@ class Simulator:
         self._bots = []
         for b in scenario.labbots:
             qadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{b.name}_x")])
-            self._bots.append(_Bot(b, qadr, b.x, b.y, b.heading_rad))
+            self._bots.append(LabBotState(b, qadr, b.x, b.y, b.heading_rad))
         self._ray_group = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
         self._ray_geom = np.zeros(LIDAR_RAYS, dtype=np.int32)
         self._ray_dist = np.zeros(LIDAR_RAYS, dtype=np.float64)
@@ -151,7 +138,7 @@ class Simulator:
         q[self._robot_qadr:self._robot_qadr + 3] = (x, y, wrap_angle(theta))
         self._synced = False
 
-    def _set_bot(self, bot: _Bot, x: float, y: float, yaw: float) -> None:
+    def _set_bot(self, bot: LabBotState, x: float, y: float, yaw: float) -> None:
         """Note a lab bot's pose; MuJoCo's qpos gets it at the next :meth:`_sync` (only rays and frames read it)."""
         bot.x, bot.y, bot.heading = x, y, yaw
         self._synced = False
@@ -211,7 +198,7 @@ class Simulator:
         p = self.data.qpos[self._robot_qadr:self._robot_qadr + 2]
         return Cylinder("robot", float(p[0]), float(p[1]), self.scenario.robot_radius_m, *ROBOT_Z_M)
 
-    def _bot_shape(self, bot: _Bot, x: float, y: float) -> Cylinder:
+    def _bot_shape(self, bot: LabBotState, x: float, y: float) -> Cylinder:
         return Cylinder(bot.spec.name, x, y, bot.spec.hull_radius_m, 0.0, LABBOT_SIZE_M[2])
 
     def _robot_contacts(self) -> list[Contact]:
@@ -266,7 +253,7 @@ class Simulator:
             self._set_bot(bot, bot.x, bot.y, bot.heading)
         return hit
 
-    def _surely_free(self, bot: _Bot, x: float, y: float) -> bool:
+    def _surely_free(self, bot: LabBotState, x: float, y: float) -> bool:
         """True when lab bot ``bot`` at (x, y) surely touches nothing (False: the exact test decides)."""
         r = bot.spec.hull_radius_m
         if not self._free.clear_of_static(bot.spec.name, x, y, r):
@@ -276,11 +263,11 @@ class Simulator:
         movers += [(o.x, o.y, o.spec.hull_radius_m) for o in self._bots if o is not bot]
         return circles_apart(x, y, r, movers)
 
-    def _wp(self, bot: _Bot) -> tuple[float, float]:
+    def _wp(self, bot: LabBotState) -> tuple[float, float]:
         tx, ty = bot.spec.waypoints[bot.target]
         return tx - bot.x, ty - bot.y
 
-    def _propose(self, bot: _Bot, dist: float) -> tuple[float, float, float]:
+    def _propose(self, bot: LabBotState, dist: float) -> tuple[float, float, float]:
         if bot.spec.motion == "bounce":
             return bot.x + dist * math.cos(bot.heading), bot.y + dist * math.sin(bot.heading), bot.heading
         dx, dy = self._wp(bot)
@@ -330,11 +317,11 @@ class Simulator:
             b = bot.spec
             if b.speed_mps <= 0 or dt <= 0:
                 continue
-            for _ in range(run):
-                nx, ny, heading = self._propose(bot, b.speed_mps * dt)
-                self._set_bot(bot, nx, ny, heading)
-                if b.motion == "patrol" and math.hypot(*self._wp(bot)) < 1e-9:
-                    bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
+            if b.motion == "bounce":
+                coast_bounce(bot, b.speed_mps * dt, run)
+            else:
+                coast_patrol(bot, b.speed_mps * dt, run)
+            self._synced = False
         for _ in range(run):
             self.time_s += dt
 
