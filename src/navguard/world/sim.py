@@ -302,13 +302,20 @@ class Simulator:
                     self._pending.append(col)
             tested = min(2 * tested, 16)
 
-    def _free_run(self, dt: float, limit: int) -> int:
-        """Sub-steps of ``dt`` (at most ``limit``) in which no lab bot can touch anything (the robot still)."""
+    def _free_run(self, dt: float, limit: int, robot_reach: float | None = None) -> int:
+        """Sub-steps of ``dt`` (at most ``limit``) in which nothing can touch anything: the lab bots
+        move, and the robot stays put (``robot_reach`` None) or its centre moves at most
+        ``robot_reach`` metres a sub-step (it may turn in place: 0)."""
         if dt <= 0:
-            return limit
+            return limit if robot_reach is None else 0
         rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
+        robot = (rx, ry, self.scenario.robot_radius_m)
         movers = [(b.x, b.y, b.spec.hull_radius_m, b.spec.speed_mps * dt) for b in self._bots]
-        return free_run(movers, [(rx, ry, self.scenario.robot_radius_m)], self._free.static, limit)
+        if robot_reach is None:
+            return free_run(movers, [robot], self._free.static, limit)
+        # a positive reach, however small, makes free_run test the robot against the room too
+        movers.append((*robot, max(robot_reach, 1e-12)))
+        return free_run(movers, [], self._free.static, limit)
 
     def _coast(self, dt: float, run: int) -> None:
         """``run`` sub-steps of ``dt`` that :meth:`_free_run` proved free of contacts: each bot
@@ -375,7 +382,23 @@ class Simulator:
             raise RobotError(f"unknown command {command!r}")
         done, collision, reason = 0.0, None, None
         cx, cy = math.cos(start.theta), math.sin(start.theta)
-        for k in range(1, n + 1):
+        reach = abs(total) / n if during == "move" else 0.0  # how far the robot's centre goes a sub-step
+        k, tested, exact = 1, 1, 0
+        while k <= n:
+            if exact == 0:  # a run no contact can end coasts: the lab bots, then the robot to its last pose
+                run = self._free_run(dt, n - k + 1, robot_reach=reach)
+                if run > 0:
+                    self._coast(dt, run)
+                    k += run
+                    done = total * (k - 1) / n
+                    if during == "move":
+                        self.set_robot_pose(start.x + done * cx, start.y + done * cy, start.theta)
+                    else:
+                        self.set_robot_pose(start.x, start.y, start.theta + done)
+                    tested = 1
+                    continue
+                exact, tested = tested, min(2 * tested, 16)
+            exact -= 1
             hit = self._step_bots(dt, during)
             self.time_s += dt
             if hit is not None:
@@ -398,6 +421,7 @@ class Simulator:
                     self.set_robot_pose(start.x, start.y, start.theta + prev)
                 break
             done = frac
+            k += 1
         if collision is None and pending is not None:
             collision, reason = pending, self._pending_reason(pending)
         moved = done if during == "move" else 0.0
