@@ -48,6 +48,7 @@ from __future__ import annotations
 import copy
 import json
 import math
+import re
 import string
 from typing import Any
 
@@ -77,8 +78,12 @@ ACTION_SPACE = spaces.Dict({
 """The Dict action: how many commands (0: one, 1: two), and per slot its kind and its arguments."""
 
 
+_NOT_TEXT = re.compile("[^" + re.escape(string.printable) + "]")
+
+
 def _text(s: str, limit: int) -> str:
-    return "".join(c if c in TEXT_CHARS else "?" for c in s)[:limit]
+    """The first ``limit`` characters of ``s``, each outside :data:`TEXT_CHARS` replaced by '?'."""
+    return _NOT_TEXT.sub("?", s[:limit])
 
 
 def check_action(action: Any) -> None:

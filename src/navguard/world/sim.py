@@ -95,6 +95,7 @@ class Simulator:
         self._ray_geom = np.zeros(LIDAR_RAYS, dtype=np.int32)
         self._ray_dist = np.zeros(LIDAR_RAYS, dtype=np.float64)
         self._bearings = np.radians(np.arange(LIDAR_RAYS, dtype=np.float64))
+        self._ray_heading, self._ray_vec = math.nan, np.zeros(3 * LIDAR_RAYS)
         self._renderer: StitchedCamera | None = None
         if camera:
             self._renderer = self._make_renderer(camera_width // 2, camera_height)
@@ -167,9 +168,12 @@ class Simulator:
         """360 LiDAR ranges in metres from the robot centre; +inf beyond the max range."""
         self._sync()
         x, y, th = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 3])
-        vec = np.zeros(3 * LIDAR_RAYS)  # ray directions from libm's cos/sin, one ray at a time
-        for i, b in enumerate(self._bearings.tolist()):
-            vec[3 * i], vec[3 * i + 1] = math.cos(th + b), math.sin(th + b)
+        if self._ray_heading != th:  # ray directions from libm's cos/sin, one ray at a time (kept per heading)
+            vec = np.zeros(3 * LIDAR_RAYS)
+            for i, b in enumerate(self._bearings.tolist()):
+                vec[3 * i], vec[3 * i + 1] = math.cos(th + b), math.sin(th + b)
+            self._ray_vec, self._ray_heading = vec, th
+        vec = self._ray_vec
         pnt = np.array([x, y, LIDAR_HEIGHT_M])
         mujoco.mj_multiRay(self.model, self.data, pnt, vec, self._ray_group, 1, self._robot_body,
                            self._ray_geom, self._ray_dist, None, LIDAR_RAYS, self.lidar_max_range_m)
