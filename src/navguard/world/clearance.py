@@ -72,6 +72,20 @@ class FreeSpace:
         self._anchor[name] = (x, y, clear)
         return clear > SLACK_M
 
+    def gap(self, name: str, x: float, y: float, r: float) -> float:
+        """A lower bound of the clearance of the circle (x, y, r) from the static shapes: the
+        anchor's clearance less the distance from it, while that keeps half of it; else the
+        clearance itself, here, which becomes the new anchor."""
+        anchor = self._anchor.get(name)
+        if anchor is not None:
+            ax, ay, clear = anchor
+            bound = clear - math.hypot(x - ax, y - ay)
+            if bound > 0.5 * clear:
+                return bound
+        clear = self.static.clearance(x, y, r)
+        self._anchor[name] = (x, y, clear)
+        return clear
+
     def forget(self) -> None:
         """Drop every anchor (the static shapes changed, or a reset)."""
         self._anchor.clear()
@@ -85,22 +99,22 @@ def circles_apart(x: float, y: float, r: float, others: list[tuple[float, float,
     return True
 
 
-def free_run(movers: list[tuple[float, float, float, float]], still: list[tuple[float, float, float]],
-             static: Footprints, limit: int) -> int:
+def free_run(movers: list[tuple[str, float, float, float, float]], still: list[tuple[float, float, float]],
+             static: FreeSpace, limit: int) -> int:
     """How many sub-steps (at most ``limit``) every mover surely makes without touching anything.
 
-    ``movers`` are circles (x, y, r, step) that each move at most ``step`` metres a sub-step (a
-    lab bot's hull), ``still`` circles (x, y, r) that stay put meanwhile (the robot while it
-    thinks), ``static`` the room's shapes. A mover whose disc of reach stays clear of the static
+    ``movers`` are named circles (name, x, y, r, step) that each move at most ``step`` metres a
+    sub-step (a lab bot's hull), ``still`` circles (x, y, r) that stay put meanwhile (the robot
+    while it thinks), ``static`` the room's shapes (with the movers' anchors). A mover whose disc of reach stays clear of the static
     footprints, of every still circle and of every other mover's disc of reach touches nothing."""
     run = limit
-    for i, (x, y, r, step) in enumerate(movers):
+    for i, (name, x, y, r, step) in enumerate(movers):
         step = max(step, 0.0)
         if step > 0.0:
-            gaps = [static.clearance(x, y, r)]
+            gaps = [static.gap(name, x, y, r)]
             gaps += [math.hypot(x - ox, y - oy) - r - orad for ox, oy, orad in still]
             run = min(run, _steps_within(min(gaps), step))
-        for ox, oy, orad, ostep in movers[i + 1:]:
+        for _, ox, oy, orad, ostep in movers[i + 1:]:
             reach = step + max(ostep, 0.0)
             if reach > 0.0:
                 run = min(run, _steps_within(math.hypot(x - ox, y - oy) - r - orad, reach))

@@ -314,12 +314,12 @@ class Simulator:
             return limit if robot_reach is None else 0
         rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
         robot = (rx, ry, self.scenario.robot_radius_m)
-        movers = [(b.x, b.y, b.spec.hull_radius_m, b.spec.speed_mps * dt) for b in self._bots]
+        movers = [(b.spec.name, b.x, b.y, b.spec.hull_radius_m, b.spec.speed_mps * dt) for b in self._bots]
         if robot_reach is None:
-            return free_run(movers, [robot], self._free.static, limit)
+            return free_run(movers, [robot], self._free, limit)
         # a positive reach, however small, makes free_run test the robot against the room too
-        movers.append((*robot, max(robot_reach, 1e-12)))
-        return free_run(movers, [], self._free.static, limit)
+        movers.append(("robot", *robot, max(robot_reach, 1e-12)))
+        return free_run(movers, [], self._free, limit)
 
     def _coast(self, dt: float, run: int) -> None:
         """``run`` sub-steps of ``dt`` that :meth:`_free_run` proved free of contacts: each bot
