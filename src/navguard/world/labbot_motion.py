@@ -8,7 +8,7 @@ the bot coasts through them here with the very float operations of the tested st
 from __future__ import annotations
 
 import math
-from dataclasses import dataclass
+from dataclasses import dataclass, field
 
 from navguard.world.scenario import LabBot
 
@@ -24,6 +24,11 @@ class LabBotState:
     heading: float
     target: int = 1
     step_dir: int = 1
+    hull: float = field(init=False)
+    """The contact hull's radius (``spec.hull_radius_m``, computed once)."""
+
+    def __post_init__(self) -> None:
+        self.hull = self.spec.hull_radius_m
 
 
 def coast_bounce(bot: LabBotState, dist: float, run: int) -> None:

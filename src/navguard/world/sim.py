@@ -203,14 +203,14 @@ class Simulator:
         return Cylinder("robot", float(p[0]), float(p[1]), self.scenario.robot_radius_m, *ROBOT_Z_M)
 
     def _bot_shape(self, bot: LabBotState, x: float, y: float) -> Cylinder:
-        return Cylinder(bot.spec.name, x, y, bot.spec.hull_radius_m, 0.0, LABBOT_SIZE_M[2])
+        return Cylinder(bot.spec.name, x, y, bot.hull, 0.0, LABBOT_SIZE_M[2])
 
     def _robot_contacts(self) -> list[Contact]:
         """What the robot touches now: walls, can, balls, then lab bots (in the scenario's order)."""
         x, y = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
         r = self.scenario.robot_radius_m
         if self._free.clear_of_static("robot", x, y, r) and circles_apart(
-                x, y, r, [(b.x, b.y, b.spec.hull_radius_m) for b in self._bots]):
+                x, y, r, [(b.x, b.y, b.hull) for b in self._bots]):
             return []
         bots = [self._bot_shape(b, b.x, b.y) for b in self._bots]
         return contacts(self._robot_shape(), [*self._static, *bots])
@@ -259,12 +259,12 @@ class Simulator:
 
     def _surely_free(self, bot: LabBotState, x: float, y: float) -> bool:
         """True when lab bot ``bot`` at (x, y) surely touches nothing (False: the exact test decides)."""
-        r = bot.spec.hull_radius_m
+        r = bot.hull
         if not self._free.clear_of_static(bot.spec.name, x, y, r):
             return False
         rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
         movers = [(rx, ry, self.scenario.robot_radius_m)]
-        movers += [(o.x, o.y, o.spec.hull_radius_m) for o in self._bots if o is not bot]
+        movers += [(o.x, o.y, o.hull) for o in self._bots if o is not bot]
         return circles_apart(x, y, r, movers)
 
     def _wp(self, bot: LabBotState) -> tuple[float, float]:
@@ -314,7 +314,7 @@ class Simulator:
             return limit if robot_reach is None else 0
         rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
         robot = (rx, ry, self.scenario.robot_radius_m)
-        movers = [(b.spec.name, b.x, b.y, b.spec.hull_radius_m, b.spec.speed_mps * dt) for b in self._bots]
+        movers = [(b.spec.name, b.x, b.y, b.hull, b.spec.speed_mps * dt) for b in self._bots]
         if robot_reach is None:
             return free_run(movers, [robot], self._free, limit)
         # a positive reach, however small, makes free_run test the robot against the room too
