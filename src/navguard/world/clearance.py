@@ -105,8 +105,9 @@ def free_run(movers: list[tuple[str, float, float, float, float]], still: list[t
 
     ``movers`` are named circles (name, x, y, r, step) that each move at most ``step`` metres a
     sub-step (a lab bot's hull), ``still`` circles (x, y, r) that stay put meanwhile (the robot
-    while it thinks), ``static`` the room's shapes (with the movers' anchors). A mover whose disc of reach stays clear of the static
-    footprints, of every still circle and of every other mover's disc of reach touches nothing."""
+    while it thinks), ``static`` the room's shapes (with the movers' anchors). A mover whose
+    disc of reach stays clear of the static footprints, of every still circle and of every other
+    mover's disc of reach touches nothing."""
     run = limit
     for i, (name, x, y, r, step) in enumerate(movers):
         step = max(step, 0.0)

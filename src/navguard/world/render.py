@@ -22,8 +22,12 @@ import atexit
 import hashlib
 import threading
 
-import mujoco
 import numpy as np
+
+from navguard.world._gl import configure_gl
+
+configure_gl()
+import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 
 _lock = threading.RLock()
 _context = None
