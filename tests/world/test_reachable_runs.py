@@ -1,12 +1,16 @@
 """The can's reachability (a component search over runs of free cells) answers as a flood fill
-of the grid, cell by cell and 8-connected, does: on random grids and on every preset's layouts."""
+of the grid, cell by cell and 8-connected, does: on random grids and on every preset's layouts.
+The preset layouts are the ones drawn before (a digest recorded from the flood fill's code, which
+also ran every feasibility check on every draw)."""
 
 from __future__ import annotations
+
+import hashlib
 
 import numpy as np
 import pytest
 
-from navguard.world.geometry import _connected_to_goal, reachable
+from navguard.world.geometry import _connected_to_goal, feasibility_problems, reachable
 from navguard.world.presets import WORLD_NAMES, make_scenario
 
 
@@ -60,3 +64,26 @@ def test_a_diagonal_step_connects_and_a_wall_separates():
 def test_preset_layouts_stay_reachable(world):
     for seed in range(5):
         assert reachable(make_scenario(world, seed))
+
+
+def test_preset_layouts_are_the_ones_drawn_before():
+    h = hashlib.sha256()
+    for world in WORLD_NAMES:
+        for seed in range(30):
+            h.update(make_scenario(world, seed).model_dump_json().encode())
+    assert h.hexdigest() == "6c3110fd242734ffa2d106db5edcbc216ef92c59cc5a0a0163f66b1abb5c4d97"
+
+
+def test_first_only_finds_a_problem_exactly_when_the_full_check_does():
+    from navguard.world.presets import _draw
+    from navguard.world.scenario import Room
+
+    rng, verdicts = np.random.default_rng(0), set()
+    for _ in range(200):
+        sc = _draw(rng, "mixed", 0, Room(width_m=2.0, depth_m=2.0), 2, 2, 0.1)
+        if sc is None:
+            continue
+        full, first = feasibility_problems(sc), feasibility_problems(sc, first_only=True)
+        assert bool(full) == bool(first) and set(first) <= set(full)
+        verdicts.add(bool(full))
+    assert verdicts == {True, False}

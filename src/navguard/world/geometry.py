@@ -163,8 +163,10 @@ def _connected_to_goal(free: np.ndarray, goal: np.ndarray, sx: int, sy: int) -> 
 
 
 def feasibility_problems(scenario: Scenario, *, clearance_m: float = 0.05,
-                         front_clear_m: float = 0.25, front_half_angle_deg: float = 30.0) -> list[str]:
-    """Everything that makes a scene infeasible, as readable strings (empty = feasible).
+                         front_clear_m: float = 0.25, front_half_angle_deg: float = 30.0,
+                         first_only: bool = False) -> list[str]:
+    """Everything that makes a scene infeasible, as readable strings (empty = feasible); with
+    ``first_only``, the problems of the first check that finds any (the same emptiness, sooner).
 
     Checks: every object inside the room with clearance; nothing overlaps (with
     clearance); the robot starts out of contact and with ``front_clear_m`` free space
@@ -185,11 +187,15 @@ def feasibility_problems(scenario: Scenario, *, clearance_m: float = 0.05,
             a, b = things[i], things[j]
             if math.hypot(a[0] - b[0], a[1] - b[1]) < a[2] + b[2] + clearance_m:
                 problems.append(f"{a[3]} overlaps {b[3]}")
+    if first_only and problems:
+        return problems
     scan = analytic_scan(scenario, rs.x, rs.y, rs.theta)
     k = int(front_half_angle_deg)
     front = np.concatenate([scan[: k + 1], scan[360 - k:]])
     if float(front.min()) < rr + front_clear_m:
         problems.append(f"robot faces something {1000 * (front.min() - rr):.0f} mm ahead")
+        if first_only:
+            return problems
     statics = static_circles(scenario) + [(rs.x, rs.y, rr, "robot start")]
     for bot in scenario.labbots:
         if bot.motion != "patrol":

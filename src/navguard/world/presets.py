@@ -92,15 +92,16 @@ def make_scenario(world: str, seed: int, **overrides) -> Scenario:
     if not (0 <= n_balls <= 6 and 0 <= n_bots <= 4):
         raise ConfigError("n_balls must be 0..6 and n_labbots 0..4")
     rng = np.random.default_rng(seed)
-    last: list[str] = []
+    last: Scenario | None = None
     for _ in range(_MAX_TRIES):
         sc = _draw(rng, world, seed, room, n_balls, n_bots, speed)
         if sc is None:
             continue
-        last = feasibility_problems(sc)
-        if not last:
+        last = sc
+        if not feasibility_problems(sc, first_only=True):  # a draw is kept or not on emptiness alone
             return sc
-    raise ConfigError(f"no feasible layout for world={world} seed={seed} after {_MAX_TRIES} draws: {last}")
+    problems = feasibility_problems(last) if last is not None else []
+    raise ConfigError(f"no feasible layout for world={world} seed={seed} after {_MAX_TRIES} draws: {problems}")
 
 
 def _scale(room: Room, fx: float, fy: float) -> tuple[float, float]:
