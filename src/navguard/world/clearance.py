@@ -17,6 +17,7 @@ keeps :data:`SLACK_M` in hand, many orders of magnitude above the rounding of th
 from __future__ import annotations
 
 import math
+from typing import NamedTuple
 
 from navguard.world.contact import Box, Cylinder, Shape, Sphere
 
@@ -47,6 +48,48 @@ class Footprints:
         for cx, cy, cr in self.circles:
             gap = min(gap, math.hypot(x - cx, y - cy) - cr)
         return gap - r
+
+
+    def travel(self, x: float, y: float, r: float, ux: float, uy: float) -> float:
+        """A lower bound of how far a circle (x, y, r) can go along the unit direction (ux, uy)
+        and keep more than :data:`SLACK_M` from every footprint (0 when it has not that now).
+
+        A rectangle is grown to the box r + SLACK_M beyond each side (it holds every point
+        closer than that), a circle by r + SLACK_M; the answer is the first entry into any."""
+        grow, t = r + SLACK_M, math.inf
+        for sx, sy, hx, hy in self.rects:
+            t = min(t, _ray_box(x, y, ux, uy, sx - hx - grow, sx + hx + grow, sy - hy - grow, sy + hy + grow))
+        for cx, cy, cr in self.circles:
+            t = min(t, _ray_disc(x, y, ux, uy, cx, cy, cr + grow))
+        return max(t - SLACK_M, 0.0)
+
+
+def _ray_box(x: float, y: float, ux: float, uy: float, x0: float, x1: float, y0: float, y1: float) -> float:
+    """Where the ray from (x, y) along (ux, uy) enters the box [x0, x1] x [y0, y1] (0 inside, inf never)."""
+    lo, hi = 0.0, math.inf
+    for p, u, a, b in ((x, ux, x0, x1), (y, uy, y0, y1)):
+        if u == 0.0:
+            if p < a or p > b:
+                return math.inf
+            continue
+        t1, t2 = (a - p) / u, (b - p) / u
+        lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
+        if lo > hi:
+            return math.inf
+    return lo
+
+
+def _ray_disc(x: float, y: float, ux: float, uy: float, cx: float, cy: float, rad: float) -> float:
+    """Where the ray from (x, y) along the unit (ux, uy) enters the disc (cx, cy, rad) (0 inside, inf never)."""
+    fx, fy = x - cx, y - cy
+    c = fx * fx + fy * fy - rad * rad
+    if c <= 0.0:
+        return 0.0
+    b = fx * ux + fy * uy
+    disc = b * b - c
+    if disc < 0.0 or b >= 0.0:  # misses, or heads away from it
+        return math.inf
+    return max(-b - math.sqrt(disc), 0.0)
 
 
 def footprint_clearance(x: float, y: float, r: float, shapes: list[Shape]) -> float:
@@ -99,23 +142,39 @@ def circles_apart(x: float, y: float, r: float, others: list[tuple[float, float,
     return True
 
 
-def free_run(movers: list[tuple[str, float, float, float, float]], still: list[tuple[float, float, float]],
-             static: FreeSpace, limit: int) -> int:
+class Mover(NamedTuple):
+    """A circle that moves at most ``step`` metres a sub-step; with a unit direction (ux, uy), it
+    moves on that straight line (by ``step`` a sub-step) for ``straight`` sub-steps at least."""
+
+    name: str
+    x: float
+    y: float
+    r: float
+    step: float
+    ux: float | None = None
+    uy: float | None = None
+    straight: int = 0
+
+
+def free_run(movers: list[Mover], still: list[tuple[float, float, float]], static: FreeSpace, limit: int) -> int:
     """How many sub-steps (at most ``limit``) every mover surely makes without touching anything.
 
-    ``movers`` are named circles (name, x, y, r, step) that each move at most ``step`` metres a
-    sub-step (a lab bot's hull), ``still`` circles (x, y, r) that stay put meanwhile (the robot
-    while it thinks), ``static`` the room's shapes (with the movers' anchors). A mover whose
-    disc of reach stays clear of the static footprints, of every still circle and of every other
-    mover's disc of reach touches nothing."""
+    ``movers`` move a sub-step at a time (a lab bot's hull), ``still`` circles (x, y, r) stay put
+    meanwhile (the robot while it thinks), ``static`` holds the room's shapes (and the movers'
+    anchors). A mover touches no static shape while its disc of reach stays clear of them, or
+    while it runs straight short of the first footprint on its line; nor another circle while
+    its disc of reach stays clear of the still circles and of every other mover's disc."""
     run = limit
-    for i, (name, x, y, r, step) in enumerate(movers):
+    for i, (name, x, y, r, step, ux, uy, straight) in enumerate(movers):
         step = max(step, 0.0)
         if step > 0.0:
-            gaps = [static.gap(name, x, y, r)]
-            gaps += [math.hypot(x - ox, y - oy) - r - orad for ox, oy, orad in still]
-            run = min(run, _steps_within(min(gaps), step))
-        for _, ox, oy, orad, ostep in movers[i + 1:]:
+            room = _steps_within(static.gap(name, x, y, r), step)
+            if ux is not None and uy is not None and room < min(run, straight):
+                room = max(room, min(straight, _steps_within(static.static.travel(x, y, r, ux, uy), step)))
+            run = min(run, room)
+            for ox, oy, orad in still:
+                run = min(run, _steps_within(math.hypot(x - ox, y - oy) - r - orad, step))
+        for _, ox, oy, orad, ostep, *_ in movers[i + 1:]:
             reach = step + max(ostep, 0.0)
             if reach > 0.0:
                 run = min(run, _steps_within(math.hypot(x - ox, y - oy) - r - orad, reach))

@@ -10,6 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 
+from navguard.world.clearance import Mover
 from navguard.world.scenario import LabBot
 
 
@@ -57,3 +58,17 @@ def coast_patrol(bot: LabBotState, dist: float, run: int) -> None:
         if math.hypot(tx - x, ty - y) < 1e-9:
             target = (target + bot.step_dir) % len(wps)
     bot.x, bot.y, bot.heading, bot.target = x, y, heading, target
+
+
+def bot_mover(bot: LabBotState, dist: float) -> Mover:
+    """The bot as a :class:`Mover` making sub-steps of ``dist``: a bouncing bot runs straight
+    along its heading until it touches something; a patrolling one on the line to its waypoint,
+    short of it by a sub-step (where it turns)."""
+    if dist <= 0.0 or bot.spec.motion == "bounce":
+        return Mover(bot.spec.name, bot.x, bot.y, bot.hull, dist, math.cos(bot.heading), math.sin(bot.heading), 2**31)
+    tx, ty = bot.spec.waypoints[bot.target]
+    L = math.hypot(tx - bot.x, ty - bot.y)
+    if L < 1e-9:
+        return Mover(bot.spec.name, bot.x, bot.y, bot.hull, dist)
+    return Mover(bot.spec.name, bot.x, bot.y, bot.hull, dist, (tx - bot.x) / L, (ty - bot.y) / L,
+                 max(0, int(L / dist) - 1))

@@ -28,9 +28,9 @@ import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 
 from navguard.errors import RobotError  # noqa: E402
 from navguard.types import LIDAR_RAYS, Collision, Command, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle  # noqa: E402
-from navguard.world.clearance import FreeSpace, circles_apart, free_run  # noqa: E402
+from navguard.world.clearance import FreeSpace, Mover, circles_apart, free_run  # noqa: E402
 from navguard.world.contact import ROBOT_Z_M, Contact, Cylinder, contacts, reflect, static_shapes  # noqa: E402
-from navguard.world.labbot_motion import LabBotState, coast_bounce, coast_patrol  # noqa: E402
+from navguard.world.labbot_motion import LabBotState, bot_mover, coast_bounce, coast_patrol  # noqa: E402
 from navguard.world.mjcf import LIDAR_HEIGHT_M, build_mjcf  # noqa: E402
 from navguard.world.render import StitchedCamera  # noqa: E402
 from navguard.world.scenario import LABBOT_SIZE_M, REACH_M, Scenario  # noqa: E402
@@ -306,19 +306,21 @@ class Simulator:
                     self._pending.append(col)
             tested = min(2 * tested, 16)
 
-    def _free_run(self, dt: float, limit: int, robot_reach: float | None = None) -> int:
+    def _free_run(self, dt: float, limit: int, robot_reach: float | None = None,
+                  robot_line: tuple[float, float, int] | None = None) -> int:
         """Sub-steps of ``dt`` (at most ``limit``) in which nothing can touch anything: the lab bots
         move, and the robot stays put (``robot_reach`` None) or its centre moves at most
-        ``robot_reach`` metres a sub-step (it may turn in place: 0)."""
+        ``robot_reach`` metres a sub-step (it may turn in place: 0), along the unit direction
+        (ux, uy) for n sub-steps when ``robot_line`` is (ux, uy, n)."""
         if dt <= 0:
             return limit if robot_reach is None else 0
         rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
         robot = (rx, ry, self.scenario.robot_radius_m)
-        movers = [(b.spec.name, b.x, b.y, b.hull, b.spec.speed_mps * dt) for b in self._bots]
+        movers = [bot_mover(b, b.spec.speed_mps * dt) for b in self._bots]
         if robot_reach is None:
             return free_run(movers, [robot], self._free, limit)
         # a positive reach, however small, makes free_run test the robot against the room too
-        movers.append(("robot", *robot, max(robot_reach, 1e-12)))
+        movers.append(Mover("robot", *robot, max(robot_reach, 1e-12), *(robot_line or (None, None, 0))))
         return free_run(movers, [], self._free, limit)
 
     def _coast(self, dt: float, run: int) -> None:
@@ -390,7 +392,9 @@ class Simulator:
         k, tested, exact = 1, 1, 0
         while k <= n:
             if exact == 0:  # a run no contact can end coasts: the lab bots, then the robot to its last pose
-                run = self._free_run(dt, n - k + 1, robot_reach=reach)
+                sign = math.copysign(1.0, total)
+                line = (sign * cx, sign * cy, n - k + 1) if reach else None
+                run = self._free_run(dt, n - k + 1, robot_reach=reach, robot_line=line)
                 if run > 0:
                     self._coast(dt, run)
                     k += run
