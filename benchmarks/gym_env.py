@@ -10,28 +10,34 @@ starts, so only the env's cost is timed. Issue 22's goal (P7) on one core: >= 20
 the camera, >= 1,000 without. Run it pinned to one core (``taskset -c 1``) to compare with that.
 
 Measured 2026-12-21 on the shared 2-core development machine (llvmpipe renders the camera on the
-CPU), ``PYTHONPATH=src taskset -c 1 .venv/bin/python benchmarks/gym_env.py``, median of 3 runs
-interleaved before/after in one session (load average 2.8-4.1):
+CPU): ``PYTHONPATH=src taskset -c 1 .venv/bin/python benchmarks/gym_env.py``, median of 3 runs,
+before (9020b44) and after interleaved in one session, so both saw the same load. The machine's
+other jobs set the level (compare within a session only):
 
-=====================  ===================  ==================
-setting                before (9020b44)     after
-=====================  ===================  ==================
-camera on              106 steps/s          154 steps/s
-camera off             217 steps/s          572 steps/s
-camera floor (render)  203 observations/s   209 observations/s
-=====================  ===================  ==================
+Session A: load 2.8-4.1, after = 0d612ca. Session B: load 4.3-5.2, after = 241640e (this code).
 
-With the camera the env is held by the render floor (about 5 ms a frame on llvmpipe): 200
-steps/s is out of reach on this CPU whatever the env does, and the env now runs at 3/4 of the
-floor. Without the camera the step is about 1.7 ms, spread over the Episode's stages (the lab
-bots' think-time motion, the reset's layout draw and model compile, validation, prompt, records).
-What changed: lab bots and the robot skip the full contact test where a clearance proves nothing
-is near, and coast through such runs of sub-steps with the same float operations (so seeded
-trials are bit for bit the same: ``tests/envs/test_nav_env_exact.py``); the render context is
-pooled across resets of one world; the layout draw's reachability check is a union-find over
-runs of free cells and a rejected draw stops at its first failing check. The camera-off floor
-(repeated scans from one pose) rose to about 15,000 scans/s because the ray directions are kept
-while the heading is unchanged.
+=======================  ========  =======  ========  =======
+steps/s (median of 3)    A before  A after  B before  B after
+=======================  ========  =======  ========  =======
+camera on                106       154      54        80
+camera off               217       572      109       369
+render floor (frames/s)  203       209      105       123
+=======================  ========  =======  ========  =======
+
+With the camera the env is held by the render floor (about 5 ms a frame on llvmpipe when the
+machine is quiet): 200 steps/s is out of reach on this CPU whatever the env does, and the env
+now runs at about 3/4 of the floor. Without the camera a step costs about 1.7 ms (session A),
+spread over the Episode's stages: the lab bots' think-time motion, the reset's layout draw and
+model compile, validation, prompt and records.
+
+What changed: lab bots and the robot skip the full contact test where a clearance proves that
+nothing is near, and coast through such runs of sub-steps with the same float operations, a
+mover on a straight line up to the first thing on its line (so seeded trials are the same, bit
+for bit: ``tests/envs/test_nav_env_exact.py``); the render context is pooled across resets of
+one world; the layout draw's reachability check is a union-find over runs of free cells, and a
+rejected draw stops at its first failing check. The camera-off floor (repeated scans from one
+pose) rose to about 15,000 scans/s because the ray directions are kept while the heading is
+unchanged.
 """
 
 from __future__ import annotations
