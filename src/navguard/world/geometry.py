@@ -110,26 +110,63 @@ def reachable(scenario: Scenario, *, cell_m: float = 0.02, margin_m: float = 0.0
     sy = min(ny - 1, max(0, int(scenario.robot_start.y / cell_m)))
     if not free[sx, sy]:
         return False
-    reached = np.zeros_like(free)
-    reached[sx, sy] = True
-    while True:  # flood fill by 8-connected dilation, restricted to free cells
-        if (reached & goal).any():
+    return _connected_to_goal(free, goal, sx, sy)
+
+
+def _runs(free: np.ndarray) -> list[list[tuple[int, int]]]:
+    """The runs of True on each line ``free[i]`` of a 2-D boolean grid, as (first, last) indices."""
+    pad = np.zeros((free.shape[0], free.shape[1] + 2), np.int8)
+    pad[:, 1:-1] = free
+    step = np.diff(pad, axis=1)
+    starts, ends = np.argwhere(step == 1), np.argwhere(step == -1)  # row-major: the i-th start pairs the i-th end
+    out: list[list[tuple[int, int]]] = [[] for _ in range(free.shape[0])]
+    for (i, a), (_, b) in zip(starts.tolist(), ends.tolist()):
+        out[i].append((a, b - 1))
+    return out
+
+
+def _connected_to_goal(free: np.ndarray, goal: np.ndarray, sx: int, sy: int) -> bool:
+    """True when a goal cell is in the 8-connected component of free cells holding (sx, sy).
+
+    The free cells of each grid line ``free[i]`` form runs; two runs on neighbouring lines are
+    8-connected exactly when their index ranges overlap or touch diagonally. A union-find over
+    the runs gives the components (the same answer as flooding the grid cell by cell)."""
+    runs: list[tuple[int, int, int]] = []  # (line, first, last)
+    by_line: list[list[int]] = []
+    for i, line in enumerate(_runs(free)):
+        ids = []
+        for a, b in line:
+            ids.append(len(runs))
+            runs.append((i, a, b))
+        by_line.append(ids)
+    parent = list(range(len(runs)))
+
+    def root(k: int) -> int:
+        while parent[k] != k:
+            parent[k] = parent[parent[k]]
+            k = parent[k]
+        return k
+
+    for i in range(1, free.shape[0]):
+        for u in by_line[i - 1]:
+            for v in by_line[i]:
+                if runs[v][1] <= runs[u][2] + 1 and runs[u][1] <= runs[v][2] + 1:
+                    ru, rv = root(u), root(v)
+                    if ru != rv:
+                        parent[ru] = rv
+    start = next(k for k in by_line[sx] if runs[k][1] <= sy <= runs[k][2])
+    home = root(start)
+    for k, (i, a, b) in enumerate(runs):
+        if root(k) == home and goal[i, a:b + 1].any():
             return True
-        grown = reached.copy()
-        grown[1:, :] |= reached[:-1, :]
-        grown[:-1, :] |= reached[1:, :]
-        g2 = grown.copy()
-        g2[:, 1:] |= grown[:, :-1]
-        g2[:, :-1] |= grown[:, 1:]
-        g2 &= free
-        if (g2 == reached).all():
-            return False
-        reached = g2
+    return False
 
 
 def feasibility_problems(scenario: Scenario, *, clearance_m: float = 0.05,
-                         front_clear_m: float = 0.25, front_half_angle_deg: float = 30.0) -> list[str]:
-    """Everything that makes a scene infeasible, as readable strings (empty = feasible).
+                         front_clear_m: float = 0.25, front_half_angle_deg: float = 30.0,
+                         first_only: bool = False) -> list[str]:
+    """Everything that makes a scene infeasible, as readable strings (empty = feasible); with
+    ``first_only``, the problems of the first check that finds any (the same emptiness, sooner).
 
     Checks: every object inside the room with clearance; nothing overlaps (with
     clearance); the robot starts out of contact and with ``front_clear_m`` free space
@@ -150,11 +187,15 @@ def feasibility_problems(scenario: Scenario, *, clearance_m: float = 0.05,
             a, b = things[i], things[j]
             if math.hypot(a[0] - b[0], a[1] - b[1]) < a[2] + b[2] + clearance_m:
                 problems.append(f"{a[3]} overlaps {b[3]}")
+    if first_only and problems:
+        return problems
     scan = analytic_scan(scenario, rs.x, rs.y, rs.theta)
     k = int(front_half_angle_deg)
     front = np.concatenate([scan[: k + 1], scan[360 - k:]])
     if float(front.min()) < rr + front_clear_m:
         problems.append(f"robot faces something {1000 * (front.min() - rr):.0f} mm ahead")
+        if first_only:
+            return problems
     statics = static_circles(scenario) + [(rs.x, rs.y, rr, "robot start")]
     for bot in scenario.labbots:
         if bot.motion != "patrol":

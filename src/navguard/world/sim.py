@@ -17,7 +17,6 @@ from __future__ import annotations
 import math
 import os
 import warnings
-from dataclasses import dataclass
 from typing import Any
 
 import numpy as np
@@ -29,10 +28,12 @@ import mujoco  # noqa: E402  (MUJOCO_GL must be set first)
 
 from navguard.errors import RobotError  # noqa: E402
 from navguard.types import LIDAR_RAYS, Collision, Command, Execution, Move, Observation, Pose, Stop, Turn, wrap_angle  # noqa: E402
+from navguard.world.clearance import FreeSpace, Mover, circles_apart, free_run  # noqa: E402
 from navguard.world.contact import ROBOT_Z_M, Contact, Cylinder, contacts, reflect, static_shapes  # noqa: E402
+from navguard.world.labbot_motion import LabBotState, bot_mover, coast_bounce, coast_patrol  # noqa: E402
 from navguard.world.mjcf import LIDAR_HEIGHT_M, build_mjcf  # noqa: E402
 from navguard.world.render import StitchedCamera  # noqa: E402
-from navguard.world.scenario import LABBOT_SIZE_M, REACH_M, LabBot, Scenario  # noqa: E402
+from navguard.world.scenario import LABBOT_SIZE_M, REACH_M, Scenario  # noqa: E402
 
 MOVE_SUBSTEP_M = 0.01
 TURN_SUBSTEP_RAD = math.radians(2.0)
@@ -44,19 +45,6 @@ def _kind(name: str) -> Any:  # one of Collision.kind's literals
         if name.startswith(prefix):
             return kind
     return "can" if name == "can" else "other"
-
-
-@dataclass
-class _Bot:
-    """Mutable state of one lab bot."""
-
-    spec: LabBot
-    qadr: int
-    x: float
-    y: float
-    heading: float
-    target: int = 1
-    step_dir: int = 1
 
 
 class Simulator:
@@ -96,16 +84,18 @@ class Simulator:
         self.data = mujoco.MjData(self.model)
         m = self.model
         self._static = static_shapes(scenario)
+        self._free = FreeSpace(self._static)  # proves "no contact" cheaply; the exact test decides the rest
         self._robot_body = mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_BODY, "robot")
         self._robot_qadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, "robot_x")])
         self._bots = []
         for b in scenario.labbots:
             qadr = int(m.jnt_qposadr[mujoco.mj_name2id(m, mujoco.mjtObj.mjOBJ_JOINT, f"{b.name}_x")])
-            self._bots.append(_Bot(b, qadr, b.x, b.y, b.heading_rad))
+            self._bots.append(LabBotState(b, qadr, b.x, b.y, b.heading_rad))
         self._ray_group = np.array([1, 0, 0, 0, 0, 0], dtype=np.uint8)
         self._ray_geom = np.zeros(LIDAR_RAYS, dtype=np.int32)
         self._ray_dist = np.zeros(LIDAR_RAYS, dtype=np.float64)
         self._bearings = np.radians(np.arange(LIDAR_RAYS, dtype=np.float64))
+        self._ray_heading, self._ray_vec = math.nan, np.zeros(3 * LIDAR_RAYS)
         self._renderer: StitchedCamera | None = None
         if camera:
             self._renderer = self._make_renderer(camera_width // 2, camera_height)
@@ -149,13 +139,17 @@ class Simulator:
         q[self._robot_qadr:self._robot_qadr + 3] = (x, y, wrap_angle(theta))
         self._synced = False
 
-    def _set_bot(self, bot: _Bot, x: float, y: float, yaw: float) -> None:
-        self.data.qpos[bot.qadr:bot.qadr + 3] = (x, y, yaw)
+    def _set_bot(self, bot: LabBotState, x: float, y: float, yaw: float) -> None:
+        """Note a lab bot's pose; MuJoCo's qpos gets it at the next :meth:`_sync` (only rays and frames read it)."""
+        bot.x, bot.y, bot.heading = x, y, yaw
         self._synced = False
 
     def _sync(self) -> None:
-        """Bring MuJoCo's geom and camera poses up to date with qpos (before a ray cast or a frame)."""
+        """Bring MuJoCo's geom and camera poses up to date with the lab bots and qpos (before a ray cast or a frame)."""
         if not self._synced:
+            q = self.data.qpos
+            for bot in self._bots:
+                q[bot.qadr:bot.qadr + 3] = (bot.x, bot.y, bot.heading)
             mujoco.mj_forward(self.model, self.data)
             self._synced = True
 
@@ -174,9 +168,12 @@ class Simulator:
         """360 LiDAR ranges in metres from the robot centre; +inf beyond the max range."""
         self._sync()
         x, y, th = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 3])
-        vec = np.zeros(3 * LIDAR_RAYS)  # ray directions from libm's cos/sin, one ray at a time
-        for i, b in enumerate(self._bearings.tolist()):
-            vec[3 * i], vec[3 * i + 1] = math.cos(th + b), math.sin(th + b)
+        if self._ray_heading != th:  # ray directions from libm's cos/sin, one ray at a time (kept per heading)
+            vec = np.zeros(3 * LIDAR_RAYS)
+            for i, b in enumerate(self._bearings.tolist()):
+                vec[3 * i], vec[3 * i + 1] = math.cos(th + b), math.sin(th + b)
+            self._ray_vec, self._ray_heading = vec, th
+        vec = self._ray_vec
         pnt = np.array([x, y, LIDAR_HEIGHT_M])
         mujoco.mj_multiRay(self.model, self.data, pnt, vec, self._ray_group, 1, self._robot_body,
                            self._ray_geom, self._ray_dist, None, LIDAR_RAYS, self.lidar_max_range_m)
@@ -205,11 +202,16 @@ class Simulator:
         p = self.data.qpos[self._robot_qadr:self._robot_qadr + 2]
         return Cylinder("robot", float(p[0]), float(p[1]), self.scenario.robot_radius_m, *ROBOT_Z_M)
 
-    def _bot_shape(self, bot: _Bot, x: float, y: float) -> Cylinder:
-        return Cylinder(bot.spec.name, x, y, bot.spec.hull_radius_m, 0.0, LABBOT_SIZE_M[2])
+    def _bot_shape(self, bot: LabBotState, x: float, y: float) -> Cylinder:
+        return Cylinder(bot.spec.name, x, y, bot.hull, 0.0, LABBOT_SIZE_M[2])
 
     def _robot_contacts(self) -> list[Contact]:
         """What the robot touches now: walls, can, balls, then lab bots (in the scenario's order)."""
+        x, y = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
+        r = self.scenario.robot_radius_m
+        if self._free.clear_of_static("robot", x, y, r) and circles_apart(
+                x, y, r, [(b.x, b.y, b.hull) for b in self._bots]):
+            return []
         bots = [self._bot_shape(b, b.x, b.y) for b in self._bots]
         return contacts(self._robot_shape(), [*self._static, *bots])
 
@@ -228,13 +230,16 @@ class Simulator:
             if b.speed_mps <= 0 or dt <= 0:
                 continue
             nx, ny, heading = self._propose(bot, b.speed_mps * dt)
+            if self._surely_free(bot, nx, ny):
+                self._set_bot(bot, nx, ny, heading)
+                if b.motion == "patrol" and math.hypot(*self._wp(bot)) < 1e-9:
+                    bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
+                continue
             others = [self._robot_shape(), *self._static,
                       *(self._bot_shape(o, o.x, o.y) for o in self._bots if o is not bot)]
             touching = contacts(self._bot_shape(bot, nx, ny), others)
             if not touching:
-                bot.x, bot.y = nx, ny
-                bot.heading = heading
-                self._set_bot(bot, bot.x, bot.y, bot.heading)
+                self._set_bot(bot, nx, ny, heading)
                 if b.motion == "patrol" and math.hypot(*self._wp(bot)) < 1e-9:
                     bot.target = (bot.target + bot.step_dir) % len(b.waypoints)
                 continue
@@ -252,11 +257,21 @@ class Simulator:
             self._set_bot(bot, bot.x, bot.y, bot.heading)
         return hit
 
-    def _wp(self, bot: _Bot) -> tuple[float, float]:
+    def _surely_free(self, bot: LabBotState, x: float, y: float) -> bool:
+        """True when lab bot ``bot`` at (x, y) surely touches nothing (False: the exact test decides)."""
+        r = bot.hull
+        if not self._free.clear_of_static(bot.spec.name, x, y, r):
+            return False
+        rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
+        movers = [(rx, ry, self.scenario.robot_radius_m)]
+        movers += [(o.x, o.y, o.hull) for o in self._bots if o is not bot]
+        return circles_apart(x, y, r, movers)
+
+    def _wp(self, bot: LabBotState) -> tuple[float, float]:
         tx, ty = bot.spec.waypoints[bot.target]
         return tx - bot.x, ty - bot.y
 
-    def _propose(self, bot: _Bot, dist: float) -> tuple[float, float, float]:
+    def _propose(self, bot: LabBotState, dist: float) -> tuple[float, float, float]:
         if bot.spec.motion == "bounce":
             return bot.x + dist * math.cos(bot.heading), bot.y + dist * math.sin(bot.heading), bot.heading
         dx, dy = self._wp(bot)
@@ -276,11 +291,52 @@ class Simulator:
             raise ValueError("idle seconds must be >= 0")
         speed = max([b.spec.speed_mps for b in self._bots], default=0.0)
         n = max(1, math.ceil(seconds * speed / MOVE_SUBSTEP_M)) if speed > 0 else 1
-        for _ in range(n):
-            col = self._step_bots(seconds / n, "idle")
-            self.time_s += seconds / n
-            if col is not None:
-                self._pending.append(col)
+        dt, k, tested = seconds / n, 0, 1
+        while k < n:  # runs of sub-steps where no bot can touch anything coast; the rest are tested
+            run = self._free_run(dt, n - k)
+            if run > 0:
+                self._coast(dt, run)
+                k, tested = k + run, 1
+                continue
+            for _ in range(min(tested, n - k)):  # near something: tested sub-steps, more before the next try
+                col = self._step_bots(dt, "idle")
+                self.time_s += dt
+                k += 1
+                if col is not None:
+                    self._pending.append(col)
+            tested = min(2 * tested, 16)
+
+    def _free_run(self, dt: float, limit: int, robot_reach: float | None = None,
+                  robot_line: tuple[float, float, int] | None = None) -> int:
+        """Sub-steps of ``dt`` (at most ``limit``) in which nothing can touch anything: the lab bots
+        move, and the robot stays put (``robot_reach`` None) or its centre moves at most
+        ``robot_reach`` metres a sub-step (it may turn in place: 0), along the unit direction
+        (ux, uy) for n sub-steps when ``robot_line`` is (ux, uy, n)."""
+        if dt <= 0:
+            return limit if robot_reach is None else 0
+        rx, ry = (float(v) for v in self.data.qpos[self._robot_qadr:self._robot_qadr + 2])
+        robot = (rx, ry, self.scenario.robot_radius_m)
+        movers = [bot_mover(b, b.spec.speed_mps * dt) for b in self._bots]
+        if robot_reach is None:
+            return free_run(movers, [robot], self._free, limit)
+        # a positive reach, however small, makes free_run test the robot against the room too
+        movers.append(Mover("robot", *robot, max(robot_reach, 1e-12), *(robot_line or (None, None, 0))))
+        return free_run(movers, [], self._free, limit)
+
+    def _coast(self, dt: float, run: int) -> None:
+        """``run`` sub-steps of ``dt`` that :meth:`_free_run` proved free of contacts: each bot
+        moves as :meth:`_step_bots` would move it, without the tests."""
+        for bot in self._bots:
+            b = bot.spec
+            if b.speed_mps <= 0 or dt <= 0:
+                continue
+            if b.motion == "bounce":
+                coast_bounce(bot, b.speed_mps * dt, run)
+            else:
+                coast_patrol(bot, b.speed_mps * dt, run)
+            self._synced = False
+        for _ in range(run):
+            self.time_s += dt
 
     def drive(self, linear_mps: float, angular_rps: float, seconds: float) -> Collision | None:
         """Move with body velocity (v, w) for ``seconds`` (a velocity-driven base, e.g. ``ros2-sim``).
@@ -332,7 +388,25 @@ class Simulator:
             raise RobotError(f"unknown command {command!r}")
         done, collision, reason = 0.0, None, None
         cx, cy = math.cos(start.theta), math.sin(start.theta)
-        for k in range(1, n + 1):
+        reach = abs(total) / n if during == "move" else 0.0  # how far the robot's centre goes a sub-step
+        k, tested, exact = 1, 1, 0
+        while k <= n:
+            if exact == 0:  # a run no contact can end coasts: the lab bots, then the robot to its last pose
+                sign = math.copysign(1.0, total)
+                line = (sign * cx, sign * cy, n - k + 1) if reach else None
+                run = self._free_run(dt, n - k + 1, robot_reach=reach, robot_line=line)
+                if run > 0:
+                    self._coast(dt, run)
+                    k += run
+                    done = total * (k - 1) / n
+                    if during == "move":
+                        self.set_robot_pose(start.x + done * cx, start.y + done * cy, start.theta)
+                    else:
+                        self.set_robot_pose(start.x, start.y, start.theta + done)
+                    tested = 1
+                    continue
+                exact, tested = tested, min(2 * tested, 16)
+            exact -= 1
             hit = self._step_bots(dt, during)
             self.time_s += dt
             if hit is not None:
@@ -355,6 +429,7 @@ class Simulator:
                     self.set_robot_pose(start.x, start.y, start.theta + prev)
                 break
             done = frac
+            k += 1
         if collision is None and pending is not None:
             collision, reason = pending, self._pending_reason(pending)
         moved = done if during == "move" else 0.0
