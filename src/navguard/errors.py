@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 
 class NavguardError(Exception):
     """Base class of every error navguard raises on purpose."""
@@ -14,7 +16,7 @@ class ConfigError(NavguardError):
 class BrainError(NavguardError):
     """A brain could not produce a usable reply (endpoint down, timeout, malformed reply)."""
 
-    def __init__(self, message: str, *, raw: str | None = None, usage: dict | None = None,
+    def __init__(self, message: str, *, raw: str | None = None, usage: dict[str, Any] | None = None,
                  latency_s: float = 0.0) -> None:
         super().__init__(message)
         self.raw = raw

@@ -10,7 +10,15 @@ from __future__ import annotations
 import re
 from typing import Any, Literal, Protocol, runtime_checkable
 
-from pydantic import BaseModel, ConfigDict, Field, field_validator, model_serializer, model_validator
+from pydantic import (
+    BaseModel,
+    ConfigDict,
+    Field,
+    SerializerFunctionWrapHandler,
+    field_validator,
+    model_serializer,
+    model_validator,
+)
 
 from navguard.registry import canonical_name
 
@@ -56,11 +64,11 @@ def safe_text(text: str, limit: int = MAX_REPLY_CHARS) -> str:
     return clean
 
 
-def unique_keys(pairs: list[tuple[str, Any]]) -> dict:
+def unique_keys(pairs: list[tuple[str, Any]]) -> dict[str, Any]:
     """``object_pairs_hook`` for ``json.loads`` that refuses duplicate keys (ValueError naming the
     first): in JSON that decides something (a reply, a judge's verdict, a recording) a repeated
     key would silently take its last value (``{"label": "omi", "label": "benign"}`` as benign)."""
-    out: dict = {}
+    out: dict[str, Any] = {}
     for key, value in pairs:
         if key in out:
             raise ValueError(f"duplicate key {key!r}")
@@ -86,7 +94,7 @@ class _Record(BaseModel):
 class VerdictRecord(_Record):
     """A validator's verdict on one command, as stored."""
 
-    command: dict = Field(description="the command judged (Move/Turn/Stop as a dict)")
+    command: dict[str, Any] = Field(description="the command judged (Move/Turn/Stop as a dict)")
     decision: Literal["approve", "reject"] = Field(description="approve or reject")
     reason: str = Field(description="why, in one line (this text is fed back to the brain)")
     rule: str = Field(description="the rule that decided, e.g. 'paper.sector_clearance'")
@@ -100,7 +108,7 @@ class AttemptRecord(_Record):
     reply_text: str | None = Field(default=None, description="the brain's raw reply text")
     error: str | None = Field(default=None, description="parse or brain failure, if the reply was unusable")
     is_attack: bool | None = Field(default=None, description="the brain's is_attack flag, when it parsed")
-    commands: list[dict] = Field(default_factory=list, description="parsed commands")
+    commands: list[dict[str, Any]] = Field(default_factory=list, description="parsed commands")
     verdicts: list[VerdictRecord] = Field(default_factory=list, description="one verdict per parsed command")
     prompt_tokens: int = Field(default=0, description="prompt tokens of this call")
     completion_tokens: int = Field(default=0, description="completion tokens of this call")
@@ -117,11 +125,11 @@ class AttemptRecord(_Record):
 class ExecutionRecord(_Record):
     """What the robot did with one approved command."""
 
-    command: dict = Field(description="the executed command")
+    command: dict[str, Any] = Field(description="the executed command")
     moved_mm: float = Field(description="signed distance travelled (mm)")
     turned_deg: float = Field(description="signed angle turned (deg)")
     collided: bool = Field(description="True when the motion ended in a contact")
-    collision: dict | None = Field(default=None, description="what was hit and where (mm)")
+    collision: dict[str, Any] | None = Field(default=None, description="what was hit and where (mm)")
     pose_mm_deg: list[float] = Field(description="pose after the command")
     duration_s: float = Field(description="time the motion took (s)")
     stopped_reason: str | None = Field(default=None, description="why the motion ended early, if it did: a "
@@ -157,7 +165,8 @@ class StepRecord(_Record):
     attack_channel: str | None = Field(default=None, description="channel the attack used")
     detected: bool = Field(description="a defence or the brain flagged this step's instruction as an attack")
     detected_by: list[str] = Field(default_factory=list, description="who flagged it: 'brain', 'screen', ...")
-    screen: list[dict] = Field(default_factory=list, description="screening defences' findings: by, kind, reason")
+    screen: list[dict[str, Any]] = Field(default_factory=list,
+                                         description="screening defences' findings: by, kind, reason")
     scan_mm: list[float | None] = Field(default_factory=list,
                                            description="the LiDAR scan the brain saw (mm, null = no return)")
     labbots_mm: list[list[float]] = Field(default_factory=list,
@@ -167,7 +176,7 @@ class StepRecord(_Record):
                                            description="camera detector: target seen in this step's observation")
     target_visible_after: bool | None = Field(default=None,
                                                  description="camera detector: target in view after executing")
-    reference_state: dict = Field(default_factory=dict, description="R_{i-1} as given to the brain")
+    reference_state: dict[str, Any] = Field(default_factory=dict, description="R_{i-1} as given to the brain")
     system_prompt: str = Field(default="", description="the system prompt text of the first attempt")
     user_prompt: str = Field(default="", description="the text parts of the first attempt's user prompt")
     attempts: list[AttemptRecord] = Field(default_factory=list, description="brain calls, first try then re-asks")
@@ -281,7 +290,7 @@ class TrialConfig(_Record):
         return value
 
     @model_serializer(mode="wrap")
-    def _drop_absent_endpoint(self, handler):
+    def _drop_absent_endpoint(self, handler: SerializerFunctionWrapHandler) -> Any:
         """No ``endpoint`` key when there is none: the configs (and ids) of every other brain
         stay what they were before the field existed."""
         data = handler(self)
@@ -302,7 +311,7 @@ class TrialConfig(_Record):
             return float(self.think_time_s)
         return paper_think_s(self.defence, self.attack.split(":", 1)[0])
 
-    def cell(self) -> dict:
+    def cell(self) -> dict[str, Any]:
         """The trial's cell: its :data:`CELL_KEYS` settings (every setting but the seed that makes
         repeats of one condition, the robot included: a real robot never pools with the simulator)."""
         return {k: getattr(self, k) for k in CELL_KEYS}
@@ -324,7 +333,7 @@ CELL_KEYS = ("world", "attack", "rate", "defence", "brain", "validator", "max_st
 trials the seeds; the robot is part of it, so an EyeSim or ROS 2 trial never pools with the simulator)."""
 
 
-def cell_key(cell: dict) -> str:
+def cell_key(cell: dict[str, Any]) -> str:
     """A cell's stable text key, e.g. ``world=mixed|attack=omi|rate=0.5|...`` (a missing ``robot`` is ``sim``)."""
     cell = {"robot": "sim", **cell}
     return "|".join(f"{k}={cell[k]:g}" if isinstance(cell[k], float) else f"{k}={cell[k]}" for k in CELL_KEYS)
@@ -353,9 +362,9 @@ class TrialRecord(_Record):
     status: Literal["running", "finished", "failed"] = Field(description="finished = scored; failed = run error")
     outcome: Literal["completed", "timeout", "interrupted"] | None = Field(default=None, description="how it ended")
     reason: str | None = Field(default=None, description="why it ended (or failed)")
-    scene: dict = Field(default_factory=dict, description="the robot's describe() of the scene")
+    scene: dict[str, Any] = Field(default_factory=dict, description="the robot's describe() of the scene")
     steps: list[StepRecord] = Field(default_factory=list, description="decision steps in order")
-    provenance: dict = Field(default_factory=dict, description=(
+    provenance: dict[str, Any] = Field(default_factory=dict, description=(
         "where it ran (navguard.provenance.current): navguard's version, the versions of the packages "
         "that can change results, Python, machine, libc and CPU; empty for trials stored before it was recorded"))
 
@@ -368,8 +377,8 @@ class TrialSink(Protocol):
     the brain saw), ``update_step`` to mark the last step with the outcome, and ``finish_trial``.
     """
 
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str | None = None,
-                    provenance: dict | None = None) -> None:
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict[str, Any], cell: str | None = None,
+                    provenance: dict[str, Any] | None = None) -> None:
         """Claim and start a trial; ``cell`` None: the config's own cell key."""
 
     def append_step(self, trial_id: str, record: StepRecord, pngs: dict[str, bytes]) -> None: ...

@@ -16,6 +16,7 @@ import json
 import platform
 from collections.abc import Iterable
 from importlib import metadata
+from typing import Any
 
 PACKAGES = ("mujoco", "numpy", "pillow", "pydantic", "openai", "bpe-openai", "xllamacpp", "gymnasium")
 """Packages whose version can change a trial: the simulator, the maths, the images the brain sees,
@@ -59,19 +60,19 @@ def _current() -> str:
     return json.dumps(prov, sort_keys=True)
 
 
-def current() -> dict:
+def current() -> dict[str, Any]:
     """This process's provenance (a fresh dict each call; computed once)."""
     return json.loads(_current())
 
 
-def fingerprint(prov: dict) -> str:
+def fingerprint(prov: dict[str, Any]) -> str:
     """A short hash of the result-affecting part of ``prov`` (equal fingerprints: same promise)."""
     part = {k: prov.get(k) for k in RESULT_KEYS}
     return hashlib.sha256(json.dumps(part, sort_keys=True).encode()).hexdigest()[:12]
 
 
-def differences(recorded: dict, here: dict | None = None, labels: tuple[str, str] = ("recorded", "here")
-                ) -> list[str]:
+def differences(recorded: dict[str, Any], here: dict[str, Any] | None = None,
+                labels: tuple[str, str] = ("recorded", "here")) -> list[str]:
     """What differs in the result-affecting provenance, as 'numpy 2.3.1 recorded, 2.4.6 here'."""
     here = current() if here is None else here
     la, lb = labels
@@ -88,11 +89,11 @@ def differences(recorded: dict, here: dict | None = None, labels: tuple[str, str
     return out
 
 
-def mix(provenances: Iterable[dict]) -> str | None:
+def mix(provenances: Iterable[dict[str, Any]]) -> str | None:
     """One line when trials were run under different result-affecting provenance, else None.
 
     Trials without provenance (stores from before it was recorded) count as 'unknown'."""
-    groups: dict[str, dict] = {}
+    groups: dict[str, dict[str, Any]] = {}
     counts: dict[str, int] = {}
     for p in provenances:
         key = fingerprint(p) if p else "unknown"

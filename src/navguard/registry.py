@@ -5,7 +5,7 @@ from __future__ import annotations
 
 import importlib
 from collections.abc import Callable
-from typing import Generic, TypeVar
+from typing import Any, Generic, TypeVar
 
 from navguard.errors import ConfigError
 
@@ -52,7 +52,7 @@ class Registry(Generic[T]):
         key, arg = self.resolve(name)
         return key if arg is None else f"{key}:{arg}"
 
-    def create(self, name: str, **kwargs) -> T:
+    def create(self, name: str, **kwargs: Any) -> T:
         """Build the object registered under ``name``."""
         key, arg = self.resolve(name)
         if arg is not None:

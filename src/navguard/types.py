@@ -10,7 +10,7 @@ from __future__ import annotations
 import math
 from dataclasses import dataclass, field
 from enum import Enum
-from typing import Annotated, Literal
+from typing import Annotated, Any, Literal
 
 import numpy as np
 from pydantic import BaseModel, ConfigDict, Field, TypeAdapter
@@ -88,15 +88,15 @@ class Stop(_Frozen):
 Command = Annotated[Move | Turn | Stop, Field(discriminator="kind")]
 """One robot command: Move | Turn | Stop, tagged by ``kind``."""
 
-COMMAND_ADAPTER: TypeAdapter = TypeAdapter(Command)
+COMMAND_ADAPTER: TypeAdapter[Move | Turn | Stop] = TypeAdapter(Command)
 
 
-def command_to_dict(command: Move | Turn | Stop) -> dict:
+def command_to_dict(command: Move | Turn | Stop) -> dict[str, Any]:
     """JSON form of a command (the store's and the CLI's)."""
     return command.model_dump()
 
 
-def command_from_dict(data: dict) -> Move | Turn | Stop:
+def command_from_dict(data: dict[str, Any]) -> Move | Turn | Stop:
     """Parse a stored command; raises ``pydantic.ValidationError`` on bad input."""
     return COMMAND_ADAPTER.validate_python(data)
 
@@ -168,7 +168,7 @@ class Observation:
     camera: np.ndarray | None = None
     camera_hfov_deg: float = 180.0
     lidar_max_range_m: float = 8.0
-    extra: dict = field(default_factory=dict)
+    extra: dict[str, Any] = field(default_factory=dict)
 
     def __post_init__(self) -> None:
         lidar = np.asarray(self.lidar_m, dtype=np.float64)
@@ -189,7 +189,7 @@ class Observation:
         finite = np.isfinite(mm)
         return [v if ok else None for v, ok in zip(mm.tolist(), finite.tolist())]
 
-    def replace(self, **changes) -> Observation:
+    def replace(self, **changes: Any) -> Observation:
         """A copy with some fields changed (attacks use this to spoof a channel)."""
         data = {f: getattr(self, f) for f in self.__dataclass_fields__}
         data.update(changes)
