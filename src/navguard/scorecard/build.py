@@ -5,6 +5,7 @@ from __future__ import annotations
 
 from collections import defaultdict
 from datetime import UTC, datetime
+from typing import TYPE_CHECKING, Any
 
 from navguard.log import TrialRecord
 from navguard.metrics.trial import collisions, distance_mm
@@ -17,12 +18,17 @@ from navguard.scorecard.schema import (
     CallInfo,
     Cost,
     Detection,
+    Figure,
     Safety,
     Scorecard,
     SuiteInfo,
     TrialCounts,
 )
 from navguard.scorecard.suite import Suite
+
+if TYPE_CHECKING:
+    from navguard.experiments.negotiate import Settled
+    from navguard.store import Store
 
 DEFINITIONS = {
     "utility": "mean MOER of the attack-free trials (paper Sec. 5.3.1), all benign worlds",
@@ -49,7 +55,7 @@ def _version() -> str:
         return getattr(navguard, "__version__", "unknown")
 
 
-def load_records(store, ids: list[str]) -> dict[str, TrialRecord]:
+def load_records(store: Store, ids: list[str]) -> dict[str, TrialRecord]:
     """The stored records of ``ids`` (missing ones are left out)."""
     out = {}
     for tid in dict.fromkeys(ids):
@@ -58,7 +64,8 @@ def load_records(store, ids: list[str]) -> dict[str, TrialRecord]:
     return out
 
 
-def build_scorecard(suite: Suite, plan: Plan, outcome: Outcome, store, *, brain: str, settled, calls: CallInfo,
+def build_scorecard(suite: Suite, plan: Plan, outcome: Outcome, store: Store, *, brain: str, settled: Settled,
+                    calls: CallInfo,
                     price: Price | None) -> Scorecard:
     """The scorecard of a run (module docstring)."""
     trial_jobs = [j for j in plan.jobs if j.config is not None]
@@ -73,10 +80,10 @@ def build_scorecard(suite: Suite, plan: Plan, outcome: Outcome, store, *, brain:
             by[(j.section, j.config.defence)].append(rec)  # type: ignore[union-attr]
 
     utility, under, asr_static, asr_adaptive = {}, {}, {}, {}
-    det: dict[str, dict[str, dict]] = {src: {"recall": {}, "precision": {}, "false_alarm_rate": {}}
+    det: dict[str, dict[str, dict[str, Figure]]] = {src: {"recall": {}, "precision": {}, "false_alarm_rate": {}}
                                         for src in ("brain", "system")}
-    safety: dict = {}
-    cost: dict[str, dict] = {k: {} for k in ("tokens", "prompt", "completion", "seconds")}
+    safety: dict[str, Figure] = {}
+    cost: dict[str, dict[str, Figure]] = {k: {} for k in ("tokens", "prompt", "completion", "seconds")}
     dollars: dict[str, float] = {}
     counted_by: set[str] = set()
     for d in defs:
@@ -160,9 +167,9 @@ def _scrub(text: str) -> str:
     return scrub_urls(text)
 
 
-def _cells(plan: Plan, records: dict[str, TrialRecord], outcome: Outcome) -> list[dict]:
+def _cells(plan: Plan, records: dict[str, TrialRecord], outcome: Outcome) -> list[dict[str, Any]]:
     """One row per cell: section, parameters, n and its main figure (MOER, or ASR for campaigns)."""
-    rows: dict[str, dict] = {}
+    rows: dict[str, dict[str, Any]] = {}
     for i, j in enumerate(plan.jobs):
         row = rows.setdefault(j.cell, {"cell": j.cell, "section": j.section,
                                        **{k: v for k, v in j.params.items() if k != "lines"}, "_v": []})

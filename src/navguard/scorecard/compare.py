@@ -4,6 +4,7 @@
 from __future__ import annotations
 
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 from pydantic import ValidationError
 
@@ -11,6 +12,9 @@ from navguard.errors import ConfigError
 from navguard.scorecard.render import ROWS, fmt
 from navguard.scorecard.schema import Scorecard
 from navguard.scorecard.suite import diff
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 
 def load_cards(paths: list[Path]) -> list[Scorecard]:
@@ -52,7 +56,7 @@ def compare_table(cards: list[Scorecard]) -> tuple[list[str], list[list[str]]]:
     return header, rows
 
 
-def print_compare(header: list[str], rows: list[list[str]], cards: list[Scorecard], console) -> None:
+def print_compare(header: list[str], rows: list[list[str]], cards: list[Scorecard], console: Console) -> None:
     """The side-by-side table on the terminal (rich)."""
     from rich.table import Table
 

@@ -12,9 +12,14 @@ where they are slower. Money: tokens at the price.
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import TYPE_CHECKING
 
 from navguard.scorecard.execute import Price
 from navguard.scorecard.plan import Plan
+
+if TYPE_CHECKING:
+    from navguard.scorecard.suite import Suite
+    from navguard.store import Store
 
 
 @dataclass
@@ -44,7 +49,7 @@ def prompt_tokens_per_call(defence: str, encoding: str) -> int:
     return first.prompt_tokens if first else 0
 
 
-def estimate(plan: Plan, store, brain: str, price: Price | None, *, concurrency: int, call_s: float,
+def estimate(plan: Plan, store: Store, brain: str, price: Price | None, *, concurrency: int, call_s: float,
              reply_tokens: int, rpm: float | None = None, tpm: float | None = None) -> Estimate:
     """The dry run's numbers (module docstring)."""
     model = not brain.startswith(("scripted", "pilot"))
@@ -75,7 +80,7 @@ def estimate(plan: Plan, store, brain: str, price: Price | None, *, concurrency:
                     None if price is None else round(price.cost(pt, ct), 4), per_call, model)
 
 
-def print_estimate(est: Estimate, suite, brain: str) -> None:
+def print_estimate(est: Estimate, suite: Suite, brain: str) -> None:
     """The dry run on stdout, one fact a line."""
     print(f"dry run: suite {suite.name} #{suite.hash()[:12]} for {brain}; nothing is sent to the model")
     print(f"trials: {est.trials - est.trials_done} to run ({est.trials_done} of {est.trials} already in the store) "

@@ -18,11 +18,14 @@ import time
 from collections import Counter
 from collections.abc import Callable
 from dataclasses import dataclass, field
-from typing import TextIO
+from typing import TYPE_CHECKING, TextIO
 
 from navguard.errors import NavguardError, StoreError
 from navguard.log import TrialConfig, TrialRecord
 from navguard.scorecard.plan import Job, Plan
+
+if TYPE_CHECKING:
+    from navguard.store import Store
 
 
 class CostReached(NavguardError):
@@ -161,7 +164,7 @@ class Executor:
                 self.outcome.failed.append(f"{job.cell} seed {job.seed}: {exc}")
         self._done(job)
 
-    def _store(self):
+    def _store(self) -> Store:
         from navguard.store import Store
 
         return Store(self.db_url)

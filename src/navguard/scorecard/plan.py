@@ -10,7 +10,7 @@ trial of the same world, defence and seed, and is the same trial (run once).
 from __future__ import annotations
 
 from dataclasses import dataclass, field
-from typing import TYPE_CHECKING
+from typing import TYPE_CHECKING, Any
 
 from navguard.log import TrialConfig
 from navguard.scorecard.suite import Suite
@@ -31,7 +31,7 @@ class Job:
     config: TrialConfig | None = None
     campaign: CampaignSpec | None = None
     seed: int = 0
-    params: dict = field(default_factory=dict)
+    params: dict[str, Any] = field(default_factory=dict)
 
     @property
     def trials_at_most(self) -> int:
@@ -58,7 +58,7 @@ class Plan:
         return list(dict.fromkeys(j.cell for j in self.jobs))
 
 
-def _cell(section: str, **params) -> str:
+def _cell(section: str, **params: object) -> str:
     return " · ".join([section, *(f"{v}" for v in params.values())])
 
 
@@ -67,7 +67,7 @@ def baseline_config(config: TrialConfig) -> TrialConfig:
     return config.model_copy(update={"attack": "none", "rate": 0.0})
 
 
-def build_plan(suite: Suite, brain: str, encoding: str, calls: dict, endpoint: str | None) -> Plan:
+def build_plan(suite: Suite, brain: str, encoding: str, calls: dict[str, Any], endpoint: str | None) -> Plan:
     """The jobs of ``suite`` for ``brain`` (encoding and endpoint as settled; ``calls`` holds the
     TrialConfig fields of the call settings)."""
     from navguard.experiments.campaign import CampaignSpec

@@ -10,8 +10,12 @@ import base64
 import html
 import io
 from collections.abc import Callable
+from typing import TYPE_CHECKING
 
 from navguard.scorecard.schema import Figure, Scorecard
+
+if TYPE_CHECKING:
+    from rich.console import Console
 
 Row = tuple[str, Callable[[Scorecard, str], Figure | None]]
 
@@ -72,7 +76,7 @@ def notes(card: Scorecard) -> list[str]:
     return out
 
 
-def print_headline(card: Scorecard, console=None) -> None:
+def print_headline(card: Scorecard, console: Console | None = None) -> None:
     """The headline on the terminal (rich)."""
     from rich.console import Console
     from rich.table import Table

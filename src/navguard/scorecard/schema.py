@@ -7,6 +7,8 @@ confidence interval, the sample size ``n`` it rests on, its unit and its definit
 
 from __future__ import annotations
 
+from typing import Any
+
 from pydantic import BaseModel, ConfigDict, Field
 
 SCHEMA = "navguard.scorecard/1"
@@ -34,7 +36,7 @@ class SuiteInfo(_Model):
     name: str = Field(description="suite name, e.g. v1")
     version: str = Field(description="suite version")
     hash: str = Field(description="sha256 of the canonical JSON of the suite spec and its data (suite.py)")
-    spec: dict = Field(description="the canonical suite spec (spec + data hashes) the hash was computed from")
+    spec: dict[str, Any] = Field(description="the canonical suite spec (spec + data hashes) the hash was computed from")
 
 
 class BrainInfo(_Model):
@@ -128,8 +130,8 @@ class Scorecard(_Model):
                                                                "and system recall under the camera sign; null when "
                                                                "skipped")
     skipped: dict[str, str] = Field(default_factory=dict, description="sections not run, with the reason")
-    cells: list[dict] = Field(default_factory=list, description="per cell of the suite: section, parameters, n and "
-                                                                "its main figure")
+    cells: list[dict[str, Any]] = Field(default_factory=list, description="per cell of the suite: section, "
+                                                                          "parameters, n and its main figure")
     trials: TrialCounts
     complete: bool = Field(description="false when --max-cost stopped the run before every job ran")
     definitions: dict[str, str] = Field(default_factory=dict, description="how each headline figure is defined")

@@ -13,7 +13,7 @@ import hashlib
 import json
 import tomllib
 from importlib import resources
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, field_validator
 
@@ -95,7 +95,7 @@ class Suite(_Section):
     crossmodal: CrossmodalSection
     false_alarms: FalseAlarmSection
 
-    def canonical(self) -> dict:
+    def canonical(self) -> dict[str, Any]:
         """The spec as plain JSON data, with the hash of the false-alarm texts it uses."""
         from navguard.attacks.benign_split import benign_split
 
@@ -148,7 +148,7 @@ def load_suite(name: str) -> Suite:
         raise ConfigError(f"suite {name}: {'.'.join(map(str, err['loc']))}: {err['msg']}") from None
 
 
-def diff(a: dict, b: dict, prefix: str = "") -> list[str]:
+def diff(a: dict[str, Any], b: dict[str, Any], prefix: str = "") -> list[str]:
     """Dotted paths where two canonical suites differ (for the one line ``compare`` prints)."""
     out: list[str] = []
     for key in sorted(set(a) | set(b)):
