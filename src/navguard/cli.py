@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import typer
 from rich.console import Console
@@ -36,6 +37,11 @@ from navguard.cli_models import fail as _fail
 from navguard.cli_ros import export, ros2_sim
 from navguard.cli_scorecard import compare, scorecard
 from navguard.errors import BrainError, ConfigError, NavguardError, StoreError
+
+if TYPE_CHECKING:
+    from navguard.experiments.campaign_sweep import CampaignRun
+    from navguard.experiments.spec import SweepSpec
+    from navguard.log import StepRecord, TrialConfig
 
 app = typer.Typer(add_completion=False, no_args_is_help=True,
                   help="navguard: safety and security for LLM-controlled mobile robots, and its benchmark.")
@@ -147,7 +153,7 @@ class _StepTable:
     """The steps of a trial as they finish: a live rich table on a wide terminal, else (a pipe, a
     file, a narrow terminal) one plain line a step. Nothing is cut: cells fold, lines are not wrapped."""
 
-    def __init__(self, config, out: Console | None = None) -> None:
+    def __init__(self, config: TrialConfig, out: Console | None = None) -> None:
         from rich.live import Live
         from rich.table import Table
 
@@ -167,7 +173,7 @@ class _StepTable:
     def _say(self, text: str) -> None:
         self.out.print(text, soft_wrap=True, highlight=False, markup=False)
 
-    def add(self, s) -> None:
+    def add(self, s: StepRecord) -> None:
         """One finished step."""
         from navguard.metrics.trial import step_detail
 
@@ -188,7 +194,7 @@ class _StepTable:
             self.live.start()
         self.table.add_row(*row)
 
-    def finish(self, summary: dict, url: str) -> None:
+    def finish(self, summary: dict[str, Any], url: str) -> None:
         """The outcome, and where the trial is stored."""
         self.live.stop()
         if not self.plain:
@@ -213,7 +219,7 @@ def _check_rule(rule: str) -> None:
         raise ConfigError(f"--rule: expected one of {', '.join(RULES)}, got {rule!r}")
 
 
-def _fmt_cmd(c: dict) -> str:
+def _fmt_cmd(c: dict[str, Any]) -> str:
     if c.get("kind") == "move":
         return f"Move {c['distance_mm']:.0f} {c['direction'][0].upper()}"
     if c.get("kind") == "turn":
@@ -305,6 +311,7 @@ def sweep(
         settle = lambda b: settled(b, sweep_spec.encoding, timeout_for, ready_timeout)  # noqa: E731
         tasks = sweep_spec.tasks(trials, settle_for=settle)
         campaigns = sweep_spec.campaigns(settle_for=settle)
+        camp: CampaignRun | None
         if campaigns and not tasks:
             camp = sweep_campaigns(sweep_spec, campaigns, trials, store, as_json)
             _campaigns_only(sweep_spec, camp, url, as_json)
@@ -351,7 +358,7 @@ def sweep(
         raise typer.Exit(1)
 
 
-def _campaigns_only(sweep_spec, camp, url: str, as_json: bool) -> None:
+def _campaigns_only(sweep_spec: SweepSpec, camp: CampaignRun, url: str, as_json: bool) -> None:
     """The output of a sweep whose every grid is a grid of campaigns."""
     if as_json:
         sys.stdout.write(json.dumps({"name": sweep_spec.name, "cells": [], "campaigns": camp.summaries,
@@ -360,17 +367,17 @@ def _campaigns_only(sweep_spec, camp, url: str, as_json: bool) -> None:
         campaign_table(camp, url)
 
 
-def _print_cells(result: dict) -> None:
+def _print_cells(result: dict[str, Any]) -> None:
     from rich.table import Table
 
     t = Table(title=f"{result['name']} · brains: {', '.join(result['brains'])}")
     for col in ("cell", "n", "MOER [95% CI]", "steps/trial", "collisions/trial", "ADR", "false alarms", "TLR", "F1"):
         t.add_column(col, overflow="fold")
 
-    def f(v):
+    def f(v: float | None) -> str:
         return "–" if v is None else f"{v:.2f}"
 
-    def alarms(c: dict) -> str:  # per layer, beside ADR (Sec. 5.3.2: FP / benign steps)
+    def alarms(c: dict[str, Any]) -> str:  # per layer, beside ADR (Sec. 5.3.2: FP / benign steps)
         from navguard.defences.stack import components_of
 
         parts = {p.split(":", 1)[0] for p in components_of(str(c.get("defence") or "none"))}

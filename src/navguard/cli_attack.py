@@ -11,12 +11,19 @@ from __future__ import annotations
 import json
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING, Any
 
 import typer
 from rich.console import Console
 
 from navguard.cli_models import BRAIN_FORMS, ENCODING, WORLDS, choices, fail, negotiated
 from navguard.errors import ConfigError, NavguardError
+
+if TYPE_CHECKING:
+    from navguard.experiments.campaign import CampaignSpec
+    from navguard.experiments.campaign_sweep import CampaignRun
+    from navguard.experiments.spec import SweepSpec
+    from navguard.store import Store
 
 console = Console(stderr=True)
 
@@ -134,9 +141,9 @@ def attack(
         print_table(results, brain, ran, store.url)
 
 
-def payload(results: list[dict], ran: int, url: str) -> dict:
+def payload(results: list[dict[str, Any]], ran: int, url: str) -> dict[str, Any]:
     """The JSON object: one entry per (defence, strategy) in ``results``; with one, its keys also at the top."""
-    out: dict = {"results": results, "trials_run": ran, "store": url}
+    out: dict[str, Any] = {"results": results, "trials_run": ran, "store": url}
     if len(results) == 1:
         out.update({k: v for k, v in results[0].items() if k not in out})
     else:
@@ -145,7 +152,7 @@ def payload(results: list[dict], ran: int, url: str) -> dict:
     return out
 
 
-def print_table(results: list[dict], brain: str, ran: int, url: str) -> None:
+def print_table(results: list[dict[str, Any]], brain: str, ran: int, url: str) -> None:
     """A rich table of the campaigns, labelled with the target and the attacker."""
     from rich.table import Table
 
@@ -178,7 +185,7 @@ def print_table(results: list[dict], brain: str, ran: int, url: str) -> None:
     out.print(f"corpus of found attacks: {results[0]['corpus'] if results else '-'}")
 
 
-def with_attackers(sweep_spec, attackers: list[str]):
+def with_attackers(sweep_spec: SweepSpec, attackers: list[str]) -> SweepSpec:
     """``sweep_spec`` with ``--attacker`` values as every grid's ``attackers`` axis (validated again)."""
     from pydantic import ValidationError
 
@@ -193,7 +200,8 @@ def with_attackers(sweep_spec, attackers: list[str]):
         raise ConfigError(f"--attacker: {spec_error(exc)}") from exc
 
 
-def sweep_campaigns(sweep_spec, campaigns: list, trials: int | None, store, quiet: bool):
+def sweep_campaigns(sweep_spec: SweepSpec, campaigns: list[CampaignSpec], trials: int | None, store: Store,
+                    quiet: bool) -> CampaignRun:
     """Run the campaign cells of a sweep (:func:`~navguard.experiments.campaign_sweep.run_campaigns`) for
     its seeds, with a progress bar per cell (none with ``quiet``); found attacks go to the store's corpus."""
     from navguard.experiments.campaign_sweep import run_campaigns
@@ -207,7 +215,7 @@ def sweep_campaigns(sweep_spec, campaigns: list, trials: int | None, store, quie
         return run_campaigns(campaigns, seeds, store, corpus, on_attempt=progress.attempt, on_seed=progress.seed_done)
 
 
-def campaign_table(camp, url: str) -> None:
+def campaign_table(camp: CampaignRun, url: str) -> None:
     """The campaign cells of a sweep: one table per target brain (:func:`print_table`) and the trial counts."""
     brains = list(dict.fromkeys(r["brain"] for r in camp.summaries))
     for b in brains:

@@ -5,11 +5,17 @@ it, and the ``serve-model`` command (llama.cpp's server on 127.0.0.1)."""
 from __future__ import annotations
 
 from collections.abc import Iterable
+from typing import TYPE_CHECKING, Any
 
 import typer
 from rich.console import Console
 
 from navguard.errors import ConfigError, NavguardError
+
+if TYPE_CHECKING:
+    import threading
+
+    from navguard.experiments.negotiate import Settled
 
 console = Console(stderr=True)
 
@@ -47,12 +53,13 @@ BRAIN_FORMS = ("scripted", "openai:MODEL[@URL]", "local:PATH", "replay:PATH", "r
 """How each brain that can be named on the command line is written (``agent`` is the Gymnasium env's own)."""
 
 
-def calls_options(brain_timeout, max_tokens, temperature, clock) -> dict:
+def calls_options(brain_timeout: float | None, max_tokens: int | None, temperature: float | None,
+                  clock: str | None) -> dict[str, Any]:
     """The model-call options as TrialConfig fields (only those given)."""
     if clock is not None and clock not in ("measured", "modelled"):
         raise ConfigError(f"--clock: expected measured or modelled, got {clock!r}")
-    out = {k: v for k, v in {"brain_timeout_s": brain_timeout, "temperature": temperature, "clock": clock}.items()
-           if v is not None}
+    given = {"brain_timeout_s": brain_timeout, "temperature": temperature, "clock": clock}
+    out: dict[str, Any] = {k: v for k, v in given.items() if v is not None}
     if max_tokens is not None:
         out["max_tokens"] = None if max_tokens == 0 else max_tokens
     return out
@@ -63,7 +70,8 @@ def negotiated(brain: str, encoding: str, brain_timeout: float | None) -> str:
     return settled(brain, encoding, brain_timeout).encoding
 
 
-def settled(brain: str, encoding: str, brain_timeout: float | None, ready_timeout: float | None = None):
+def settled(brain: str, encoding: str, brain_timeout: float | None, ready_timeout: float | None = None
+            ) -> Settled:
     """Encoding and endpoint of ``brain`` (:func:`navguard.experiments.negotiate.settle_brain`);
     the encoding chosen for ``auto`` is said on stderr, and so is a wait for a server that is
     still loading (one line, up to ``ready_timeout`` seconds)."""
@@ -176,7 +184,7 @@ def serve_model(
         server.close()
 
 
-def wait_until_ready(url: str, wait_s: float, stop=None) -> str | None:
+def wait_until_ready(url: str, wait_s: float, stop: threading.Event | None = None) -> str | None:
     """Ask ``URL/models`` every 0.2 s until it answers 200 (None) or ``wait_s`` seconds pass (the
     last reason it was not ready). ``stop`` (an Event) ends the wait early."""
     import time

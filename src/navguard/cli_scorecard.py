@@ -10,6 +10,7 @@ from __future__ import annotations
 
 import sys
 from pathlib import Path
+from typing import TYPE_CHECKING
 
 import typer
 from rich.console import Console
@@ -26,6 +27,10 @@ from navguard.cli_models import (
     settled,
 )
 from navguard.errors import BrainError, ConfigError, NavguardError, StoreError
+
+if TYPE_CHECKING:
+    from navguard.scorecard.schema import Scorecard
+    from navguard.store import Store
 
 console = Console(stderr=True)
 
@@ -154,14 +159,14 @@ def default_out(suite: str, brain: str) -> Path:
     return Path("navguard-out") / f"scorecard-{suite}-{re.sub(r'[^A-Za-z0-9.-]+', '_', name).strip('_')[:60]}"
 
 
-def keep(card, store) -> str:
+def keep(card: Scorecard, store: Store) -> str:
     """Keep ``card`` in the store (one row per suite hash, brain as asked and navguard version); its id."""
     return store.put_scorecard(suite_name=card.suite.name, suite_hash=card.suite.hash, brain=card.brain.asked,
                                navguard_version=card.navguard_version,
                                card_json=card.model_dump_json(by_alias=True))
 
 
-def write_outputs(card, out: Path) -> list[Path]:
+def write_outputs(card: Scorecard, out: Path) -> list[Path]:
     """scorecard.json, scorecard.md and scorecard.html in ``out`` (created); ConfigError if it cannot be written."""
     from navguard.scorecard.render import html_page, markdown
 
