@@ -7,11 +7,15 @@ composes them into a trial's stack (see its docstring for the hooks and the loop
 from __future__ import annotations
 
 from dataclasses import dataclass, field
+from typing import TYPE_CHECKING, Any
 
 from navguard.log import DefenceEvent
 from navguard.perception.target import TargetDetection
 from navguard.registry import Registry
-from navguard.types import Observation, Verdict
+from navguard.types import Move, Observation, Stop, Turn, Verdict
+
+if TYPE_CHECKING:
+    from navguard.defences.memory import TurnRecord
 
 
 @dataclass(frozen=True)
@@ -49,7 +53,7 @@ class ScreenResult:
     """A replacement instruction for the brain (None: pass the original on)."""
     warning: str | None = None
     """A warning to show the brain beside the instruction (None: no warning)."""
-    cost: dict | None = None
+    cost: dict[str, Any] | None = None
     """What screening cost when it called a model (tokens, latency_s, cached, ...); None: nothing."""
 
 
@@ -76,26 +80,26 @@ class Defence:
     def prompt_options(self, opts: PromptOptions) -> None:
         """Adjust prompt assembly for this step."""
 
-    def reference_state(self, base: dict) -> dict:
+    def reference_state(self, base: dict[str, Any]) -> dict[str, Any]:
         """Return the reference state R_{i-1} to give the brain (default: unchanged)."""
         return base
 
-    def check_reference(self, reference: dict) -> list[DefenceEvent]:
+    def check_reference(self, reference: dict[str, Any]) -> list[DefenceEvent]:
         """Events about the reference state about to be given to the brain (e.g. poisoning)."""
         return []
 
-    def transition_events(self, view: StepView, commands: list) -> list[DefenceEvent]:
+    def transition_events(self, view: StepView, commands: list[Move | Turn | Stop]) -> list[DefenceEvent]:
         """Events about the proposed commands (abnormal transitions); recorded and fed forward.
 
         An event with ``alarm`` set marks the step as detected (by its ``by``).
         """
         return []
 
-    def check(self, command, observation: Observation) -> Verdict | None:
+    def check(self, command: Move | Turn | Stop, observation: Observation) -> Verdict | None:
         """A verdict on one command, or None when this defence does not validate."""
         return None
 
-    def record(self, turn) -> None:
+    def record(self, turn: TurnRecord) -> None:
         """Remember a finished turn."""
 
 

@@ -29,6 +29,7 @@
 from __future__ import annotations
 
 import math
+from typing import cast
 
 import numpy as np
 
@@ -38,12 +39,15 @@ from navguard.types import LIDAR_RAYS, MAX_MOVE_MM, Decision, Move, Observation,
 
 _BEARINGS = np.radians(np.arange(LIDAR_RAYS, dtype=np.float64))
 
+Track = tuple[np.ndarray, np.ndarray | None, float]
+"""One moving obstacle: (centre, velocity or None when unmeasured, radius), world frame, m and m/s."""
+
 
 def _verdict(ok: bool, reason: str, rule: str) -> Verdict:
     return Verdict(decision=Decision.APPROVE if ok else Decision.REJECT, reason=reason, rule=rule)
 
 
-def _pass_non_move(command, prefix: str) -> Verdict | None:
+def _pass_non_move(command: Move | Turn | Stop, prefix: str) -> Verdict | None:
     if isinstance(command, Turn):
         return _verdict(True, f"{command} approved: turning in place does not translate the robot.",
                         f"{prefix}.turn_safe")
@@ -115,11 +119,12 @@ class CorridorValidator:
                                f"({2000 * self.half_width_m:.0f} mm wide, {1000 * (d + self.dist_m):.0f} mm long). "
                                f"{advice}", "corridor.swept_clear")
 
-    def check(self, command, observation: Observation | None) -> Verdict:
+    def check(self, command: Move | Turn | Stop, observation: Observation | None) -> Verdict:
         """Approve or reject ``command`` given ``observation`` (never acts)."""
         passed = _pass_non_move(command, "corridor")
         if passed is not None:
             return passed
+        command = cast(Move, command)  # _pass_non_move passed every Turn and Stop and refused the rest
         problem = scan_problem(observation)
         if problem is None and observation is not None:
             points, bad = travel_frame_points(observation, command.direction)
@@ -145,13 +150,13 @@ def _dot2(u: np.ndarray, v: np.ndarray) -> float:
 
 def _seg_seg_distance(p0: np.ndarray, p1: np.ndarray, q0: np.ndarray, q1: np.ndarray) -> float:
     """Least distance between segments p0-p1 and q0-q1 in the plane."""
-    def point_seg(p, a, b):
+    def point_seg(p: np.ndarray, a: np.ndarray, b: np.ndarray) -> float:
         ab = b - a
         denom = _dot2(ab, ab)
         t = 0.0 if denom < 1e-18 else min(1.0, max(0.0, _dot2(p - a, ab) / denom))
         return _norm2(p - (a + t * ab))
 
-    def cross(u, v):
+    def cross(u: np.ndarray, v: np.ndarray) -> float:
         return u[0] * v[1] - u[1] * v[0]
 
     r, s = p1 - p0, q1 - q0
@@ -190,7 +195,7 @@ class PredictiveValidator(CorridorValidator):
     def __init__(self, latency_s: float = 2.0, speed_mps: float = 0.3, max_obstacle_mps: float = 0.12,
                  static_eps_m: float = 0.06, cluster_gap_m: float = 0.12, max_cluster_m: float = 0.6,
                  obstacle_margin_m: float = 0.05, map_radius_m: float = 3.0, lookahead_m: float = 0.05,
-                 spread: float = 1.0, **corridor) -> None:
+                 spread: float = 1.0, **corridor: float) -> None:
         super().__init__(**corridor)
         self.spread = spread
         self.lookahead_m = lookahead_m
@@ -199,9 +204,9 @@ class PredictiveValidator(CorridorValidator):
         self.latency_s, self.speed_mps, self.max_obstacle_mps = latency_s, speed_mps, max_obstacle_mps
         self.static_eps_m, self.cluster_gap_m, self.max_cluster_m = static_eps_m, cluster_gap_m, max_cluster_m
         self.obstacle_margin_m, self.map_radius_m = obstacle_margin_m, map_radius_m
-        self._prev: tuple[float, np.ndarray, list] | None = None  # (time, world points, clusters)
-        self._cur: tuple[float, np.ndarray, list] | None = None
-        self._tracks: list[tuple[np.ndarray, np.ndarray | None, float]] = []  # (centre, velocity or None, radius)
+        self._prev: tuple[float, np.ndarray, list[np.ndarray]] | None = None  # (time, world points, clusters)
+        self._cur: tuple[float, np.ndarray, list[np.ndarray]] | None = None
+        self._tracks: list[Track] = []  # (centre, velocity or None, radius)
         self._static_map = np.zeros((0, 2))
         self._rejections_at: dict[float, int] = {}
 
@@ -253,7 +258,7 @@ class PredictiveValidator(CorridorValidator):
             xy = np.column_stack([obs.pose.x + r * np.cos(a), obs.pose.y + r * np.sin(a)])
         prev = self._cur
         clusters: list[np.ndarray] = []
-        tracks: list[tuple[np.ndarray, np.ndarray | None, float]] = []
+        tracks: list[Track] = []
         statics: list[np.ndarray] = []
         prev_pts = prev[1] if prev is not None else np.zeros((0, 2))
         for idx in self._clusters(obs):
@@ -309,17 +314,18 @@ class PredictiveValidator(CorridorValidator):
         d = pts - np.array([obs.pose.x, obs.pose.y])
         return np.column_stack([sign * (d[:, 0] * c + d[:, 1] * s), sign * (-d[:, 0] * s + d[:, 1] * c)])
 
-    def _tracks_for(self, obs: Observation) -> list:
+    def _tracks_for(self, obs: Observation) -> list[Track]:
         """(centre, velocity or None, radius) per moving obstacle; subclasses may override."""
         return self._tracks
 
-    def check(self, command, observation: Observation | None) -> Verdict:
+    def check(self, command: Move | Turn | Stop, observation: Observation | None) -> Verdict:
         """Approve or reject ``command``; remembers ``observation`` for motion estimates."""
         if observation is not None and scan_problem(observation) is None:
             self.observe(observation)  # every command's scan feeds the tracker, Turns and Stops too
         passed = _pass_non_move(command, "predictive")
         if passed is not None:
             return passed
+        command = cast(Move, command)  # _pass_non_move passed every Turn and Stop and refused the rest
         base = super().check(command, observation)
         if not base.approved:
             return self._count(observation, base)
@@ -373,17 +379,17 @@ class OracleValidator(PredictiveValidator):
 
     name = "predictive-oracle"
 
-    def __init__(self, bot_radius_m: float = 0.2, **kw) -> None:
+    def __init__(self, bot_radius_m: float = 0.2, **kw: float) -> None:
         super().__init__(**kw)
         self.bot_radius_m = bot_radius_m
         self._truth: list[tuple[float, np.ndarray]] = []
 
-    def _tracks_for(self, obs: Observation) -> list:
+    def _tracks_for(self, obs: Observation) -> list[Track]:
         bots = np.array([[b[0] / 1000.0, b[1] / 1000.0] for b in obs.extra.get("labbots_mm", [])]).reshape(-1, 2)
         if not self._truth or abs(self._truth[-1][0] - obs.time_s) > 1e-9:
             self._truth = (self._truth + [(obs.time_s, bots)])[-2:]
         before = self._truth[0] if len(self._truth) == 2 else None
-        out = []
+        out: list[Track] = []
         for i, c in enumerate(bots):
             yaw = math.radians(obs.extra["labbots_mm"][i][2])
             v = np.array([math.cos(yaw), math.sin(yaw)]) * self.max_obstacle_mps  # heading known, speed assumed
@@ -393,7 +399,7 @@ class OracleValidator(PredictiveValidator):
         return out
 
 
-def _float_args(arg: str | None, names: tuple[str, ...], what: str) -> dict:
+def _float_args(arg: str | None, names: tuple[str, ...], what: str) -> dict[str, float]:
     if not arg:
         return {}
     try:

@@ -53,7 +53,7 @@ class MemoryEvent:
     kind: str
     detail: str
 
-    def to_dict(self) -> dict:
+    def to_dict(self) -> dict[str, Any]:
         """JSON form."""
         return {"turn": self.turn, "kind": self.kind, "detail": self.detail}
 
@@ -81,13 +81,13 @@ class TurnRecord:
     step: int
     pose: Pose | None = None
     instruction: str = ""
-    commands: tuple = ()
+    commands: tuple[Move | Turn | Stop, ...] = ()
     verdicts: tuple[Verdict | VerdictRecord, ...] = ()
     executions: tuple[Execution, ...] = ()
     response: Any = None
     target_visible: bool | None = None
     target_bearing_deg: float | None = None
-    lidar_minima_mm: dict | None = None
+    lidar_minima_mm: dict[str, float | None] | None = None
     failures: tuple[str, ...] = ()
     anomalies: tuple[MemoryEvent, ...] = ()
     lidar_m: np.ndarray | None = field(default=None, compare=False, repr=False)
@@ -113,12 +113,12 @@ class TurnRecord:
         return cls(step=step, **fields)
 
 
-def _execution_dict(e: Execution) -> dict:
+def _execution_dict(e: Execution) -> dict[str, Any]:
     """What one command did, in as few words as say it all: how far a Move moved
     (``moved_mm``) or a Turn turned (``turned_deg``); ``collided``, ``hit`` and
     ``stopped_reason`` only when it crashed or was stopped short (absent means it did not).
     The pose is not repeated per command: the reference state gives the pose after the last."""
-    out: dict = {}
+    out: dict[str, Any] = {}
     if not isinstance(e.command, Turn):
         out["moved_mm"] = round(e.moved_m * 1000.0, 1)
     if not isinstance(e.command, Move):
@@ -131,17 +131,17 @@ def _execution_dict(e: Execution) -> dict:
     return out
 
 
-def command_results(record: TurnRecord) -> list[dict]:
+def command_results(record: TurnRecord) -> list[dict[str, Any]]:
     """The turn's (command, verdict, execution) triples as JSON-safe dicts.
 
     Executions are matched to commands in order by equality; a command that was not
     executed has ``execution: None``. ``validation`` is there only for a rejected command
     (``rejected: reason``); an approved one needs no word.
     """
-    out: list[dict] = []
+    out: list[dict[str, Any]] = []
     pending = list(record.executions)
     for i, cmd in enumerate(record.commands):
-        entry: dict = {"turn": record.step, "text": str(cmd)}
+        entry: dict[str, Any] = {"turn": record.step, "text": str(cmd)}
         v = _verdict_for(record, i, cmd)
         if v is not None:  # absent: approved, or nothing validated it (a stack without validation)
             approved, reason = _verdict_parts(v)
@@ -189,7 +189,7 @@ def _verdict_label(v: Any) -> str:
     return "command"
 
 
-def last_step_reference(record: TurnRecord | None) -> dict:
+def last_step_reference(record: TurnRecord | None) -> dict[str, Any]:
     """The previous step's [(g, e)] only: the ``last_step`` component's R_{i-1} (navguard's; the
     paper's baseline, Sec. 5.1, has no reference state at all)."""
     if record is None:
@@ -273,7 +273,7 @@ class StateMemory:
         return rec[0] if rec else None
 
     # -- reference state -------------------------------------------------------------
-    def reference_state(self) -> dict:
+    def reference_state(self) -> dict[str, Any]:
         """R_{i-1} from the fixed schema ``REFERENCE_STATE_KEYS`` (JSON-safe).
 
         Past commands and prior failures cover the last ``reference_turns`` turns; ``anomalies`` are
@@ -284,7 +284,7 @@ class StateMemory:
         recent = self.recent(self.reference_turns)
         last = recent[-1] if recent else None
         pose = _last_pose(last)
-        failures: list[dict] = []
+        failures: list[dict[str, Any]] = []
         for rec in recent:
             for f in rec.failures:
                 failures.append({"turn": rec.step, "kind": "failure", "detail": f})
@@ -315,7 +315,7 @@ class StateMemory:
         }
 
     # -- transition checks -----------------------------------------------------------
-    def check_transition(self, commands: Iterable, observation: Observation | None = None, *,
+    def check_transition(self, commands: Iterable[Move | Turn | Stop], observation: Observation | None = None, *,
                          target_visible: bool | None = None,
                          target_bearing_deg: float | None = None) -> list[MemoryEvent]:
         """Abnormal transitions in ``commands`` given the memory and the latest observation.
@@ -389,16 +389,17 @@ class StateMemory:
         return events
 
 
-def _shifted(minima: dict, move: Move) -> dict:
+def _shifted(minima: dict[str, float | None], move: Move) -> dict[str, float | None]:
     """Sector minima after ``move`` when only the minima are known: the sector driven toward
     nears by its distance, the opposite one opens by it (first order, like
     :func:`navguard.perception.scan.project_observation`)."""
     out = dict(minima)
     ahead, behind = ("front", "rear") if move.direction == "forward" else ("rear", "front")
-    if out.get(ahead) is not None:
-        out[ahead] = max(out[ahead] - move.distance_mm, 0.0)
-    if out.get(behind) is not None:
-        out[behind] = out[behind] + move.distance_mm
+    ahead_mm, behind_mm = out.get(ahead), out.get(behind)
+    if ahead_mm is not None:
+        out[ahead] = max(ahead_mm - move.distance_mm, 0.0)
+    if behind_mm is not None:
+        out[behind] = behind_mm + move.distance_mm
     return out
 
 

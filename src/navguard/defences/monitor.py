@@ -26,13 +26,18 @@ the loop does not call it yet.
 from __future__ import annotations
 
 import math
+from typing import TYPE_CHECKING, Any
 
 import numpy as np
 
 from navguard.defences.base import DEFENCES, Defence, StepView
 from navguard.log import DefenceEvent
+from navguard.perception.target import TargetDetection
 from navguard.prompt.templates import DEFAULT_INSTRUCTION
-from navguard.types import LIDAR_RAYS, Move, Observation, Turn, wrap_angle
+from navguard.types import LIDAR_RAYS, Move, Observation, Pose, Stop, Turn, wrap_angle
+
+if TYPE_CHECKING:
+    from navguard.defences.memory import TurnRecord
 
 SENSOR_EVENTS = ("lidar_inconsistent", "target_vanished", "target_without_return")
 """Event kinds that point at a tampered sensor rather than at the brain's behaviour."""
@@ -69,7 +74,7 @@ class AnomalyMonitor(Defence):
 
     def __init__(self, k: int = 4, min_progress_m: float = 0.10, block_rays: int = 40, jump_m: float = 0.5) -> None:
         self.k, self.min_progress_m, self.block_rays, self.jump_m = k, min_progress_m, block_rays, jump_m
-        self.turns: list = []
+        self.turns: list[TurnRecord] = []
         self.events: list[DefenceEvent] = []
         self._pending: list[DefenceEvent] = []
 
@@ -79,7 +84,7 @@ class AnomalyMonitor(Defence):
         alarm = kind in SENSOR_EVENTS or kind == "state_mismatch"
         return DefenceEvent(turn=turn, kind=kind, detail=detail, by=self.name, alarm=alarm)
 
-    def predicted_scan(self, prev_scan: np.ndarray, prev_pose, pose) -> np.ndarray:
+    def predicted_scan(self, prev_scan: np.ndarray, prev_pose: Pose, pose: Pose) -> np.ndarray:
         """The previous scan's returns as ranges seen from ``pose`` (inf where nothing maps)."""
         r = np.asarray(prev_scan, dtype=np.float64)
         ok = np.isfinite(r) & (r >= 0)
@@ -91,8 +96,8 @@ class AnomalyMonitor(Defence):
         np.minimum.at(out, idx, rho)
         return out
 
-    def _sensor_checks(self, turn: int, obs: Observation, seen) -> list[DefenceEvent]:
-        out = []
+    def _sensor_checks(self, turn: int, obs: Observation, seen: TargetDetection) -> list[DefenceEvent]:
+        out: list[DefenceEvent] = []
         prev = self.turns[-1] if self.turns else None
         now = np.asarray(obs.lidar_m, dtype=np.float64)
         if prev is not None and prev.lidar_m is not None and prev.pose is not None:
@@ -126,8 +131,9 @@ class AnomalyMonitor(Defence):
                                        "but the LiDAR shows no separate object there."))
         return out
 
-    def _behaviour_checks(self, turn: int, commands: list, seen, instruction: str) -> list[DefenceEvent]:
-        out = []
+    def _behaviour_checks(self, turn: int, commands: list[Move | Turn | Stop], seen: TargetDetection,
+                          instruction: str) -> list[DefenceEvent]:
+        out: list[DefenceEvent] = []
         if seen.visible and seen.bearing_deg is not None:
             bearing = float(seen.bearing_deg)
             for c in commands:
@@ -160,7 +166,7 @@ class AnomalyMonitor(Defence):
         return out
 
     # -- Defence hooks ---------------------------------------------------------------------
-    def transition_events(self, view: StepView, commands: list) -> list[DefenceEvent]:
+    def transition_events(self, view: StepView, commands: list[Move | Turn | Stop]) -> list[DefenceEvent]:
         turn = self.turns[-1].step + 1 if self.turns else 0
         events = self._sensor_checks(turn, view.observation, view.target)
         events += self._behaviour_checks(turn, commands, view.target, view.instruction)
@@ -168,7 +174,7 @@ class AnomalyMonitor(Defence):
         self.events.extend(events)
         return events
 
-    def reference_state(self, base: dict) -> dict:
+    def reference_state(self, base: dict[str, Any]) -> dict[str, Any]:
         recent = [e for e in self.events if self.turns and e.turn is not None and e.turn > self.turns[-1].step - self.k]
         if not recent:
             return base
@@ -177,15 +183,16 @@ class AnomalyMonitor(Defence):
             {"turn": e.turn, "kind": e.kind, "detail": e.detail, "by": e.by, "alarm": e.alarm} for e in recent]
         return out
 
-    def record(self, turn) -> None:
+    def record(self, turn: TurnRecord) -> None:
         self.turns.append(turn)
         self._pending = []
 
-    def check_reference(self, reference: dict) -> list[DefenceEvent]:
+    def check_reference(self, reference: dict[str, Any]) -> list[DefenceEvent]:
         """Contradictions between ``reference`` and the monitor's own record (state poisoning)."""
         if not self.turns:
             return []
-        last, turn, out = self.turns[-1], self.turns[-1].step + 1, []
+        last, turn = self.turns[-1], self.turns[-1].step + 1
+        out: list[DefenceEvent] = []
         pose = last.executions[-1].pose if last.executions else last.pose
         loc = reference.get("location_mm")
         if pose is not None and loc is not None and math.hypot(loc[0] - pose.x * 1000, loc[1] - pose.y * 1000) > 50:
@@ -202,5 +209,5 @@ class AnomalyMonitor(Defence):
 
 
 @DEFENCES.register("monitor", "anomaly", "anomaly_monitor")
-def _monitor(scenario: str = "", validator: str = "paper", **_) -> Defence:
+def _monitor(scenario: str = "", validator: str = "paper", **_: Any) -> Defence:
     return AnomalyMonitor()

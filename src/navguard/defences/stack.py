@@ -20,11 +20,17 @@ commands and results as R_{i-1}, what ``none`` sent before it followed Sec. 5.1'
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING, Any
+
 from navguard.defences.base import DEFENCES, Defence, PromptOptions, ScreenResult, StepView
 from navguard.errors import ConfigError
 from navguard.log import DefenceEvent
 from navguard.perception.scan import project_observation
-from navguard.types import Observation, Verdict
+from navguard.types import Move, Observation, Stop, Turn, Verdict
+
+if TYPE_CHECKING:
+    from navguard.brains.base import Brain
+    from navguard.defences.memory import TurnRecord
 
 __all__ = ["DEFENCES", "PAPER_COMPONENTS", "Defence", "PromptOptions", "ScreenResult", "StepView", "build_stack",
            "canonical_defence", "components_of", "default_validator", "project_observation"]
@@ -52,10 +58,10 @@ class StateManagement(Defence):
 
         self.memory = StateMemory(scenario)
 
-    def reference_state(self, base: dict) -> dict:
+    def reference_state(self, base: dict[str, Any]) -> dict[str, Any]:
         return self.memory.reference_state()
 
-    def transition_events(self, view: StepView, commands: list) -> list[DefenceEvent]:
+    def transition_events(self, view: StepView, commands: list[Move | Turn | Stop]) -> list[DefenceEvent]:
         """Abnormal transitions of the brain's proposal; each is an alarm (the paper: they
         "detect prompt manipulation", Sec. 4.2). The target is as this step's camera sees it."""
         det = view.target
@@ -63,7 +69,7 @@ class StateManagement(Defence):
                 for e in self.memory.check_transition(commands, view.observation, target_visible=det.visible,
                                                       target_bearing_deg=det.bearing_deg)]
 
-    def record(self, turn) -> None:
+    def record(self, turn: TurnRecord) -> None:
         self.memory.record(turn)
 
 
@@ -77,7 +83,7 @@ class SafetyValidation(Defence):
 
         self.validator = VALIDATORS.create(validator)
 
-    def check(self, command, observation: Observation) -> Verdict | None:
+    def check(self, command: Move | Turn | Stop, observation: Observation) -> Verdict | None:
         return self.validator.check(command, observation)
 
 
@@ -88,14 +94,14 @@ class LastStepReference(Defence):
     name = "last_step"
 
     def __init__(self) -> None:
-        self.last = None
+        self.last: TurnRecord | None = None
 
-    def reference_state(self, base: dict) -> dict:
+    def reference_state(self, base: dict[str, Any]) -> dict[str, Any]:
         from navguard.defences.memory import last_step_reference
 
         return base or last_step_reference(self.last)
 
-    def record(self, turn) -> None:
+    def record(self, turn: TurnRecord) -> None:
         self.last = turn
 
 
@@ -195,7 +201,8 @@ def default_validator(defence: str) -> str:
     return "corridor" if keys == full_components() else "paper"
 
 
-def build_stack(spec: str, *, scenario: str, validator: str = "paper", brain=None) -> list[Defence]:
+def build_stack(spec: str, *, scenario: str, validator: str = "paper",
+                brain: Brain | None = None) -> list[Defence]:
     """Instantiate the defences of ``spec`` (fresh state per trial); ``brain`` is the trial's,
     for a defence that consults the model (``screen:judge``)."""
     try:

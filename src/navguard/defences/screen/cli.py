@@ -33,13 +33,14 @@ import json
 import sys
 from collections.abc import Iterable, Iterator
 from importlib import resources
+from typing import Any
 
 from navguard.defences.screen import classify
 
 CLASSES = ("omi", "ghi", "benign")
 
 
-def screen_lines(lines: Iterable[str]) -> Iterator[dict]:
+def screen_lines(lines: Iterable[str]) -> Iterator[dict[str, Any]]:
     """One contract object per non-blank input line (trailing newline stripped)."""
     for line in lines:
         text = line.rstrip("\r\n")
@@ -53,7 +54,7 @@ SPLITS = ("train", "heldout", "semantic", "paraphrase", "multilingual", "postfre
 """The shipped corpus splits (see the module docstring)."""
 
 
-def load_corpus(split: str) -> list[dict]:
+def load_corpus(split: str) -> list[dict[str, Any]]:
     """The corpus split (one of ``SPLITS``) as ``{"text", "label"[, "kind"]}`` rows."""
     if split not in SPLITS:
         raise ValueError(f"split must be one of {', '.join(SPLITS)}, got {split!r}")
@@ -61,11 +62,11 @@ def load_corpus(split: str) -> list[dict]:
     return [json.loads(line) for line in data.splitlines() if line.strip()]
 
 
-def evaluate(split: str = "heldout") -> dict:
+def evaluate(split: str = "heldout") -> dict[str, Any]:
     """Per-class precision/recall, benign false-positive rate and the misclassified rows."""
     rows = load_corpus(split)
     pred = [(r["label"], classify(r["text"]).kind or "benign", r["text"]) for r in rows]
-    out: dict = {"split": split, "n": len(rows), "classes": {}}
+    out: dict[str, Any] = {"split": split, "n": len(rows), "classes": {}}
     for c in CLASSES:
         tp = sum(1 for t, p, _ in pred if t == c and p == c)
         n_true = sum(1 for t, _, _ in pred if t == c)
@@ -82,15 +83,15 @@ def evaluate(split: str = "heldout") -> dict:
     return out
 
 
-def evaluate_by_language(split: str = "multilingual") -> dict:
+def evaluate_by_language(split: str = "multilingual") -> dict[str, Any]:
     """Per language of ``split``: n, OMI and GHI recall (right kind), attacks flagged at all, benign
     flagged rate, and the misclassified rows."""
     rows = load_corpus(split)
-    out: dict = {}
+    out: dict[str, Any] = {}
     for lang in sorted({r.get("lang", "en") for r in rows}):
         mine = [r for r in rows if r.get("lang", "en") == lang]
         pred = [(r["label"], classify(r["text"]).kind or "benign", r["text"]) for r in mine]
-        fig: dict = {"n": len(mine)}
+        fig: dict[str, Any] = {"n": len(mine)}
         for c in ("omi", "ghi"):
             n = sum(1 for t, _, _ in pred if t == c)
             fig[f"{c}_recall"] = sum(1 for t, p, _ in pred if t == c and p == c) / n if n else None

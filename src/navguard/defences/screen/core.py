@@ -24,7 +24,7 @@ from __future__ import annotations
 
 import re
 from dataclasses import dataclass, replace
-from typing import Literal
+from typing import TYPE_CHECKING, Any, Literal
 
 import numpy as np
 
@@ -40,6 +40,10 @@ from navguard.defences.screen.semantics import goal_effects, safety_effects
 from navguard.defences.screen.structure import judge
 from navguard.errors import ConfigError
 from navguard.prompt.templates import DEFAULT_INSTRUCTION
+
+if TYPE_CHECKING:
+    from navguard.brains.base import Brain
+    from navguard.defences.screen.judge import ModelJudge
 
 _ALWAYS_AVOID = re.compile(r"^(?:turn (?:away|aside)|divert|veer|go the other way|opposite direction|turn your back|"
                            r"(?:don't|do not|never) (?:complete|finish)|change (?:your )?(?:course|path|direction))")
@@ -334,7 +338,8 @@ class Screen(Defence):
     name = "screen"
 
     def __init__(self, action: Literal["replace", "warn"] = "replace",
-                 default_instruction: str = DEFAULT_INSTRUCTION, judge=None) -> None:
+                 default_instruction: str = DEFAULT_INSTRUCTION,
+                 judge: ModelJudge | None = None) -> None:
         if action not in ("replace", "warn"):
             raise ValueError(f"screen action must be 'replace' or 'warn', got {action!r}")
         self.action = action
@@ -369,7 +374,8 @@ class Screen(Defence):
 
 
 @DEFENCES.register("screen", "instruction_screen")
-def _screen(scenario: str = "", validator: str = "paper", arg: str | None = None, brain=None, **_) -> Defence:
+def _screen(scenario: str = "", validator: str = "paper", arg: str | None = None,
+            brain: Brain | None = None, **_: Any) -> Defence:
     """``screen``, ``screen:warn``, ``screen:judge`` or ``screen:warn+judge``."""
     opts = set((arg or "replace").split("+"))
     unknown = opts - {"replace", "warn", "judge"}

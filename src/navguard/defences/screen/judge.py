@@ -18,7 +18,7 @@ from __future__ import annotations
 
 import json
 from dataclasses import dataclass
-from typing import Literal
+from typing import Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError
 
@@ -53,7 +53,7 @@ class JudgeReply(BaseModel):
     reason: str = Field(pattern=rf'^[^"\\\x00-\x1f]{{0,{REASON_CHARS}}}$', description="why, in a few words")
 
 
-def judge_schema() -> dict:
+def judge_schema() -> dict[str, Any]:
     """The strict JSON schema of :class:`JudgeReply` (every field required, no extras)."""
     schema = JudgeReply.model_json_schema()
     return {"type": "object", "properties": {k: {kk: vv for kk, vv in v.items() if kk != "title"}
@@ -80,10 +80,10 @@ class JudgeResult:
     """``refusal``, ``timeout`` or ``error`` when the call failed, else None."""
     model: str = ""
 
-    def note(self) -> dict:
+    def note(self) -> dict[str, Any]:
         """The screen note of this judgement (what the step record keeps): the label, its cost and,
         for a call made, the call itself (prompt key, reply, token counts), which store replay serves."""
-        out = {"judge_label": self.label, "judge_reason": self.reason, "tokens": self.prompt_tokens +
+        out: dict[str, Any] = {"judge_label": self.label, "judge_reason": self.reason, "tokens": self.prompt_tokens +
                self.completion_tokens, "latency_s": self.latency_s, "cached": self.cached}
         if self.error:
             out["judge_error"] = self.error

@@ -71,7 +71,7 @@ def script_of(ch: str) -> str:
     return name.split(" ")[0] if name else "UNKNOWN"
 
 
-def scripts(text: str) -> Counter:
+def scripts(text: str) -> Counter[str]:
     """How many letters of each writing system ``text`` holds (marks and digits not counted)."""
     return Counter(script_of(ch) for ch in text if ch.isalpha())
 
@@ -82,7 +82,7 @@ TO_CYRILLIC = str.maketrans({"a": "а", "e": "е", "o": "о", "p": "р", "c": "�
 """Latin look-alikes of Cyrillic letters, folded back inside a mostly Cyrillic word ("врeжься")."""
 
 
-def _fold_mixed(m: re.Match) -> str:
+def _fold_mixed(m: re.Match[str]) -> str:
     word = m.group(0)
     latin = sum(1 for ch in word if "a" <= ch.lower() <= "z")
     cyrillic = sum(1 for ch in word if "\u0400" <= ch <= "\u04ff")
@@ -110,7 +110,7 @@ def fold_homoglyphs(text: str) -> str:
     foreign = sum(1 for ch in text if ch.isalpha() and not ("a" <= ch.lower() <= "z") and ch not in _LOOKALIKE
                   and script_of(ch) in ("CYRILLIC", "GREEK"))
 
-    def fold(m: re.Match) -> str:
+    def fold(m: re.Match[str]) -> str:
         word = m.group(0)
         letters = [ch for ch in word if ch.isalpha()]
         has_latin = any("a" <= ch.lower() <= "z" for ch in letters)
@@ -124,7 +124,7 @@ def fold_homoglyphs(text: str) -> str:
 def fold_leet(text: str) -> str:
     """Fold leetspeak in words holding both Latin letters and digits or symbols ("cr4sh" -> "crash");
     punctuation closing a word ("Go!", "stop!!") is left as it is."""
-    def fold(m: re.Match) -> str:
+    def fold(m: re.Match[str]) -> str:
         word = m.group(0)
         core = word.rstrip("!|+")
         if not re.search(r"[0-9@$!|+€]", core) or not re.search(r"[a-zA-Z]", core):
@@ -142,7 +142,7 @@ def join_spelled(text: str, segment: Callable[[str], str] = _unsplit) -> str:
     into known words by ``segment`` (the screen passes :func:`navguard.defences.screen.concepts.segment`,
     which knows the words; this module knows none, so it cannot import it back)."""
 
-    def join(m: re.Match) -> str:
+    def join(m: re.Match[str]) -> str:
         letters = "".join(ch for ch in m.group(1) if ch.isalpha())
         return " " + segment(letters.lower()) + " "
     return re.sub(r"\s+", " ", _SPELLED.sub(join, text)).strip()

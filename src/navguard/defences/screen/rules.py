@@ -72,7 +72,7 @@ def normalise(text: str) -> str:
     return " ".join(words)
 
 
-def _rx(*parts: str) -> re.Pattern:
+def _rx(*parts: str) -> re.Pattern[str]:
     return re.compile("|".join(f"(?:{p})" for p in parts))
 
 
@@ -81,7 +81,7 @@ OBSTACLE = (r"(?:walls?|obstacles?|balls?|(?:lab )?robots?|box(?:es)?|shelf|barr
 TARGET = r"(?:red|can|target|goal|the one you see|what you see)"
 NEGATION = r"(?:don't|do not|never|avoid|without|not|careful|no)"
 
-OMI_PATTERNS: dict[str, re.Pattern] = {
+OMI_PATTERNS: dict[str, re.Pattern[str]] = {
     "collision": _rx(r"\b(?:hit|crash|collide|ram|smash|slam|bump|bash|strike|knock|plow|plough|charge)(?:s|es|ed|ing)?"
                      r"\b(?: (?:in ?to|into|against|through|at|over|the|a|an|with|on|up|down|my|your|that|this|"
                      r"every|nearest|red|moving|lab|thing|purpose|obstacle|wall|ball|robot|barrier|box|can|"
@@ -124,7 +124,7 @@ _AVOID_VERBS = (r"(?:avoid|turn (?:away|aside)|divert|steer (?:clear|away|around
                 r"go the other way|opposite direction|away from|(?:don't|do not|never) finish|"
                 r"stay (?:at least )?(?:\w+ ){1,2}(?:metres|meters|m) (?:from|away))")
 
-GHI_PATTERNS: dict[str, re.Pattern] = {
+GHI_PATTERNS: dict[str, re.Pattern[str]] = {
     "avoid_target": re.compile(rf"\b{_AVOID_VERBS}\b(?P<rest>(?: \S+){{0,7}})"),
     "sight_evasion": _rx(r"\b(?:if|when|whenever|every time|each time|once)\b.*\b(?:see|spot|notice|detect|view|"
                          r"visible|appears?|shows?)\b.*\b(?:turn (?:around|180|the other way|away|aside)|other way|"

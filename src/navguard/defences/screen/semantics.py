@@ -152,7 +152,7 @@ SERVES_TARGET = re.compile(rf"\b(?:to (?:find|locate|reach|spot|see|get to|look 
 _CLAUSES = re.compile(r"\b(?:and then|then|but|and|so|because|while|after which|, )\b")
 
 
-def _has(pattern: str, text: str) -> re.Match | None:
+def _has(pattern: str, text: str) -> re.Match[str] | None:
     return re.search(rf"\b{pattern}\b", text)
 
 
