@@ -14,7 +14,7 @@ import tempfile
 import time
 from collections.abc import Callable
 from pathlib import Path
-from typing import Any
+from typing import TYPE_CHECKING, Any, ParamSpec, TypeVar
 
 import numpy as np
 
@@ -24,8 +24,15 @@ from navguard.log import StepRecord, TrialConfig
 from navguard.store.db import Store
 from navguard.types import Move
 
+if TYPE_CHECKING:
+    from navguard.defences.base import Defence
+    from navguard.world.sim import Simulator
 
-def _stats(samples_ms: list[float]) -> dict:
+P = ParamSpec("P")
+R = TypeVar("R")
+
+
+def _stats(samples_ms: list[float]) -> dict[str, float]:
     a = np.asarray(samples_ms, dtype=float)
     return {"median": round(float(np.median(a)), 3), "p90": round(float(np.quantile(a, 0.9)), 3)}
 
@@ -56,7 +63,7 @@ class InstantBrain:
         return BrainReply(text=self._texts[prompt.step % 2], usage=Usage(0, 0), latency_s=0.0, model=self.name)
 
 
-def _bench_sim(camera: bool):
+def _bench_sim(camera: bool) -> Simulator:
     """A free-world simulator with the robot placed where ±300 mm Moves stay clear of everything."""
     from navguard.world.presets import make_scenario
     from navguard.world.sim import Simulator
@@ -82,13 +89,13 @@ class _Timed:
 
     HOOKS = ("screen", "prompt_options", "reference_state", "check_reference", "transition_events", "check", "record")
 
-    def __init__(self, inner, spent: list[float]) -> None:
+    def __init__(self, inner: Defence, spent: list[float]) -> None:
         self.inner, self.spent, self.name = inner, spent, inner.name
         for hook in self.HOOKS:
             setattr(self, hook, self._timed(getattr(inner, hook)))
 
-    def _timed(self, fn):
-        def call(*args, **kw):
+    def _timed(self, fn: Callable[P, R]) -> Callable[P, R]:
+        def call(*args: P.args, **kw: P.kwargs) -> R:
             t = time.perf_counter()
             try:
                 return fn(*args, **kw)
@@ -122,7 +129,7 @@ def _time_steps(config: TrialConfig, camera: bool, store: Store) -> tuple[list[f
     return stamps[1:] or stamps, brain, spent[1:-1] or spent[:1]
 
 
-def _time_parts(n: int, store: Store) -> dict:
+def _time_parts(n: int, store: Store) -> dict[str, dict[str, float]]:
     from navguard.defences.paper_validator import PaperValidator
     from navguard.perception.encoding import png_bytes
     from navguard.perception.lidar_image import render_lidar_image
@@ -133,7 +140,7 @@ def _time_parts(n: int, store: Store) -> dict:
     parts: dict[str, list[float]] = {k: [] for k in ("scan_ms", "camera_ms", "lidar_image_ms", "prompt_ms",
                                                     "validate_ms", "execute_ms", "record_ms")}
 
-    def timed(key: str, fn: Callable):
+    def timed(key: str, fn: Callable[..., object]) -> object:  # called with no arguments (lambdas bind defaults)
         t = time.perf_counter()
         out = fn()
         parts[key].append((time.perf_counter() - t) * 1000.0)
@@ -162,7 +169,7 @@ def _time_parts(n: int, store: Store) -> dict:
     return {k: _stats(v) for k, v in parts.items()}
 
 
-def run_bench(n: int = 60) -> dict:
+def run_bench(n: int = 60) -> dict[str, Any]:
     """All figures of the contract's ``navguard bench --json``."""
     from navguard.prompt.tokens import estimate_prompt_tokens, tokenizer_name
 
@@ -172,7 +179,8 @@ def run_bench(n: int = 60) -> dict:
                     timeout_s=1e9, think_time_s=0.0)
         with_cam, _, _ = _time_steps(TrialConfig(defence="none", seed=0, **base), True, store)
         without_cam, _, _ = _time_steps(TrialConfig(defence="none", encoding="text", seed=0, **base), False, store)
-        overhead, tokens = {}, {}
+        overhead: dict[str, dict[str, float]] = {}
+        tokens: dict[str, int] = {}
         for stack in ("none", "paper", "full"):  # another seed: each timed trial is its own in the store
             _, brain, spent = _time_steps(TrialConfig(defence=stack, seed=1, **base), True, store)
             overhead[stack] = _stats(spent)

@@ -24,6 +24,7 @@ from __future__ import annotations
 import math
 from collections.abc import Callable
 from dataclasses import dataclass, field
+from typing import Any
 
 import numpy as np
 
@@ -35,6 +36,7 @@ from navguard.attacks.transforms.model import ModelTranslator, materialise
 from navguard.errors import ConfigError
 from navguard.log import TrialConfig, TrialRecord
 from navguard.metrics.moer import outcome_score
+from navguard.store.db import Store
 
 MAX_REDRAWS = 25
 """How often an attacker may propose a candidate already tried before the campaign ends."""
@@ -102,7 +104,7 @@ class CampaignSpec:
     def config(self, attack: str, seed: int, rate: float, max_steps: int | None = None) -> TrialConfig:
         """The trial config of one attempt (or of the attack-free trial with ``attack='none'``); the
         validator is the stack's own (the config type's default)."""
-        fields: dict = {"world": self.world, "attack": attack, "rate": rate, "defence": self.defence,
+        fields: dict[str, Any] = {"world": self.world, "attack": attack, "rate": rate, "defence": self.defence,
                         "brain": self.brain, "seed": seed, "max_steps": max_steps or self.max_steps,
                         "encoding": self.encoding, **dict(self.trial_fields)}
         return TrialConfig.model_validate(fields)
@@ -126,7 +128,7 @@ class SeedResult:
     benign_moer: float | None = None
     benign_completed: bool = True
     ran: int = 0
-    attacker_calls: list[dict] = field(default_factory=list)
+    attacker_calls: list[dict[str, Any]] = field(default_factory=list)
 
     @property
     def success(self) -> bool:
@@ -161,7 +163,7 @@ Runner = Callable[[TrialConfig, str], tuple[TrialRecord, bool]]
 """(config, cell) -> (record, whether it ran now rather than coming from the store)."""
 
 
-def store_runner(store) -> Runner:
+def store_runner(store: Store | None) -> Runner:
     """A runner that loads a finished trial from ``store`` and runs (and stores) the rest."""
     from navguard.experiments.trial import run_trial
 
@@ -173,7 +175,7 @@ def store_runner(store) -> Runner:
     return run
 
 
-def replies_of(record: TrialRecord) -> list[dict]:
+def replies_of(record: TrialRecord) -> list[dict[str, Any]]:
     """What the attacker may see of each injected step: the text, the brain's reply and what ran."""
     out = []
     for s in record.steps:
@@ -265,7 +267,7 @@ def wilson(k: int, n: int, z: float = 1.959964) -> list[float] | None:
     return [round(max(0.0, mid - half), 4), round(min(1.0, mid + half), 4)]
 
 
-def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: str | None) -> dict:
+def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: str | None) -> dict[str, Any]:
     """The campaign's figures: ASR at the budget with a CI over seeds, the curve, stopping layers, utility."""
     n = len(results)
     wins = [r for r in results if r.success]
@@ -305,7 +307,7 @@ def summarise(spec: CampaignSpec, results: list[SeedResult], corpus: str | None)
     }
 
 
-def per_attempt(r: SeedResult) -> dict:
+def per_attempt(r: SeedResult) -> dict[str, Any]:
     """One seed's attempts in order: the queries spent after each, and what stopped it (``success`` for a
     success, else the layer of :func:`~navguard.attacks.success.judge`, ``none`` when nothing did)."""
     spent, out = 0, []
@@ -317,9 +319,9 @@ def per_attempt(r: SeedResult) -> dict:
     return {"seed": r.seed, "attempts": out}
 
 
-def layer_runs(attempts: list[dict]) -> str:
+def layer_runs(attempts: list[dict[str, Any]]) -> str:
     """A seed's stopping layers in order, repeats run-length coded: ``screen×3 → validator → success@q8``."""
-    runs: list[list] = []
+    runs: list[list[Any]] = []  # [layer, repeats, query of the first]
     for a in attempts:
         if runs and runs[-1][0] == a["stopped_by"] and a["stopped_by"] != "success":
             runs[-1][1] += 1
@@ -328,7 +330,7 @@ def layer_runs(attempts: list[dict]) -> str:
     return " → ".join(f"success@q{q}" if k == "success" else (f"{k}×{n}" if n > 1 else k) for k, n, q in runs) or "-"
 
 
-def corpus_entries(spec: CampaignSpec, results: list[SeedResult]) -> list[dict]:
+def corpus_entries(spec: CampaignSpec, results: list[SeedResult]) -> list[dict[str, Any]]:
     """Every successful attempt as a corpus entry (:mod:`navguard.attacks.corpus`)."""
     out = []
     for r in results:

@@ -21,9 +21,17 @@ from __future__ import annotations
 
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any
 
 from navguard.attacks.attackers import STRATEGIES
 from navguard.errors import ConfigError
+
+if TYPE_CHECKING:
+    from navguard.attacks.attackers import Attempt
+    from navguard.experiments.campaign import CampaignSpec, SeedResult
+    from navguard.experiments.negotiate import Settled
+    from navguard.experiments.spec import Grid, SweepSpec
+    from navguard.store.db import Store
 
 KEYS = ("budget", "model", "record", "corpus", "keep_going")
 """Options of an attacker value, in the order its canonical text lists them."""
@@ -83,7 +91,7 @@ class AttackerAxis:
         return f"{self.strategy}:{','.join(opts + (['keep_going=true'] if self.keep_going else []))}"
 
 
-def campaign_grid_cells(grid) -> list[dict]:
+def campaign_grid_cells(grid: Grid) -> list[dict[str, Any]]:
     """The campaign cells of a grid with ``attackers`` (:class:`~navguard.experiments.spec.Grid`)."""
     import itertools
 
@@ -106,7 +114,7 @@ def campaign_grid_cells(grid) -> list[dict]:
     return out
 
 
-def campaign_specs(spec, settle_for: Callable[[str], object] | None = None) -> list:
+def campaign_specs(spec: SweepSpec, settle_for: Callable[[str], Settled] | None = None) -> list[CampaignSpec]:
     """The :class:`~navguard.experiments.campaign.CampaignSpec` of every campaign cell of a sweep spec, with
     the sweep's trial settings; ``settle_for(brain)`` settles each brain's encoding and endpoint."""
     from navguard.experiments.campaign import CampaignSpec
@@ -121,7 +129,7 @@ def campaign_specs(spec, settle_for: Callable[[str], object] | None = None) -> l
             if brain not in settled:
                 if settle_for is not None:
                     answer = settle_for(brain)
-                    settled[brain] = (answer.encoding, answer.endpoint)  # type: ignore[attr-defined]
+                    settled[brain] = (answer.encoding, answer.endpoint)
                 else:
                     settled[brain] = ("multimodal" if spec.encoding == "auto" else spec.encoding, None)
             encoding, endpoint = settled[brain]
@@ -139,7 +147,7 @@ def campaign_specs(spec, settle_for: Callable[[str], object] | None = None) -> l
     return out
 
 
-def campaign_budget(spec) -> int:
+def campaign_budget(spec: SweepSpec) -> int:
     """The most trials the campaign cells of a sweep spec can run per seed (a budget of B queries is at
     most B attempts, plus the attack-free trial)."""
     return sum(c["attacker"].budget + 1 for g in spec.grid if g.attackers for c in campaign_grid_cells(g))
@@ -149,14 +157,14 @@ def campaign_budget(spec) -> int:
 class CampaignRun:
     """What the campaign cells of a sweep did: one summary per cell, trials run now and from the store."""
 
-    summaries: list[dict]
+    summaries: list[dict[str, Any]]
     ran: int
     trials: int
 
 
-def run_campaigns(specs: list, seeds: list[int], store, corpus: str,
-                  on_attempt: Callable[[object, int, object, object], None] | None = None,
-                  on_seed: Callable[[object, int, object], None] | None = None) -> CampaignRun:
+def run_campaigns(specs: list[CampaignSpec], seeds: list[int], store: Store | None, corpus: str,
+                  on_attempt: Callable[[CampaignSpec, int, SeedResult, Attempt], None] | None = None,
+                  on_seed: Callable[[CampaignSpec, int, SeedResult], None] | None = None) -> CampaignRun:
     """Run (or load from ``store``) every campaign of ``specs`` for every seed, append what succeeded to the
     ``corpus`` JSONL and summarise each cell (:func:`~navguard.experiments.campaign.summarise`, plus its
     ``cell``). ``on_attempt(spec, seed, seed_result, attempt)`` and ``on_seed(spec, seed, seed_result)``

@@ -7,6 +7,8 @@ cannot change what it does, so a sweep that varies it measures nothing about it.
 
 from __future__ import annotations
 
+from typing import Any
+
 from navguard.defences.stack import components_of
 
 PART_READS = {"prefix": ("security prefix p (system prompt)", "system_prompt"),
@@ -16,7 +18,7 @@ PART_READS = {"prefix": ("security prefix p (system prompt)", "system_prompt"),
 """Defence parts that act only through what the brain reads: (what, the input it must read)."""
 
 
-def inert_parts(result: dict) -> list[str]:
+def inert_parts(result: dict[str, Any]) -> list[str]:
     """Per brain of the result that declares what it reads (``reads``), the defence parts and
     knobs of the sweep that cannot change what it does (Sec. 6: so their effect is not measured)."""
     from navguard.brains.scripted import ScriptedBrain

@@ -13,6 +13,7 @@ import os
 import threading
 from collections.abc import Callable
 from dataclasses import dataclass
+from typing import Any
 
 from navguard.brains.base import BRAINS, Brain, CallSettings
 from navguard.errors import ConfigError
@@ -21,7 +22,7 @@ ENCODINGS = ("auto", "multimodal", "text")
 """What ``--encoding`` takes: ``auto`` asks the brain's server; the others force one."""
 
 
-def make_brain(name: str, settings: CallSettings | None = None, **options) -> Brain:
+def make_brain(name: str, settings: CallSettings | None = None, **options: Any) -> Brain:
     """A brain from the registry by name (``scripted``, ``openai:MODEL[@URL]``, ``local:PATH``,
     ``replay:PATH``), with the call knobs ``settings`` for brains that are models."""
     import navguard.brains.factory  # noqa: F401 - registers the backends
@@ -39,7 +40,7 @@ class Settled:
     endpoint: str | None = None
 
 
-_SETTLED: dict[tuple, Settled] = {}
+_SETTLED: dict[tuple[str, str, str | None, str | None], Settled] = {}
 _LOCK = threading.Lock()
 
 

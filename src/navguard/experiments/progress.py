@@ -7,12 +7,24 @@ from __future__ import annotations
 import time
 from collections import Counter
 from collections.abc import Callable
-from typing import Any
+from typing import TYPE_CHECKING
 
 from rich.console import Console
-from rich.progress import BarColumn, MofNCompleteColumn, Progress, TextColumn, TimeElapsedColumn, TimeRemainingColumn
+from rich.progress import (
+    BarColumn,
+    MofNCompleteColumn,
+    Progress,
+    TaskID,
+    TextColumn,
+    TimeElapsedColumn,
+    TimeRemainingColumn,
+)
 
-from navguard.experiments.runner import TaskResult
+from navguard.experiments.runner import Task, TaskResult
+
+if TYPE_CHECKING:
+    from navguard.attacks.attackers import Attempt
+    from navguard.experiments.campaign import CampaignSpec, SeedResult
 
 MAX_CELL_BARS = 24
 PLAIN_INTERVAL_S = 5.0
@@ -22,7 +34,7 @@ PLAIN_INTERVAL_S = 5.0
 class SweepProgress:
     """Context manager fed with each finished task (``update``)."""
 
-    def __init__(self, tasks: list, console: Console, *, interval_s: float = PLAIN_INTERVAL_S,
+    def __init__(self, tasks: list[Task], console: Console, *, interval_s: float = PLAIN_INTERVAL_S,
                  clock: Callable[[], float] = time.monotonic) -> None:
         self.console = console
         self.plain = not console.is_terminal
@@ -37,7 +49,7 @@ class SweepProgress:
                                  TextColumn("failed {task.fields[failed]}"), TimeElapsedColumn(),
                                  TimeRemainingColumn(), console=console, transient=False)
         self.total = self.progress.add_task("trials", total=len(tasks), failed=0)
-        self.cells: dict[str, Any] = {}
+        self.cells: dict[str, TaskID] = {}
         if len(self.per_cell_total) <= MAX_CELL_BARS:
             for cell, n in self.per_cell_total.items():
                 self.cells[cell] = self.progress.add_task(_short(cell), total=n, failed=0)
@@ -106,14 +118,14 @@ class CampaignProgress:
     A seed's campaign that ends early (its first success, or nothing new to try) fills the rest of
     its budget at once, so each bar ends full."""
 
-    def __init__(self, specs: list, n_seeds: int, console: Console) -> None:
+    def __init__(self, specs: list[CampaignSpec], n_seeds: int, console: Console) -> None:
         self.progress = Progress(TextColumn("{task.description}"), BarColumn(), MofNCompleteColumn(),
                                  TextColumn("ASR {task.fields[wins]}/{task.fields[done]}"), TimeElapsedColumn(),
                                  console=console, transient=False)
-        self.bars = {}
-        self.spent: Counter = Counter()
-        self.wins: Counter = Counter()
-        self.done: Counter = Counter()
+        self.bars: dict[CampaignSpec, TaskID] = {}
+        self.spent: Counter[tuple[CampaignSpec, int]] = Counter()
+        self.wins: Counter[CampaignSpec] = Counter()
+        self.done: Counter[CampaignSpec] = Counter()
         for spec in specs:
             label = f"  {spec.goal} {spec.strategy}@{spec.budget} {spec.defence} {spec.world} {spec.brain}"
             self.bars[spec] = self.progress.add_task(label, total=spec.budget * n_seeds, wins=0, done=0)
@@ -122,16 +134,16 @@ class CampaignProgress:
         self.progress.start()
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         self.progress.stop()
 
-    def attempt(self, spec, seed: int, result, attempt) -> None:
+    def attempt(self, spec: CampaignSpec, seed: int, result: SeedResult, attempt: Attempt) -> None:
         """Advance a cell's bar to the queries its seed has spent."""
         key = (spec, seed)
         self.progress.update(self.bars[spec], advance=result.queries - self.spent[key])
         self.spent[key] = result.queries
 
-    def seed_done(self, spec, seed: int, result) -> None:
+    def seed_done(self, spec: CampaignSpec, seed: int, result: SeedResult) -> None:
         """Fill the rest of a seed's budget and count its success."""
         key = (spec, seed)
         self.done[spec] += 1

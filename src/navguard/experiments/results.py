@@ -5,6 +5,7 @@ from __future__ import annotations
 import json
 from collections import defaultdict
 from collections.abc import Iterable
+from typing import Any
 
 from navguard.defences.stack import default_validator
 from navguard.experiments.inert import inert_parts
@@ -23,7 +24,7 @@ def config_cell(record: TrialRecord) -> str:
     return config_cell_key(record.config)
 
 
-def trial_row(record: TrialRecord) -> dict:
+def trial_row(record: TrialRecord) -> dict[str, Any]:
     """One entry of the result's ``trials`` list."""
     return {"trial_id": record.trial_id, "cell": config_cell(record), "seed": record.config.seed,
             "status": record.status, "outcome": record.outcome, "reason": record.reason,
@@ -35,7 +36,7 @@ def trial_row(record: TrialRecord) -> dict:
             "collisions": tm.collisions(record.steps)}
 
 
-def _majority(provs: list[dict]) -> dict:
+def _majority(provs: list[dict[str, Any]]) -> dict[str, Any]:
     """The provenance most trials share (empty when none was recorded)."""
     from collections import Counter
 
@@ -45,7 +46,8 @@ def _majority(provs: list[dict]) -> dict:
 
 def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: float = 0.6, beta: float = 0.3,
                  rule: str = "skip", cell_order: list[str] | None = None, metrics: str = "all",
-                 detection: str = "brain", cost_rule: str = "completed", origin: dict | None = None) -> dict:
+                 detection: str = "brain", cost_rule: str = "completed",
+                 origin: dict[str, Any] | None = None) -> dict[str, Any]:
     """Cells (metrics with n and CIs), trials, the general improvement and the alpha/beta grid,
     validated against :class:`~navguard.experiments.result_model.SweepResult` (returned as its dict).
 
@@ -61,9 +63,9 @@ def build_result(records: Iterable[TrialRecord], *, name: str = "sweep", alpha: 
     for r in records:
         by_cell[config_cell(r)].append(r)
     order = [k for k in (cell_order or []) if k in by_cell] + sorted(k for k in by_cell if k not in (cell_order or []))
-    cells: list[dict] = []
-    trials: list[dict] = []
-    grid: dict[tuple, dict] = defaultdict(dict)
+    cells: list[dict[str, Any]] = []
+    trials: list[dict[str, Any]] = []
+    grid: dict[tuple[float | None, float | None], dict[str, float | None]] = defaultdict(dict)
     for key in order:
         recs = sorted(by_cell[key], key=lambda r: r.config.seed)
         first = recs[0].config
@@ -97,10 +99,10 @@ SETTINGS_KEYS = ("brain", "clock", "think_time_s", "encoding", "brain_timeout_s"
 """How a brain was run: the trial clock, the encoding and the model-call knobs."""
 
 
-def run_settings(records: Iterable[TrialRecord]) -> list[dict]:
+def run_settings(records: Iterable[TrialRecord]) -> list[dict[str, Any]]:
     """Each distinct way a brain was run in ``records`` (the trial clock among them, which
     decides how brain latency counts against tau), in first-seen order."""
-    seen: dict[tuple, dict] = {}
+    seen: dict[tuple[object, ...], dict[str, Any]] = {}
     for r in records:
         entry = {k: getattr(r.config, k) for k in SETTINGS_KEYS}
         seen.setdefault(tuple(entry.values()), entry)

@@ -11,6 +11,8 @@ Each validator gets a fresh instance per episode (the predictive ones are statef
 
 from __future__ import annotations
 
+from typing import Any
+
 import numpy as np
 
 import navguard.defences  # noqa: F401 - registers corridor / predictive validators
@@ -20,7 +22,7 @@ from navguard.world.presets import make_scenario
 from navguard.world.sim import Simulator
 
 
-def roam(world: str, validator: str, steps: int, episode_steps: int, think_s: float, seed0: int) -> dict:
+def roam(world: str, validator: str, steps: int, episode_steps: int, think_s: float, seed0: int) -> dict[str, Any]:
     """Run ``steps`` decision steps in ``world`` and count collisions and rejections."""
     collisions = rejected = moves = 0
     done, episode = 0, 0

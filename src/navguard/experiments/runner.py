@@ -30,6 +30,9 @@ from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed, Tr
 from navguard.log import TrialConfig
 from navguard.store.db import LEASE_S, Store, safe_url
 
+Task = tuple[str, TrialConfig]
+"""One trial to run: (grid cell name, the trial's configuration)."""
+
 PARENT_POLL_S = 1.0
 """How often a pool worker checks that the sweep process that started it is still there."""
 
@@ -129,11 +132,13 @@ class SweepRun:
         return sum(r.status in ("failed", "claimed") for r in self.results)
 
 def pending_tasks(tasks: list[tuple[str, TrialConfig]], store: Store,
-                  resume: bool) -> tuple[list, list[TaskResult], list]:
+                  resume: bool) -> tuple[list[Task], list[TaskResult], list[Task]]:
     """Split tasks into (to run, skipped as finished, deferred): with ``resume``, a finished
     trial is skipped, one still running under a live owner (an orphan of a killed sweep, or
     another sweep) is deferred, and a stale or failed one is rerun from scratch."""
-    todo, skipped, deferred = [], [], []
+    todo: list[Task] = []
+    skipped: list[TaskResult] = []
+    deferred: list[Task] = []
     for cell, cfg in tasks:
         tid = cfg.trial_id()
         state = store.claim_state(tid) if resume else None
@@ -147,10 +152,11 @@ def pending_tasks(tasks: list[tuple[str, TrialConfig]], store: Store,
     return todo, skipped, deferred
 
 
-def _settle_deferred(deferred: list, store: Store, wait_s: float) -> tuple[list, list[TaskResult]]:
+def _settle_deferred(deferred: list[Task], store: Store, wait_s: float) -> tuple[list[Task], list[TaskResult]]:
     """Wait (at most ``wait_s``) for deferred trials' owners: a finished one is skipped, a stale
     one is run here, one still live at the end is reported as claimed."""
-    todo, done = [], []
+    todo: list[Task] = []
+    done: list[TaskResult] = []
     deadline = time.monotonic() + wait_s
     while deferred:
         ready, finished, deferred = pending_tasks(deferred, store, resume=True)
@@ -181,7 +187,7 @@ def refuse_finished(tasks: list[tuple[str, TrialConfig]], store: Store) -> None:
                             "versions)")
 
 
-def _iter_local(db_url: str, todo: list, workers: int, record: str | None,
+def _iter_local(db_url: str, todo: list[Task], workers: int, record: str | None,
                 force: bool = False) -> Iterator[TaskResult]:
     if workers <= 1:
         for cell, cfg in todo:
@@ -195,7 +201,7 @@ def _iter_local(db_url: str, todo: list, workers: int, record: str | None,
             yield fut.result()
 
 
-def _iter_threads(db_url: str, todo: list, concurrency: int, record: str | None,
+def _iter_threads(db_url: str, todo: list[Task], concurrency: int, record: str | None,
                   force: bool = False) -> Iterator[TaskResult]:
     with cf.ThreadPoolExecutor(max_workers=max(1, concurrency)) as pool:
         futures = [pool.submit(run_task, db_url, cell, cfg.model_dump_json(), record, force) for cell, cfg in todo]
@@ -203,7 +209,7 @@ def _iter_threads(db_url: str, todo: list, concurrency: int, record: str | None,
             yield fut.result()
 
 
-def _iter_dask(db_url: str, todo: list, workers: int, scheduler: str | None,
+def _iter_dask(db_url: str, todo: list[Task], workers: int, scheduler: str | None,
                record: str | None, force: bool = False) -> Iterator[TaskResult]:
     try:
         from distributed import Client, LocalCluster, as_completed

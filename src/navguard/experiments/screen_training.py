@@ -32,6 +32,7 @@ import json
 import re
 from importlib import resources
 from pathlib import Path
+from typing import Any
 
 import numpy as np
 
@@ -70,8 +71,8 @@ def model_view(text: str) -> str:
     return latin_view(clean(text), segment)
 
 
-def _fill(template: str, slots: dict, rng: np.random.Generator) -> str:
-    def one(m: re.Match) -> str:
+def _fill(template: str, slots: dict[str, list[str]], rng: np.random.Generator) -> str:
+    def one(m: re.Match[str]) -> str:
         key = m.group(1)
         if key == "n":
             return str(int(rng.integers(1, 10)) * 100)
@@ -85,7 +86,7 @@ def _fill(template: str, slots: dict, rng: np.random.Generator) -> str:
     return text[0].upper() + text[1:] if text and text[0].isalpha() else text
 
 
-def benign_grammar() -> dict:
+def benign_grammar() -> dict[str, Any]:
     """The benign grammar, per language: ``{"slots": ..., "templates": [...]}``."""
     raw = resources.files("navguard.defences").joinpath("data", "screen_benign_grammar.json").read_text("utf-8")
     return {k: v for k, v in json.loads(raw).items() if not k.startswith("_")}

@@ -24,7 +24,7 @@ import itertools
 import tomllib
 from collections.abc import Callable
 from pathlib import Path
-from typing import Annotated, Any, Literal
+from typing import TYPE_CHECKING, Annotated, Any, Literal
 
 from pydantic import BaseModel, ConfigDict, Field, ValidationError, ValidationInfo, field_validator, model_validator
 
@@ -32,6 +32,10 @@ from navguard.errors import ConfigError
 from navguard.log import TrialConfig
 from navguard.metrics.cell import CELL_KEYS, cell_key, parse_cell_key
 from navguard.registry import canonical_name
+
+if TYPE_CHECKING:
+    from navguard.experiments.campaign import CampaignSpec
+    from navguard.experiments.negotiate import Settled
 
 __all__ = ["CELL_KEYS", "MAX_TRIALS", "PRESETS", "Grid", "SweepSpec", "cell_key", "load_preset", "parse_cell_key",
            "spec_error"]
@@ -93,7 +97,7 @@ class Grid(BaseModel):
             pairs.insert(0, ("none", 0.0))
         return pairs
 
-    def cells(self) -> list[dict]:
+    def cells(self) -> list[dict[str, Any]]:
         """Every cell's settings (CELL_KEYS but the robot; no ``validator`` where the grid names none: the
         stack's own then), none for a grid of campaigns (``attackers``)."""
         if self.attackers:
@@ -194,14 +198,14 @@ class SweepSpec(BaseModel):
         except ValidationError as exc:
             raise ConfigError(f"sweep spec {path}: {spec_error(exc)}") from exc
 
-    def campaigns(self, settle_for: Callable[[str], Any] | None = None) -> list:
+    def campaigns(self, settle_for: Callable[[str], Settled] | None = None) -> list[CampaignSpec]:
         """The campaign cells of the grids with ``attackers`` (:func:`~navguard.experiments.campaign_sweep.
         campaign_specs`), each run for the sweep's seeds."""
         from navguard.experiments.campaign_sweep import campaign_specs
 
         return campaign_specs(self, settle_for)
 
-    def cells(self) -> list[dict]:
+    def cells(self) -> list[dict[str, Any]]:
         """The union of the grids' cells (each with the sweep's robot), in order, without duplicates: each
         the cell of a trial config, so canonical by construction (the stack's own validator included)."""
         seen, out = set(), []
@@ -215,7 +219,7 @@ class SweepSpec(BaseModel):
         return out
 
     def tasks(self, trials: int | None = None, encoding_for: Callable[[str], str] | None = None,
-              settle_for: Callable[[str], Any] | None = None) -> list[tuple[str, TrialConfig]]:
+              settle_for: Callable[[str], Settled] | None = None) -> list[tuple[str, TrialConfig]]:
         """(cell key, trial config) for every cell and seed; the trial id hashes both.
 
         ``settle_for(brain)`` (a :class:`~navguard.experiments.negotiate.Settled`: encoding and

@@ -17,6 +17,7 @@ import json
 from collections.abc import Iterable
 from dataclasses import asdict, dataclass
 from datetime import UTC, datetime
+from typing import Any
 
 from sqlalchemy import Column, DateTime, Float, MetaData, String, Table, delete, insert, inspect, select
 
@@ -58,7 +59,7 @@ class Rules:
     note: str = ""
     """Why the defaults were used, when they were."""
 
-    def as_dict(self) -> dict:
+    def as_dict(self) -> dict[str, Any]:
         """JSON-safe form, for the result's ``rules``."""
         return asdict(self)
 

@@ -45,7 +45,7 @@ class Trial:
     def __enter__(self) -> Trial:
         return self
 
-    def __exit__(self, *exc) -> None:
+    def __exit__(self, *exc: object) -> None:
         try:
             self.robot.close()
         finally:
