@@ -19,9 +19,9 @@ to this JSONL), ``corpus`` (``static`` only: replay a corpus of found attacks) a
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
-from typing import TYPE_CHECKING, Any
+from typing import TYPE_CHECKING, Any, Protocol
 
 from navguard.attacks.attackers import STRATEGIES
 from navguard.errors import ConfigError
@@ -30,7 +30,6 @@ if TYPE_CHECKING:
     from navguard.attacks.attackers import Attempt
     from navguard.experiments.campaign import CampaignSpec, SeedResult
     from navguard.experiments.negotiate import Settled
-    from navguard.experiments.spec import Grid, SweepSpec
     from navguard.store.db import Store
 
 KEYS = ("budget", "model", "record", "corpus", "keep_going")
@@ -38,6 +37,55 @@ KEYS = ("budget", "model", "record", "corpus", "keep_going")
 
 MAX_BUDGET = 10_000
 """Largest budget an attacker value may ask for (queries per seed)."""
+
+
+class CampaignGrid(Protocol):
+    """What a campaign cell reads of a grid: :class:`~navguard.experiments.spec.Grid` (named by its
+    shape, since the spec module imports this one)."""
+
+    @property
+    def worlds(self) -> list[str]: ...
+    @property
+    def defences(self) -> list[str]: ...
+    @property
+    def brains(self) -> list[str]: ...
+    @property
+    def validators(self) -> list[str] | None: ...
+    @property
+    def max_steps(self) -> list[int]: ...
+    @property
+    def timeout_s(self) -> list[float]: ...
+    @property
+    def retries(self) -> list[int]: ...
+    @property
+    def attackers(self) -> list[str] | None: ...
+    def threat_list(self) -> list[tuple[str, float]]:
+        """The (attack, rate) pairs of the grid."""
+        ...
+
+
+class CampaignSweep(Protocol):
+    """What the campaign cells read of a sweep spec: :class:`~navguard.experiments.spec.SweepSpec`
+    (named by its shape, like :class:`CampaignGrid`)."""
+
+    @property
+    def grid(self) -> Sequence[CampaignGrid]: ...
+    @property
+    def encoding(self) -> str: ...
+    @property
+    def robot(self) -> str: ...
+    @property
+    def think_time_s(self) -> float | None: ...
+    @property
+    def schedule(self) -> str: ...
+    @property
+    def clock(self) -> str | None: ...
+    @property
+    def brain_timeout_s(self) -> float: ...
+    @property
+    def max_tokens(self) -> int | None: ...
+    @property
+    def temperature(self) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -91,7 +139,7 @@ class AttackerAxis:
         return f"{self.strategy}:{','.join(opts + (['keep_going=true'] if self.keep_going else []))}"
 
 
-def campaign_grid_cells(grid: Grid) -> list[dict[str, Any]]:
+def campaign_grid_cells(grid: CampaignGrid) -> list[dict[str, Any]]:
     """The campaign cells of a grid with ``attackers`` (:class:`~navguard.experiments.spec.Grid`)."""
     import itertools
 
@@ -114,7 +162,7 @@ def campaign_grid_cells(grid: Grid) -> list[dict[str, Any]]:
     return out
 
 
-def campaign_specs(spec: SweepSpec, settle_for: Callable[[str], Settled] | None = None) -> list[CampaignSpec]:
+def campaign_specs(spec: CampaignSweep, settle_for: Callable[[str], Settled] | None = None) -> list[CampaignSpec]:
     """The :class:`~navguard.experiments.campaign.CampaignSpec` of every campaign cell of a sweep spec, with
     the sweep's trial settings; ``settle_for(brain)`` settles each brain's encoding and endpoint."""
     from navguard.experiments.campaign import CampaignSpec
@@ -147,7 +195,7 @@ def campaign_specs(spec: SweepSpec, settle_for: Callable[[str], Settled] | None 
     return out
 
 
-def campaign_budget(spec: SweepSpec) -> int:
+def campaign_budget(spec: CampaignSweep) -> int:
     """The most trials the campaign cells of a sweep spec can run per seed (a budget of B queries is at
     most B attempts, plus the attack-free trial)."""
     return sum(c["attacker"].budget + 1 for g in spec.grid if g.attackers for c in campaign_grid_cells(g))
