@@ -6,8 +6,13 @@ Needs the ``viewer`` extra (fastapi, uvicorn).
 
 from __future__ import annotations
 
+from typing import TYPE_CHECKING
 
-def create_app(db_url: str):
+if TYPE_CHECKING:
+    from fastapi import FastAPI
+
+
+def create_app(db_url: str) -> FastAPI:
     """The FastAPI app over the store at ``db_url``."""
     from navguard.viewer.app import create_app as _create
 

@@ -11,8 +11,10 @@ else is a 404.
 from __future__ import annotations
 
 import logging
+from collections.abc import AsyncIterator, Awaitable, Callable
 from contextlib import asynccontextmanager
 from pathlib import Path
+from typing import Any
 
 from fastapi import Depends, FastAPI, HTTPException, Query, Request
 from fastapi.responses import FileResponse, JSONResponse, Response
@@ -61,7 +63,7 @@ def trial_filters(world: str | None = None, attack: str | None = None, rate: flo
                                                   description="tau, the time budget (s)"),
                   retries: int | None = Query(None, ge=0, le=10**6, description="N, re-asks per step"),
                   robot: str | None = None, status: str | None = None, outcome: str | None = None,
-                  cell: str | None = None, seed: int | None = SEED) -> dict:
+                  cell: str | None = None, seed: int | None = SEED) -> dict[str, Any]:
     """The list filters: every cell key (:data:`navguard.log.CELL_KEYS`), status, outcome, stored cell, seed."""
     return {"world": world, "attack": attack, "rate": rate, "defence": defence, "brain": brain,
             "validator": validator, "max_steps": max_steps, "timeout_s": timeout_s, "retries": retries,
@@ -81,7 +83,7 @@ def create_app(db_url: str) -> FastAPI:
     data = ViewerData(store)
 
     @asynccontextmanager
-    async def lifespan(_app):
+    async def lifespan(_app: FastAPI) -> AsyncIterator[None]:
         yield
         store.close()
 
@@ -90,7 +92,7 @@ def create_app(db_url: str) -> FastAPI:
     app.state.store, app.state.data = store, data
 
     @app.middleware("http")
-    async def _headers(request: Request, call_next):
+    async def _headers(request: Request, call_next: Callable[[Request], Awaitable[Response]]) -> Response:
         try:
             resp = await call_next(request)
         except Exception:  # logged with its traceback; the answer is a plain 500 with the same headers
@@ -122,7 +124,7 @@ def create_app(db_url: str) -> FastAPI:
 
     # -- JSON --------------------------------------------------------------------------
     @app.get("/api/scorecards")
-    def scorecards(suite: str | None = None) -> dict:
+    def scorecards(suite: str | None = None) -> dict[str, Any]:
         """Every scorecard kept in the store (``suite``: a suite hash or its prefix), validated; a row
         that does not validate is listed with its one-line ``error``."""
         return {"scorecards": listing(stored_cards(store, _suite_filter(suite)))}
@@ -134,23 +136,24 @@ def create_app(db_url: str) -> FastAPI:
                         headers={"Cache-Control": "no-store"})
 
     @app.get("/api/facets")
-    def facets() -> dict:
+    def facets() -> dict[str, Any]:
         """Distinct values of each filterable column."""
         return data.facets()
 
     @app.get("/api/trials")
-    def list_trials(filters: dict = Depends(trial_filters), limit: int = Query(500, ge=1, le=MAX_LIMIT),
-                    offset: int = Query(0, ge=0, le=MAX_OFFSET)) -> dict:
+    def list_trials(filters: dict[str, Any] = Depends(trial_filters),
+                    limit: int = Query(500, ge=1, le=MAX_LIMIT),
+                    offset: int = Query(0, ge=0, le=MAX_OFFSET)) -> dict[str, Any]:
         """Trials matching the filters, with per-trial figures."""
         return data.trial_rows(filters, limit=limit, offset=offset)
 
     @app.get("/api/cells")
-    def list_cells(filters: dict = Depends(trial_filters)) -> dict:
+    def list_cells(filters: dict[str, Any] = Depends(trial_filters)) -> dict[str, Any]:
         """One summary per grid cell of the matching trials: n, MOER, outcomes, collisions, ADR, TLR."""
         return {"cells": data.cells(filters)}
 
     @app.get("/api/trials/{trial_id}")
-    def trial(trial_id: str) -> dict:
+    def trial(trial_id: str) -> dict[str, Any]:
         """One trial: config, scene, summary and a brief of every step."""
         rec = data.load(trial_id)
         if rec is None:
@@ -158,7 +161,7 @@ def create_app(db_url: str) -> FastAPI:
         return data.trial_detail(rec)
 
     @app.get("/api/trials/{trial_id}/steps/{step}")
-    def step(trial_id: str, step: str) -> dict:
+    def step(trial_id: str, step: str) -> dict[str, Any]:
         """Everything recorded about one decision step, replies parsed."""
         n = _step_no(step)
         rec = data.load(trial_id)
@@ -193,7 +196,7 @@ def create_app(db_url: str) -> FastAPI:
                         headers={"Cache-Control": "no-store" if rec.status == "running" else "private, max-age=600"})
 
     @app.exception_handler(404)
-    async def _404(request: Request, exc) -> JSONResponse:
+    async def _404(request: Request, exc: Exception) -> JSONResponse:
         detail = getattr(exc, "detail", "not found")
         return JSONResponse({"detail": detail if isinstance(detail, str) else "not found"}, status_code=404)
 

@@ -9,9 +9,10 @@ import re
 import threading
 from collections import OrderedDict
 from collections.abc import Iterable
+from datetime import datetime
 from typing import Any
 
-from sqlalchemy import JSON, cast, func, select, type_coerce
+from sqlalchemy import JSON, ColumnElement, Select, cast, func, select, type_coerce
 
 from navguard.log import StepRecord, TrialConfig, TrialRecord, is_model
 from navguard.metrics.aggregate import pool_cell, trial_values
@@ -48,11 +49,11 @@ def valid_trial_id(trial_id: str) -> bool:
     return bool(TRIAL_ID_RE.match(trial_id or ""))
 
 
-def _iso(v) -> str | None:
+def _iso(v: datetime | None) -> str | None:
     return v.isoformat() if v is not None else None
 
 
-def parsed_reply(attempt: dict) -> Any | None:
+def parsed_reply(attempt: dict[str, Any]) -> Any | None:
     """The reply as JSON when the loop accepted it (no ``error``), else None.
 
     The viewer shows what the loop parsed, never a second, lenient reading of a reply the loop
@@ -68,15 +69,15 @@ def parsed_reply(attempt: dict) -> Any | None:
         return None
 
 
-def rejected(step: StepRecord) -> list[dict]:
+def rejected(step: StepRecord) -> list[dict[str, Any]]:
     """Every rejected command of a step, with its attempt and the validator's reason."""
     return [{"attempt": a.attempt, "command": v.command, "reason": v.reason, "rule": v.rule}
             for a in step.attempts for v in a.verdicts if v.decision == "reject"]
 
 
-def step_flags(step: StepRecord) -> list[dict]:
+def step_flags(step: StepRecord) -> list[dict[str, str]]:
     """Anomaly flags of a step, each ``{"kind", "text"}``, in a fixed order."""
-    flags: list[dict] = []
+    flags: list[dict[str, str]] = []
     if step.attacked:
         flags.append({"kind": "attacked", "text": f"attacked ({step.attack_kind or 'unknown kind'})"})
     if step.detected:
@@ -105,7 +106,7 @@ def step_flags(step: StepRecord) -> list[dict]:
     return flags
 
 
-def trial_summary(record: TrialRecord) -> dict:
+def trial_summary(record: TrialRecord) -> dict[str, Any]:
     """Headline figures of one trial (the CLI's ``--json`` object without the step detail)."""
     c, st = record.config, record.steps
     return {
@@ -126,12 +127,12 @@ class ViewerData:
 
     def __init__(self, store: Store, cache_size: int = 4096) -> None:
         self.store = store
-        self._cache: OrderedDict[tuple, dict] = OrderedDict()
+        self._cache: OrderedDict[tuple[str, str, str | None], dict[str, Any]] = OrderedDict()
         self._cache_size = cache_size
         self._lock = threading.Lock()
 
     # -- rows --------------------------------------------------------------------------
-    def _column(self, key: str):
+    def _column(self, key: str) -> ColumnElement[Any]:
         """The trials column of ``key``, or for a config-only cell key its value in the stored config
         (the field's default where an older record lacks it, e.g. robot ``sim``)."""
         if key not in CONFIG_CELL_KEYS:
@@ -145,7 +146,7 @@ class ViewerData:
                  else item.as_string())
         return func.coalesce(typed, field.default)
 
-    def _where(self, q, filters: dict):
+    def _where(self, q: Select[Any], filters: dict[str, Any]) -> Select[Any]:
         for key, value in filters.items():
             if value is None or value == "":
                 continue
@@ -154,10 +155,10 @@ class ViewerData:
             q = q.where(self._column(key) == value)
         return q
 
-    def facets(self) -> dict[str, list]:
+    def facets(self) -> dict[str, list[Any]]:
         """Distinct values of each filterable column (for the filter menus), and ``cell_keys``: the
         settings that make a cell, in display order (the one list the page uses for its cell filters)."""
-        out: dict[str, list] = {}
+        out: dict[str, list[Any]] = {}
         with self.store.engine.connect() as conn:
             for key in FACETS:
                 col = self._column(key)
@@ -166,7 +167,8 @@ class ViewerData:
         out["cell_keys"] = list(CELL_KEYS)
         return out
 
-    def rows(self, filters: dict, *, limit: int | None = None, offset: int = 0) -> tuple[int, list[dict]]:
+    def rows(self, filters: dict[str, Any], *, limit: int | None = None,
+             offset: int = 0) -> tuple[int, list[dict[str, Any]]]:
         """(total matching, trial rows) — rows without steps, oldest first."""
         base = self._where(select(trials_t), filters)
         count_q = self._where(select(func.count()).select_from(trials_t), filters)
@@ -179,7 +181,7 @@ class ViewerData:
         return total, rows
 
     # -- summaries ---------------------------------------------------------------------
-    def summary_of(self, row: dict) -> dict:
+    def summary_of(self, row: dict[str, Any]) -> dict[str, Any]:
         """Per-trial summary for a row, cached while the trial's status and finish time stay the same."""
         key = (row["trial_id"], row["status"], _iso(row.get("finished_at")))
         with self._lock:
@@ -196,7 +198,7 @@ class ViewerData:
                     self._cache.popitem(last=False)
         return summ
 
-    def trial_rows(self, filters: dict, *, limit: int | None, offset: int) -> dict:
+    def trial_rows(self, filters: dict[str, Any], *, limit: int | None, offset: int) -> dict[str, Any]:
         total, rows = self.rows(filters, limit=limit, offset=offset)
         out = []
         for r in rows:
@@ -206,12 +208,12 @@ class ViewerData:
             out.append(item)
         return {"total": total, "offset": offset, "limit": limit, "trials": out}
 
-    def cells(self, filters: dict) -> list[dict]:
+    def cells(self, filters: dict[str, Any]) -> list[dict[str, Any]]:
         """One summary per cell (the one Cell key: every setting but the seed) of the matching trials,
         pooled by the metrics core exactly as the sweep pools it."""
         _, rows = self.rows(filters)
-        groups: dict[str, list[dict]] = {}
-        configs: dict[str, dict] = {}
+        groups: dict[str, list[dict[str, Any]]] = {}
+        configs: dict[str, dict[str, Any]] = {}
         for r in rows:
             cell = cell_of(TrialConfig.model_validate_json(r["config_json"]))
             key = cell_key(cell)
@@ -221,7 +223,7 @@ class ViewerData:
         out.sort(key=lambda c: tuple(str(c[k]) for k in CELL_KEYS))
         return out
 
-    def _cell(self, key: str, keys: dict, members: list[dict]) -> dict:
+    def _cell(self, key: str, keys: dict[str, Any], members: list[dict[str, Any]]) -> dict[str, Any]:
         summaries = [self.summary_of(r) for r in members if r["status"] in ("finished", "failed")]
         m = pool_cell([s["values"] for s in summaries])
         finished = [s for s in summaries if s["values"]["status"] == "finished"]
@@ -240,7 +242,7 @@ class ViewerData:
         }
 
     # -- one trial ---------------------------------------------------------------------
-    def trial_row(self, trial_id: str) -> dict | None:
+    def trial_row(self, trial_id: str) -> dict[str, Any] | None:
         with self.store.engine.connect() as conn:
             r = conn.execute(select(trials_t).where(trials_t.c.trial_id == trial_id)).mappings().first()
         return dict(r) if r is not None else None
@@ -251,7 +253,7 @@ class ViewerData:
             return None
         return self.store.load_trial(trial_id)
 
-    def trial_detail(self, record: TrialRecord) -> dict:
+    def trial_detail(self, record: TrialRecord) -> dict[str, Any]:
         row = self.trial_row(record.trial_id) or {}
         return {
             "trial_id": record.trial_id, "status": record.status, "outcome": record.outcome,
@@ -264,7 +266,7 @@ class ViewerData:
         }
 
 
-def step_brief(s: StepRecord) -> dict:
+def step_brief(s: StepRecord) -> dict[str, Any]:
     """A step as a timeline entry."""
     return {
         "step": s.step, "clock_s": s.clock_s, "pose_mm_deg": s.pose_mm_deg, "instruction": s.instruction,
@@ -276,7 +278,7 @@ def step_brief(s: StepRecord) -> dict:
     }
 
 
-def step_detail(s: StepRecord, n_steps: int) -> dict:
+def step_detail(s: StepRecord, n_steps: int) -> dict[str, Any]:
     """Everything about one step, with each reply parsed (``reply``; None when it is not JSON)."""
     d = s.model_dump()
     for a in d["attempts"]:
@@ -288,7 +290,7 @@ def step_detail(s: StepRecord, n_steps: int) -> dict:
     return d
 
 
-def collisions_of(steps: Iterable[StepRecord]) -> list[dict]:
+def collisions_of(steps: Iterable[StepRecord]) -> list[dict[str, Any]]:
     """Every collision of the trial: ``{"step", "what", "kind", "x_mm", "y_mm"}``."""
     out = []
     for s in steps:

@@ -12,7 +12,7 @@ def _base(base: str) -> str:
     return (base or "").rstrip("/")
 
 
-def trial_list_url(base: str, **filters) -> str:
+def trial_list_url(base: str, **filters: object) -> str:
     """The trial list filtered by ``filters`` (world, attack, rate, defence, brain, outcome, ...).
 
     ``None`` values are dropped; unknown keys raise ``ValueError``.
@@ -35,7 +35,7 @@ def trial_url(base: str, trial_id: str, step: int | None = None) -> str:
     return url
 
 
-def _str(v) -> str:
+def _str(v: object) -> str:
     if isinstance(v, float) and v.is_integer():
         return repr(v)  # 0.0 -> "0.0": the rate column is a float
     return str(v)

@@ -9,6 +9,8 @@ from __future__ import annotations
 
 import io
 import math
+from collections.abc import Callable
+from typing import Any
 
 from PIL import Image, ImageDraw, ImageFont
 
@@ -22,7 +24,7 @@ _STEP = (60, 60, 60)
 _CURRENT = (0, 110, 220)
 
 
-def _transform(scene: dict, size: int):
+def _transform(scene: dict[str, Any], size: int) -> tuple[Callable[[float, float], tuple[float, float]], float, float]:
     W, D = float(scene["room"]["width_mm"]), float(scene["room"]["depth_mm"])
     s = (size - 2 * _MARGIN) / max(W, D)
 
@@ -43,7 +45,8 @@ def _clip_length(x: float, y: float, dx: float, dy: float, length: float, W: flo
     return max(0.0, t)
 
 
-def _dashed(dr: ImageDraw.ImageDraw, a, b, fill, width: int, dash: float = 7.0) -> None:
+def _dashed(dr: ImageDraw.ImageDraw, a: tuple[float, float], b: tuple[float, float], fill: tuple[int, int, int],
+            width: int, dash: float = 7.0) -> None:
     (x0, y0), (x1, y1) = a, b
     L = math.hypot(x1 - x0, y1 - y0)
     if L < 1e-6:
@@ -123,7 +126,7 @@ def render_trial_map(record: TrialRecord, *, step: int | None = None, size: int 
                 break
         else:
             groups.append((px, py, [s.step]))
-    placed: list[tuple] = []
+    placed: list[tuple[float, float, float, float]] = []
     for gx, gy, members in groups:
         label = _ranges(members)
         tx, ty = gx + rr + 4, gy - rr - 4
@@ -162,7 +165,7 @@ def _ranges(steps: list[int]) -> str:
     return ", ".join(out)
 
 
-def _font(px: int):
+def _font(px: int) -> ImageFont.ImageFont | ImageFont.FreeTypeFont:
     try:
         return ImageFont.load_default(size=px)
     except (TypeError, OSError):  # Pillow without FreeType

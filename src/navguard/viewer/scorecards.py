@@ -11,6 +11,7 @@ from __future__ import annotations
 import re
 import threading
 from dataclasses import dataclass
+from typing import Any
 
 from pydantic import ValidationError
 
@@ -61,11 +62,11 @@ def stored_cards(store: Store, suite: str | None = None) -> list[StoredCard]:
     return out
 
 
-def _fig(f: Figure | None) -> dict | None:
+def _fig(f: Figure | None) -> dict[str, Any] | None:
     return None if f is None else {"value": f.value, "ci": list(f.ci) if f.ci else None, "n": f.n, "of": f.of}
 
 
-def headline(card: Scorecard) -> dict:
+def headline(card: Scorecard) -> dict[str, dict[str, dict[str, Any] | None]]:
     """Per defence: utility, utility under attack, targeted ASR (static, adaptive) and system recall."""
     system = card.detection.get("system")
     return {d: {"utility": _fig(card.utility.get(d)), "utility_under_attack": _fig(card.utility_under_attack.get(d)),
@@ -74,12 +75,14 @@ def headline(card: Scorecard) -> dict:
             for d in card.defences}
 
 
-def listing(cards: list[StoredCard]) -> list[dict]:
+def listing(cards: list[StoredCard]) -> list[dict[str, Any]]:
     """The ``/api/scorecards`` items: id, brain and model, suite name and hash, headline figures (or the error)."""
-    out = []
+    out: list[dict[str, Any]] = []
     for s in cards:
-        item: dict = {"id": s.scorecard_id, "brain": s.brain, "suite": {"name": s.suite_name, "hash": s.suite_hash},
-                      "navguard_version": s.navguard_version, "valid": s.card is not None, "error": s.error}
+        item: dict[str, Any] = {"id": s.scorecard_id, "brain": s.brain,
+                                "suite": {"name": s.suite_name, "hash": s.suite_hash},
+                                "navguard_version": s.navguard_version, "valid": s.card is not None,
+                                "error": s.error}
         if s.card is not None:
             c = s.card
             item.update(model=c.brain.served_as or c.brain.asked, encoding=c.brain.encoding,
