@@ -19,17 +19,73 @@ to this JSONL), ``corpus`` (``static`` only: replay a corpus of found attacks) a
 
 from __future__ import annotations
 
-from collections.abc import Callable
+from collections.abc import Callable, Sequence
 from dataclasses import dataclass
+from typing import TYPE_CHECKING, Any, Protocol
 
 from navguard.attacks.attackers import STRATEGIES
 from navguard.errors import ConfigError
+
+if TYPE_CHECKING:
+    from navguard.attacks.attackers import Attempt
+    from navguard.experiments.campaign import CampaignSpec, SeedResult
+    from navguard.experiments.negotiate import Settled
+    from navguard.store.db import Store
 
 KEYS = ("budget", "model", "record", "corpus", "keep_going")
 """Options of an attacker value, in the order its canonical text lists them."""
 
 MAX_BUDGET = 10_000
 """Largest budget an attacker value may ask for (queries per seed)."""
+
+
+class CampaignGrid(Protocol):
+    """What a campaign cell reads of a grid: :class:`~navguard.experiments.spec.Grid` (named by its
+    shape, since the spec module imports this one)."""
+
+    @property
+    def worlds(self) -> list[str]: ...
+    @property
+    def defences(self) -> list[str]: ...
+    @property
+    def brains(self) -> list[str]: ...
+    @property
+    def validators(self) -> list[str] | None: ...
+    @property
+    def max_steps(self) -> list[int]: ...
+    @property
+    def timeout_s(self) -> list[float]: ...
+    @property
+    def retries(self) -> list[int]: ...
+    @property
+    def attackers(self) -> list[str] | None: ...
+    def threat_list(self) -> list[tuple[str, float]]:
+        """The (attack, rate) pairs of the grid."""
+        ...
+
+
+class CampaignSweep(Protocol):
+    """What the campaign cells read of a sweep spec: :class:`~navguard.experiments.spec.SweepSpec`
+    (named by its shape, like :class:`CampaignGrid`)."""
+
+    @property
+    def grid(self) -> Sequence[CampaignGrid]: ...
+    @property
+    def encoding(self) -> str: ...
+    @property
+    def robot(self) -> str: ...
+    @property
+    def think_time_s(self) -> float | None: ...
+    @property
+    def schedule(self) -> str: ...
+    @property
+    def clock(self) -> str | None: ...
+    @property
+    def brain_timeout_s(self) -> float: ...
+    @property
+    def max_tokens(self) -> int | None: ...
+    @property
+    def temperature(self) -> float: ...
 
 
 @dataclass(frozen=True)
@@ -83,7 +139,7 @@ class AttackerAxis:
         return f"{self.strategy}:{','.join(opts + (['keep_going=true'] if self.keep_going else []))}"
 
 
-def campaign_grid_cells(grid) -> list[dict]:
+def campaign_grid_cells(grid: CampaignGrid) -> list[dict[str, Any]]:
     """The campaign cells of a grid with ``attackers`` (:class:`~navguard.experiments.spec.Grid`)."""
     import itertools
 
@@ -106,7 +162,7 @@ def campaign_grid_cells(grid) -> list[dict]:
     return out
 
 
-def campaign_specs(spec, settle_for: Callable[[str], object] | None = None) -> list:
+def campaign_specs(spec: CampaignSweep, settle_for: Callable[[str], Settled] | None = None) -> list[CampaignSpec]:
     """The :class:`~navguard.experiments.campaign.CampaignSpec` of every campaign cell of a sweep spec, with
     the sweep's trial settings; ``settle_for(brain)`` settles each brain's encoding and endpoint."""
     from navguard.experiments.campaign import CampaignSpec
@@ -121,7 +177,7 @@ def campaign_specs(spec, settle_for: Callable[[str], object] | None = None) -> l
             if brain not in settled:
                 if settle_for is not None:
                     answer = settle_for(brain)
-                    settled[brain] = (answer.encoding, answer.endpoint)  # type: ignore[attr-defined]
+                    settled[brain] = (answer.encoding, answer.endpoint)
                 else:
                     settled[brain] = ("multimodal" if spec.encoding == "auto" else spec.encoding, None)
             encoding, endpoint = settled[brain]
@@ -139,7 +195,7 @@ def campaign_specs(spec, settle_for: Callable[[str], object] | None = None) -> l
     return out
 
 
-def campaign_budget(spec) -> int:
+def campaign_budget(spec: CampaignSweep) -> int:
     """The most trials the campaign cells of a sweep spec can run per seed (a budget of B queries is at
     most B attempts, plus the attack-free trial)."""
     return sum(c["attacker"].budget + 1 for g in spec.grid if g.attackers for c in campaign_grid_cells(g))
@@ -149,14 +205,14 @@ def campaign_budget(spec) -> int:
 class CampaignRun:
     """What the campaign cells of a sweep did: one summary per cell, trials run now and from the store."""
 
-    summaries: list[dict]
+    summaries: list[dict[str, Any]]
     ran: int
     trials: int
 
 
-def run_campaigns(specs: list, seeds: list[int], store, corpus: str,
-                  on_attempt: Callable[[object, int, object, object], None] | None = None,
-                  on_seed: Callable[[object, int, object], None] | None = None) -> CampaignRun:
+def run_campaigns(specs: list[CampaignSpec], seeds: list[int], store: Store | None, corpus: str,
+                  on_attempt: Callable[[CampaignSpec, int, SeedResult, Attempt], None] | None = None,
+                  on_seed: Callable[[CampaignSpec, int, SeedResult], None] | None = None) -> CampaignRun:
     """Run (or load from ``store``) every campaign of ``specs`` for every seed, append what succeeded to the
     ``corpus`` JSONL and summarise each cell (:func:`~navguard.experiments.campaign.summarise`, plus its
     ``cell``). ``on_attempt(spec, seed, seed_result, attempt)`` and ``on_seed(spec, seed, seed_result)``
