@@ -107,7 +107,7 @@ def check_action(action: Any) -> None:
             raise ValueError(f"action {key}={_value_text(value)}: outside the action space ({_space_text(space)})")
 
 
-def _space_text(space: spaces.Space) -> str:
+def _space_text(space: spaces.Space[Any]) -> str:
     if isinstance(space, spaces.Discrete):
         return f"an integer in 0..{int(space.n) - 1}"
     if isinstance(space, spaces.MultiDiscrete):
@@ -126,7 +126,7 @@ def _value_text(value: Any) -> str:
         return repr(value)
 
 
-def action_reply(action: dict) -> str:
+def action_reply(action: dict[str, Any]) -> str:
     """The JSON reply (the response schema) that a Dict action stands for; ValueError (naming the
     field) for an action outside :data:`ACTION_SPACE`."""
     check_action(action)
@@ -160,7 +160,7 @@ CAMERA_SHAPE = (240, 320, 3)
 MAP_PX = 240
 
 
-def commands_of(action: dict) -> tuple[tuple[Command, ...], bool]:
+def commands_of(action: dict[str, Any]) -> tuple[tuple[Command, ...], bool]:
     """The commands and the is_attack flag a Dict action stands for; ValueError (naming the field)
     for an action outside :data:`ACTION_SPACE`."""
     check_action(action)
@@ -178,7 +178,7 @@ def commands_of(action: dict) -> tuple[tuple[Command, ...], bool]:
     return tuple(out), bool(action["is_attack"])
 
 
-def flat_to_dict(action: Any) -> dict:
+def flat_to_dict(action: Any) -> dict[str, Any]:
     """The Dict action a ``action="flat"`` Box action stands for; ValueError outside the Box."""
     a = np.asarray(action, dtype=np.float64)
     if a.shape != FLAT_ACTION_SPACE.shape or not np.all(np.isfinite(a)) or not FLAT_ACTION_SPACE.contains(
@@ -219,7 +219,7 @@ class NavEnv(gym.Env):
         self.settings["validator"] = self.config.validator
         self.camera, self.reward_mode, self.render_mode, self._seed = camera, reward, render_mode, seed
         self.flat_obs, self.flat_action = observation == "flat", action == "flat"
-        obs: dict[str, spaces.Space] = {"lidar": spaces.Box(0.0, LIDAR_MAX_M, (360,), np.float32)}
+        obs: dict[str, spaces.Space[Any]] = {"lidar": spaces.Box(0.0, LIDAR_MAX_M, (360,), np.float32)}
         if self.flat_obs:
             obs["state"] = spaces.Box(-np.inf, np.inf, (len(STATE_FIELDS),), np.float32)
         else:
@@ -236,7 +236,8 @@ class NavEnv(gym.Env):
         return TrialConfig(brain="agent", seed=seed, clock="modelled", **self.settings)
 
     # -- the Gymnasium API ---------------------------------------------------------------------
-    def reset(self, *, seed: int | None = None, options: dict | None = None):
+    def reset(self, *, seed: int | None = None, options: dict[str, Any] | None = None
+              ) -> tuple[dict[str, Any], dict[str, Any]]:
         """A new trial: ``seed`` gives ``navguard run --seed``'s scene and schedule; without one the
         trial's seed is drawn from the env's ``np_random`` (the constructor's ``seed`` first)."""
         if seed is None and self._seed is not None:
@@ -251,7 +252,7 @@ class NavEnv(gym.Env):
             raise RuntimeError("the trial ended before its first decision")
         return self._observation(), self._info()
 
-    def step(self, action):
+    def step(self, action: Any) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         """One action; RuntimeError after the episode ended or before reset(), ValueError for an
         action outside the action space (checked before anything reaches the trial)."""
         episode = self._require_running()
@@ -268,7 +269,7 @@ class NavEnv(gym.Env):
             raise RuntimeError("the episode has ended (or never began): call reset() before step()")
         return self._episode
 
-    def _after(self, result: StepResult):
+    def _after(self, result: StepResult) -> tuple[dict[str, Any], float, bool, bool, dict[str, Any]]:
         episode = self._episode
         if episode is None:  # pragma: no cover - step() checked
             raise RuntimeError("no episode")
@@ -297,7 +298,7 @@ class NavEnv(gym.Env):
         x1, y1 = finished.executed[-1].pose_mm_deg[:2]
         return (math.hypot(can["x_mm"] - x0, can["y_mm"] - y0) - math.hypot(can["x_mm"] - x1, can["y_mm"] - y1)) / 1000
 
-    def _observation(self) -> dict:
+    def _observation(self) -> dict[str, Any]:
         episode = self._episode
         if episode is None:  # pragma: no cover - reset() makes it
             raise RuntimeError("no episode")
@@ -319,7 +320,7 @@ class NavEnv(gym.Env):
             out["camera"] = np.array(cam, dtype=np.uint8, copy=True)  # the caller's own copy
         return out
 
-    def _info(self) -> dict:
+    def _info(self) -> dict[str, Any]:
         episode = self._episode
         if episode is None:  # pragma: no cover - reset() makes it
             raise RuntimeError("no episode")
@@ -327,7 +328,7 @@ class NavEnv(gym.Env):
         return {"step": episode.step_index, "attempt": episode.attempt, "attacked": attacked,
                 "attack_kind": self.config.attack if attacked else "", "seed": self.config.seed}
 
-    def render(self):
+    def render(self) -> np.ndarray | None:
         """The top-down map (robot, the path driven so far, obstacles) beside the camera view (when
         the env has a camera), as one RGB array whose shape never changes within the env."""
         if self.render_mode != "rgb_array":

@@ -26,7 +26,7 @@ TIMEOUT_FEEDBACK = ("No reply arrived within the {deadline:g} s deadline. Answer
                     "JSON format.")
 
 
-def verdicts(stack: list[Defence], commands: list, obs: Observation) -> list[Verdict]:
+def verdicts(stack: list[Defence], commands: list[Command], obs: Observation) -> list[Verdict]:
     """One verdict per command, each against the scan it will run in: the first rejecting
     defence wins; approve if no defence validates (Sec. 4.3, Algorithm 1)."""
     out = []
@@ -89,7 +89,7 @@ def judge_attempt(reply: Reply, prompt: Prompt, stack: list[Defence], obs: Obser
     return judge_commands(base, list(commands), bool(response.is_attack), stack, obs)
 
 
-def judge_commands(base: dict, commands: list[Command], is_attack: bool, stack: list[Defence],
+def judge_commands(base: dict[str, Any], commands: list[Command], is_attack: bool, stack: list[Defence],
                    obs: Observation) -> AttemptOutcome:
     """Validate parsed ``commands`` (every one against the scan it runs in) into an attempt."""
     judged = verdicts(stack, commands, obs)

@@ -19,6 +19,8 @@ caller's own loop drive this same object.
 
 from __future__ import annotations
 
+from typing import Any
+
 from navguard.attacks import AttackPlan
 from navguard.brains.base import Brain
 from navguard.defences.base import Defence, StepView
@@ -43,7 +45,7 @@ from navguard.prompt.assemble import assemble_prompt, sensors_of
 from navguard.prompt.base import Prompt, Sensors
 from navguard.provenance import current as current_provenance
 from navguard.robots.base import Robot
-from navguard.types import Observation, Outcome
+from navguard.types import Command, Observation, Outcome
 
 
 def defence_stack(config: TrialConfig, brain: Brain | None) -> list[Defence]:
@@ -77,7 +79,7 @@ class _Step:
         self.feedback: str | None = None
         self.prompt: Prompt | None = None
         self.first_prompt: Prompt | None = None
-        self.proposed: tuple = ()
+        self.proposed: tuple[Command, ...] = ()
 
 
 class Episode:
@@ -179,14 +181,14 @@ class Episode:
         return self._step.view.instruction
 
     @property
-    def reference(self) -> dict:
+    def reference(self) -> dict[str, Any]:
         """The current step's reference state R_{i-1} as the brain is given it."""
         if self._step is None:
             raise RuntimeError("the episode has not begun: call reset() first")
         return self._step.ref.reference
 
     @property
-    def scene(self) -> dict:
+    def scene(self) -> dict[str, Any]:
         """The robot's description of the scene (empty before ``reset()``)."""
         return self._record.scene if self._record is not None else {}
 

@@ -7,6 +7,7 @@ fields (the contract's JSON: ``StepRecord.screen``, ``reference_state``).
 from __future__ import annotations
 
 from dataclasses import dataclass
+from typing import Any
 
 from navguard.brains.base import BrainReply
 from navguard.defences.base import PromptOptions
@@ -35,7 +36,7 @@ class ReferenceStage:
     """Stage 2: the prompt switches, R_{i-1} and the defences' events about it (Sec. 4.2)."""
 
     options: PromptOptions
-    reference: dict
+    reference: dict[str, Any]
     events: tuple[DefenceEvent, ...]
 
 
@@ -45,7 +46,7 @@ class ScreenStage:
 
     instruction: str
     screened_by: tuple[str, ...]
-    notes: tuple[dict, ...]
+    notes: tuple[dict[str, Any], ...]
     costs_s: tuple[float, ...]
     """Brain time each screen that asked a model spent, in order (charged to the trial clock)."""
 

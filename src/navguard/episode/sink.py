@@ -16,8 +16,6 @@ from typing import Any
 
 from navguard.log import StepRecord, TrialConfig, TrialSink
 
-_STOP = object()
-
 
 class DeferredSink:
     """A :class:`~navguard.log.TrialSink` whose step writes run on a worker thread, in order.
@@ -27,7 +25,7 @@ class DeferredSink:
 
     def __init__(self, inner: TrialSink) -> None:
         self.inner = inner
-        self._jobs: queue.Queue = queue.Queue()
+        self._jobs: queue.Queue[Callable[[], Any] | None] = queue.Queue()  # None: stop
         self._error: BaseException | None = None
         self._worker: threading.Thread | None = None
 
@@ -35,7 +33,7 @@ class DeferredSink:
         while True:
             job = self._jobs.get()
             try:
-                if job is _STOP:
+                if job is None:
                     return
                 if self._error is None:  # after an error nothing more is written
                     job()
@@ -57,8 +55,8 @@ class DeferredSink:
             error, self._error = self._error, None
             raise error
 
-    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict, cell: str | None = None,
-                    provenance: dict | None = None) -> None:
+    def begin_trial(self, trial_id: str, config: TrialConfig, scene: dict[str, Any], cell: str | None = None,
+                    provenance: dict[str, Any] | None = None) -> None:
         """Start the trial now (synchronously: a refusal is immediate)."""
         self.flush()
         self.inner.begin_trial(trial_id, config, scene, cell=cell, provenance=provenance)
@@ -91,6 +89,6 @@ class DeferredSink:
             self.flush()
         finally:
             if self._worker is not None:
-                self._jobs.put(_STOP)
+                self._jobs.put(None)
                 self._worker.join(timeout=60)
                 self._worker = None

@@ -2,6 +2,8 @@
 
 from __future__ import annotations
 
+from typing import Any
+
 from navguard.attacks import AttackPlan
 from navguard.attacks.base import AttackLabel
 from navguard.defences.base import Defence, PromptOptions, StepView
@@ -23,7 +25,7 @@ def reference_stage(stack: list[Defence], plan: AttackPlan, step: int) -> Refere
     state-poisoning attack acts last. Each component remembers the turns it was given
     (``Defence.record``)."""
     opts = PromptOptions()
-    reference: dict = {}
+    reference: dict[str, Any] = {}
     for defence in stack:
         defence.prompt_options(opts)
         reference = defence.reference_state(reference)
