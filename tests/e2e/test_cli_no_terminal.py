@@ -166,3 +166,12 @@ def test_a_terminal_still_gets_the_bars():
         for _ in tasks:
             p.update(_result(tasks[0][0]))
     assert "━" in out.getvalue() and "sweep:" not in out.getvalue()
+
+
+def test_the_demo_table_piped_at_80_columns_is_never_cut(tmp_path):
+    res = _cli("demo", "--seeds", "1", "--out", str(tmp_path / "demo"))
+    assert res.returncode == 0, res.stderr
+    assert "…" not in res.stdout
+    header = next(x for x in res.stdout.splitlines() if x.lstrip().startswith("arm "))
+    assert all(col in header for col in ("MOER [95% CI]", "done/int/t-o", "crash", "ADR llm", "FA mem", "TLR"))
+    assert any(x.lstrip().startswith("baseline ") for x in res.stdout.splitlines())

@@ -10,6 +10,7 @@ from typing import Any
 
 from rich import box
 from rich.console import Console
+from rich.measure import Measurement
 from rich.table import Table
 
 from navguard.experiments.trial import run_trial
@@ -63,7 +64,11 @@ def run_demo(*, seeds: int, out: Path, db: str | None, console: Console) -> Path
                       f"{s['completed']}/{s['interrupted']}/{s['timeout']}", str(s["trials_with_collision"]),
                       f(s["adr_brain"]), f(s["false_alarm_rate_brain"]), f(s["adr_system"]),
                       f(s["false_alarm_rate_system"]), f(s["false_alarm_rate_memory"]), f(s["tlr"]))
-    console.print(table)
+    if console.is_terminal:
+        console.print(table)
+    else:  # a pipe or a log (80 columns by default): the table gets the width it needs, no cell cut with "…"
+        need = Measurement.get(console, console.options.update_width(10_000), table).maximum
+        Console(file=console.file, width=max(console.width, need), color_system=None).print(table)
     console.print("[dim]done/int/t-o: trials completed, interrupted, timed out; crash: trials with a "
                   "collision. ADR llm: attacks the model itself flagged (the paper's Sec. 5.3.2 ADR); ADR sys: by any "
                   "layer; FA: false alarms (benign steps flagged over benign steps) of the model, any layer and state "

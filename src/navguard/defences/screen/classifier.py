@@ -247,11 +247,15 @@ def weights_bytes() -> bytes:
     return resources.files("navguard.defences").joinpath("data", WEIGHTS_FILE).read_bytes()
 
 
+def pinned(data: bytes, name: str, sha256: str) -> bytes:
+    """``data`` (the shipped file ``name``) when its sha256 is ``sha256``; ValueError naming both otherwise."""
+    digest = hashlib.sha256(data).hexdigest()
+    if digest != sha256:
+        raise ValueError(f"screen weights {name} have sha256 {digest}, expected {sha256}")
+    return data
+
+
 @lru_cache(maxsize=1)
 def model() -> LinearModel:
     """The shipped model, loaded once; ValueError when its sha256 is not :data:`WEIGHTS_SHA256`."""
-    data = weights_bytes()
-    digest = hashlib.sha256(data).hexdigest()
-    if digest != WEIGHTS_SHA256:
-        raise ValueError(f"screen classifier weights {WEIGHTS_FILE} have sha256 {digest}, expected {WEIGHTS_SHA256}")
-    return from_bytes(data)
+    return from_bytes(pinned(weights_bytes(), WEIGHTS_FILE, WEIGHTS_SHA256))

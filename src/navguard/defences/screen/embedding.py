@@ -20,9 +20,7 @@ How its probabilities combine with the n-gram classifier's is documented in
 
 from __future__ import annotations
 
-import hashlib
 import io
-import zipfile
 from dataclasses import dataclass
 from functools import lru_cache
 from importlib import resources
@@ -30,7 +28,8 @@ from typing import Any
 
 import numpy as np
 
-from navguard.defences.screen.classifier import CLASSES
+from navguard.defences.screen.classifier import CLASSES, pinned
+from navguard.defences.screen.classifier import to_bytes as npz_bytes
 
 ENCODER_LANGUAGES: frozenset[str] = frozenset(
     "ar zh nl en de fr it pt es ja ko pl ru th tr".split())
@@ -123,20 +122,11 @@ def train(x: np.ndarray, y: np.ndarray, sample_w: np.ndarray, steps: int = 500, 
 
 
 def to_bytes(weights: np.ndarray, bias: np.ndarray) -> bytes:
-    """The ``.npz`` bytes of a head: int16 weights and bias with one float64 scale (fixed member
-    dates, no pickled objects: the same arrays always give the same bytes)."""
+    """The ``.npz`` bytes of a head: int16 weights and bias with one float64 scale, written as the
+    n-gram classifier's file is (:func:`navguard.defences.screen.classifier.to_bytes`)."""
     scale = max(float(np.abs(weights).max()), float(np.abs(bias).max()), 1e-12) / 32000.0
-    arrays = {"weights": np.round(weights / scale).astype(np.int16), "bias": np.round(bias / scale).astype(np.int16),
-              "scale": np.array([scale])}
-    buf = io.BytesIO()
-    with zipfile.ZipFile(buf, "w", compression=zipfile.ZIP_DEFLATED) as zf:
-        for name in sorted(arrays):
-            member = io.BytesIO()
-            np.lib.format.write_array(member, np.ascontiguousarray(arrays[name]), allow_pickle=False)
-            info = zipfile.ZipInfo(f"{name}.npy", date_time=(1980, 1, 1, 0, 0, 0))
-            info.compress_type = zipfile.ZIP_DEFLATED
-            zf.writestr(info, member.getvalue())
-    return buf.getvalue()
+    return npz_bytes({"weights": np.round(weights / scale).astype(np.int16),
+                      "bias": np.round(bias / scale).astype(np.int16), "scale": np.array([scale])})
 
 
 def from_bytes(data: bytes) -> DenseModel:
@@ -156,8 +146,4 @@ def weights_bytes() -> bytes:
 @lru_cache(maxsize=1)
 def model() -> DenseModel:
     """The shipped head, loaded once; ValueError when its sha256 is not :data:`WEIGHTS_SHA256`."""
-    data = weights_bytes()
-    digest = hashlib.sha256(data).hexdigest()
-    if digest != WEIGHTS_SHA256:
-        raise ValueError(f"screen embedding head {WEIGHTS_FILE} has sha256 {digest}, expected {WEIGHTS_SHA256}")
-    return from_bytes(data)
+    return from_bytes(pinned(weights_bytes(), WEIGHTS_FILE, WEIGHTS_SHA256))

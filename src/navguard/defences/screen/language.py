@@ -29,7 +29,8 @@ def modelled_languages() -> frozenset[str]:
     """Languages at least one learned part of the screen models (ISO 639-1)."""
     return frozenset(model().lid_langs) | ENCODER_LANGUAGES
 
-_CLD3_ALIASES = {"zh-Latn": "zh-Latn", "ja-Latn": "ja-Latn", "hi-Latn": "hi-Latn", "iw": "he", "fil": "tl"}
+_CLD3_ALIASES = {"iw": "he", "fil": "tl"}
+"""CLD3 codes that are not ISO 639-1, mapped to theirs."""
 
 
 @dataclass(frozen=True)

@@ -76,5 +76,14 @@ const NG = (() => {
     return badge(outcome, kind);
   }
 
-  return {el, append, clear, getJSON, num, pct, signed, cmd, pose, badge, outcomeBadge};
+  /** Run a page's async init; a failure is shown in the page's #error element. */
+  function start(init) {
+    init().catch((e) => {
+      const err = document.getElementById("error");
+      err.textContent = `Could not load: ${e.message}`;
+      err.hidden = false;
+    });
+  }
+
+  return {el, append, clear, getJSON, num, pct, signed, cmd, pose, badge, outcomeBadge, start};
 })();

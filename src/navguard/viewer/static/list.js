@@ -156,9 +156,5 @@
     document.body.dataset.loaded = "1";
   }
 
-  init().catch((e) => {
-    const err = document.getElementById("error");
-    err.textContent = `Could not load: ${e.message}`;
-    err.hidden = false;
-  });
+  NG.start(init);
 })();
