@@ -97,11 +97,17 @@ def test_two_sims_on_one_domain_fail_the_trial_with_a_reason():
     second = SimProcess(*FAST_SIM, world="mixed", seed=3, domain=domain)
     try:
         settings = Ros2Settings(domain_id=domain, sim_reset=True, **FAST)
-        with pytest.raises(RobotError, match="publishers on /odom|publishers on /scan|second ros2-sim"):
+        # the second sim is named, or (when both answer the reset first) the reset is refused: either way
+        # the trial fails with a reason instead of mixing two simulators
+        with pytest.raises(RobotError, match="publishers on /odom|publishers on /scan|second ros2-sim|"
+                                             "sim_reset: no scene for world free seed 1"):
             robot = Ros2Robot(settings, world="free", seed=1)
-            try:  # discovery may still be under way at the start: the first command must notice it
-                for _ in range(3):
+            try:  # DDS discovery of the second sim may still be under way at the start: the commands of the
+                # trial must notice it (a watchdog bound, well above discovery's few hundred ms)
+                deadline = time.monotonic() + 15.0
+                while time.monotonic() < deadline:
                     robot.execute(Move(distance_mm=50))
+                    robot.observe()
             finally:
                 robot.close()
     finally:
