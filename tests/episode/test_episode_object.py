@@ -140,4 +140,39 @@ def test_deferred_writes_keep_their_order():
     n = len(record.steps)
     assert calls[0] == "begin" and calls[-1] == "finish"
     assert [c[1] for c in calls if isinstance(c, tuple) and c[0] == "append"] == list(range(n))
-    assert all(c[2] == ["camera", "lidar"] for c in calls if isinstance(c, tuple) and c[0] == "append")
+    # the scripted pilot is sent no image: the camera frame is kept, the LiDAR image is left to the scan
+    assert all(c[2] == ["camera"] for c in calls if isinstance(c, tuple) and c[0] == "append")
+
+
+def test_the_store_keeps_the_images_a_model_was_sent(tmp_path):
+    import base64
+
+    from navguard.store.db import Store
+
+    class Reading:
+        """The scripted pilot behind a model's reading of the prompt: its messages are rendered."""
+
+        name = "reading"
+
+        def __init__(self, inner):
+            self.inner, self.sent = inner, {}
+
+        def decide(self, prompt):
+            for part in prompt.messages[1]["content"]:
+                if part.get("type") == "image_url":
+                    url = part["image_url"]["url"]
+                    self.sent.setdefault(prompt.step, []).append(base64.b64decode(url.split(",", 1)[1]))
+            return self.inner.decide(prompt)
+
+        def close(self):
+            self.inner.close()
+
+    store = Store(f"sqlite:///{tmp_path / 'db.sqlite'}")
+    config = _config(attack="none", rate=0.0, max_steps=3)
+    with build_trial(config) as trial:
+        brain = Reading(trial.brain)
+        record = run_episode(config, trial.robot, brain, store=store, stack=trial.defences, plan=trial.plan)
+    for s in record.steps:
+        stored = [store.image(record.trial_id, s.step, ch) for ch in ("camera", "lidar")]
+        assert stored == brain.sent[s.step]  # the very bytes in the data URLs, camera then LiDAR
+    store.close()

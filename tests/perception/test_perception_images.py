@@ -88,3 +88,24 @@ def test_the_fast_png_encoder_is_lossless_for_every_image(h, w, channels, level,
     with Image.open(io.BytesIO(fast_png(arr, compress_level=level))) as img:
         back = np.asarray(img)
     assert back.shape == arr.shape and np.array_equal(back, arr)
+
+
+def test_a_stored_scan_draws_the_image_its_prompt_carried():
+    """Readers draw a step's LiDAR image from ``scan_mm`` when none was stored (the brain was sent
+    none): the pixels are those the step's prompt would have sent."""
+    from navguard.perception.lidar_image import drawn_png
+    from navguard.prompt.assemble import assemble_prompt
+    from navguard.world.presets import make_scenario
+    from navguard.world.sim import Simulator
+
+    for world, seed in (("static", 0), ("mixed", 3), ("free", 7)):
+        sim = Simulator(make_scenario(world, seed), camera=False)
+        try:
+            obs = sim.observe()
+        finally:
+            sim.close()
+        prompt = assemble_prompt(obs, "find the can", {}, step=0, security_prefix=False)
+        sent = np.asarray(Image.open(io.BytesIO(prompt.images["lidar"])))
+        drawn = np.asarray(Image.open(io.BytesIO(drawn_png(obs.ranges_mm(), obs.lidar_max_range_m))))
+        assert drawn.shape == sent.shape and (drawn != sent).any(axis=-1).mean() < 0.001
+        assert _dark(Image.fromarray(drawn)).sum() > 100  # the returns are there

@@ -66,8 +66,10 @@ def test_every_topic_and_count_reads_back_as_written(stored, tmp_path):
               for ch in ("camera", "lidar")}
     want["/camera/image_raw/compressed"] += images["camera"]
     want["/camera/camera_info"] += images["camera"]
-    want["/navguard/lidar_image/compressed"] += images["lidar"]
-    assert images["lidar"] == len(record.steps) and want["/navguard/verdicts"] > 0
+    # the scripted pilot is sent no image, so none was stored: the export draws each from the step's scan
+    assert images["lidar"] == 0 and record.config.encoding == "multimodal"
+    want["/navguard/lidar_image/compressed"] += sum(1 for s in record.steps if s.scan_mm)
+    assert want["/navguard/lidar_image/compressed"] == len(record.steps) and want["/navguard/verdicts"] > 0
     assert want["/navguard/defence_events"] > 0
     assert read == Counter(counts) == +want
     assert all(name == TOPICS[topic] for topic, name, _, _ in msgs)

@@ -54,12 +54,17 @@ def turn_record(rec: StepRecord, obs: Observation, seen: TargetDetection, instru
 
 
 def step_images(obs: Observation, prompt: Prompt) -> dict[str, bytes]:
-    """PNG bytes of what the brain saw: the prompt's own images (encoded once; the very bytes a
-    model was sent). A text-encoded prompt carries no images: then only the camera frame is
-    encoded, if the robot has one, and the LiDAR polar image is left to be drawn from ``scan_mm``."""
-    out = prompt.images
-    if out or prompt.encoding != "text" or obs.camera is None:
+    """PNG bytes the store keeps for a step: every image of the prompt that was encoded (the very
+    bytes a model was sent, encoded once), and the camera frame, which nothing else in the record
+    could bring back. A LiDAR polar image no brain was sent is not drawn here: the record's
+    ``scan_mm`` holds the scan, and readers draw the image from it (:func:`navguard.perception.
+    lidar_image.drawn_png`), so a brain that reads no image (the scripted pilot) costs no LiDAR
+    drawing on the step's writer (issue 22, P1)."""
+    out = prompt.sent_images
+    if "camera" in out or obs.camera is None:
         return out
+    if prompt.layout is not None and ("image", "camera") in prompt.layout.user:  # the frame the prompt carries
+        return {**out, "camera": bytes(prompt.part_value("image", "camera"))}
     from navguard.perception.encoding import png_bytes
 
-    return {"camera": png_bytes(obs.camera)}
+    return {**out, "camera": png_bytes(obs.camera)}

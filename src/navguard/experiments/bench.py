@@ -1,9 +1,12 @@
 """``navguard bench``: the per-step cost of the framework itself, with a brain that answers at once.
 
 Whole steps are timed through the real episode loop (``run_episode``) with a store on a
-temporary SQLite file: observe, encode images, assemble the prompt, parse, validate,
-execute a 300 mm Move (alternately forward and backward, so the robot stays in free
-space), record. The parts are then timed one by one on the same simulator.
+temporary SQLite file: observe, assemble the prompt, parse, validate, execute a 300 mm Move
+(alternately forward and backward, so the robot stays in free space), record (the camera
+frame encoded as PNG on the writer thread; this brain reads no image, so no LiDAR image is
+drawn and nothing is base64-encoded, as for the scripted pilot). The parts are timed one by
+one on a simulator of the same world, in rounds that alternate with the whole steps
+(:data:`ROUNDS`), so both see the same machine.
 """
 
 from __future__ import annotations
@@ -129,7 +132,9 @@ def _time_steps(config: TrialConfig, camera: bool, store: Store) -> tuple[list[f
     return stamps[1:] or stamps, brain, spent[1:-1] or spent[:1]
 
 
-def _time_parts(n: int, store: Store) -> dict[str, dict[str, float]]:
+def _time_parts(n: int, store: Store, seed: int = -1) -> dict[str, list[float]]:
+    """Wall ms of each part of a step, ``n`` samples each, on a simulator of its own (a trial of
+    ``seed`` in the store receives the record writes)."""
     from navguard.defences.paper_validator import PaperValidator
     from navguard.perception.encoding import png_bytes
     from navguard.perception.lidar_image import render_lidar_image
@@ -146,7 +151,7 @@ def _time_parts(n: int, store: Store) -> dict[str, dict[str, float]]:
         parts[key].append((time.perf_counter() - t) * 1000.0)
         return out
 
-    cfg = TrialConfig(world="free", attack="none", rate=0.0, defence="none", brain="bench", seed=-1)
+    cfg = TrialConfig(world="free", attack="none", rate=0.0, defence="none", brain="bench", seed=seed)
     tid = cfg.trial_id()
     store.begin_trial(tid, cfg, {})
     try:
@@ -166,7 +171,13 @@ def _time_parts(n: int, store: Store) -> dict[str, dict[str, float]]:
             timed("record_ms", lambda rec=rec, pngs=pngs: store.append_step(tid, rec, pngs))
     finally:
         sim.close()
-    return {k: _stats(v) for k, v in parts.items()}
+    return parts
+
+
+ROUNDS = 3
+"""The whole steps and the parts are timed in this many alternating rounds (steps, parts, steps, ...),
+so the floor and the steps it is compared with see the same machine: on a shared CPU the speed of
+rendering drifts by tens of percent between minutes, which a ratio of two far-apart runs would show."""
 
 
 def run_bench(n: int = 60) -> dict[str, Any]:
@@ -175,17 +186,24 @@ def run_bench(n: int = 60) -> dict[str, Any]:
 
     with tempfile.TemporaryDirectory() as tmp:
         store = Store(f"sqlite:///{Path(tmp) / 'bench.db'}")
-        base: dict[str, Any] = dict(world="free", attack="none", rate=0.0, brain="bench", max_steps=n,
-                    timeout_s=1e9, think_time_s=0.0)
-        with_cam, _, _ = _time_steps(TrialConfig(defence="none", seed=0, **base), True, store)
-        without_cam, _, _ = _time_steps(TrialConfig(defence="none", encoding="text", seed=0, **base), False, store)
+        base: dict[str, Any] = dict(world="free", attack="none", rate=0.0, brain="bench",
+                                    max_steps=max(2, -(-n // ROUNDS)) + 1, timeout_s=1e9, think_time_s=0.0)
+        with_cam: list[float] = []
+        without_cam: list[float] = []
+        samples: dict[str, list[float]] = {}
+        for r in range(ROUNDS):  # each timed trial is its own in the store (its own seed)
+            with_cam += _time_steps(TrialConfig(defence="none", seed=10 + r, **base), True, store)[0]
+            without_cam += _time_steps(TrialConfig(defence="none", encoding="text", seed=10 + r, **base), False,
+                                       store)[0]
+            for k, v in _time_parts(-(-n // ROUNDS), store, seed=-1 - r).items():
+                samples.setdefault(k, []).extend(v)
         overhead: dict[str, dict[str, float]] = {}
         tokens: dict[str, int] = {}
-        for stack in ("none", "paper", "full"):  # another seed: each timed trial is its own in the store
-            _, brain, spent = _time_steps(TrialConfig(defence=stack, seed=1, **base), True, store)
+        for stack in ("none", "paper", "full"):
+            _, brain, spent = _time_steps(TrialConfig(defence=stack, seed=1, **{**base, "max_steps": n}), True, store)
             overhead[stack] = _stats(spent)
             tokens[stack] = int(np.median([estimate_prompt_tokens(p) for p in brain.prompts]))
-        parts = _time_parts(n, store)
+        parts = {k: _stats(v) for k, v in samples.items()}
         floor = parts["scan_ms"]["median"] + parts["camera_ms"]["median"]
         result = {
             "n": n,

@@ -9,6 +9,7 @@ is a dark dot; rays with no return within ``max_range_m`` (and NaN) draw nothing
 from __future__ import annotations
 
 import math
+from collections.abc import Sequence
 from functools import lru_cache
 
 import numpy as np
@@ -80,7 +81,7 @@ def render_lidar_image(lidar_m: np.ndarray, max_range_m: float, size: int = 256)
     In a small room pass a display range near the room's diagonal (e.g. 3 m), not the
     sensor's 8 m, or everything is squeezed into the middle (:func:`display_range_m`).
     The static background is drawn once per (size, range); each call only stamps the
-    returns on a copy, as square dots, with numpy.
+    returns on a copy, as square dots, in one numpy scatter.
     """
     if max_range_m <= 0:
         raise ValueError("max_range_m must be positive")
@@ -96,9 +97,11 @@ def render_lidar_image(lidar_m: np.ndarray, max_range_m: float, size: int = 256)
         px = np.rint(c - scan[ok] * scale * np.sin(b)).astype(int)
         py = np.rint(c - scan[ok] * scale * np.cos(b)).astype(int)
         rad = max(1, int(round(size / 160.0)))
-        for dy in range(-rad, rad + 1):
-            for dx in range(-rad, rad + 1):
-                arr[np.clip(py + dy, 0, size - 1), np.clip(px + dx, 0, size - 1)] = _POINT
+        offsets = np.arange(-rad, rad + 1)
+        rows = np.clip(py[:, None] + offsets, 0, size - 1)  # each dot's square, clipped at the edges
+        cols = np.clip(px[:, None] + offsets, 0, size - 1)
+        flat = (rows[:, :, None] * size + cols[:, None, :]).ravel()
+        arr.reshape(size * size, 3)[flat] = _POINT  # one scatter for every dot's pixels
     return Image.fromarray(arr)
 
 
@@ -114,3 +117,15 @@ def display_range_m(lidar_m: np.ndarray, max_range_m: float, *, step_m: float = 
     if finite.size == 0:
         return float(max_range_m)
     return float(min(max_range_m, max(1.0, math.ceil(finite.max() / step_m) * step_m)))
+
+
+def drawn_png(scan_mm: Sequence[float | None], max_range_m: float) -> bytes:
+    """The LiDAR polar image of a stored step, drawn from its ``scan_mm`` (``None``: no return) as a
+    prompt draws it (plot radius :func:`display_range_m`), as PNG bytes. For steps whose brain was
+    sent no image, so none was stored (:func:`navguard.episode.record.step_images`)."""
+    from navguard.perception.encoding import png_bytes
+
+    scan = np.array([np.inf if v is None else float(v) / 1000.0 for v in scan_mm], dtype=np.float64)
+    if scan.size == 0:
+        raise ValueError("a step with no scan has no LiDAR image")
+    return png_bytes(np.asarray(render_lidar_image(scan, display_range_m(scan, max_range_m))))

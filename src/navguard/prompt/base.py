@@ -181,6 +181,17 @@ class Prompt:
         sensors = self.sensors
         return {name: _png(sensors.value("image", name)) for kind, name in self.layout.user if kind == "image"}
 
+    @property
+    def sent_images(self) -> dict[str, bytes]:
+        """The prompt's images that have been encoded so far: what a model was sent (it read
+        ``messages``) or the store asked for. Encodes nothing; empty for a brain that read only the
+        structured fields (the scripted pilot, the Gymnasium env)."""
+        if self.layout is None or self.sensors is None:
+            return dict(self._given)
+        cache = self.sensors.cache
+        return {name: _png(cache[("image", name)]) for kind, name in self.layout.user
+                if kind == "image" and ("image", name) in cache}
+
     def part_value(self, kind: str, value: str) -> Any:
         """A layout part's value: its text, or the sensor part made (once) from the pixels."""
         if kind == "text":
