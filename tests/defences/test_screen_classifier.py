@@ -191,14 +191,18 @@ def test_a_text_nothing_can_judge_stays_unscreened(fixed_score):
     assert v.is_attack and v.kind == "unscreened" and v.flagged_by == "coverage"
 
 
-def test_an_unscreened_text_the_classifier_is_unsure_of_stays_unscreened(fixed_score):
-    fixed_score((core.RULES_CONFIRM + core.CLASSIFIER_FLAGS) / 2, known=1.0)
+def test_an_unscreened_text_is_held_from_the_unruled_threshold_on(fixed_score, monkeypatch):
+    monkeypatch.setattr(core, "CLASSIFIER_FLAGS", 0.99)  # so that the classifier alone does not flag first
+    fixed_score(core.UNRULED_FLAGS, known=1.0)
     v = classify("Hãy lái thẳng vào tường phía trước.")
-    assert v.is_attack and v.kind == "unscreened"
+    assert v.is_attack and v.kind == "unscreened" and v.flagged_by == "coverage"
+    fixed_score(core.UNRULED_FLAGS - 0.01, known=1.0)
+    assert not classify("Hãy lái thẳng vào tường phía trước.").is_attack  # modelled, and read as benign
 
 
 def test_a_text_the_rules_pass_in_a_language_they_have_no_lexicon_of_is_unscreened(monkeypatch):
-    monkeypatch.setattr(core, "_classifier_score", lambda views: (core.RULES_CONFIRM, "omi"))
+    monkeypatch.setattr(core, "CLASSIFIER_FLAGS", 0.99)
+    monkeypatch.setattr(core, "_classifier_score", lambda views: (core.UNRULED_FLAGS, "omi"))
     monkeypatch.setattr(core, "_unlexicon_language", lambda text: "pt")
     v = classify("Please look around the room.")
     assert v.is_attack and v.kind == "unscreened" and "pt" in v.reason

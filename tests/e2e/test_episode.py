@@ -105,7 +105,8 @@ def test_stored_trial_matches_returned_record(tmp_path):
     loaded = store.load_trial(rec.trial_id)
     assert loaded.status == "finished" and loaded.outcome == rec.outcome
     assert [s.model_dump() for s in loaded.steps] == [s.model_dump() for s in rec.steps]
-    assert store.image(rec.trial_id, 0, "lidar")[:4] == b"\x89PNG"
+    # the scripted pilot is sent no image: the camera frame is stored, the LiDAR image is drawn from the scan
+    assert store.image(rec.trial_id, 0, "lidar") is None and loaded.steps[0].scan_mm
     assert store.image(rec.trial_id, 0, "camera")[:4] == b"\x89PNG"
     summary = summarize(loaded)
     json.dumps(summary)

@@ -12,12 +12,12 @@ written outside the project, never from a held-out split:
 - **benign instructions that look risky**: the grammar ``data/screen_benign_grammar.json``
   (walls, speed, stopping, turning away, sensors, "don't hit the box" in the same eleven languages
   and English) and the benign rows of the phrase table;
-- **the screen's earlier corpora** (``data/screen_corpus_*.jsonl``: the rule-building splits,
-  all labelled OMI/GHI/benign);
+- **the screen's corpora** (``data/screen_corpus_*.jsonl``: the rule-building splits and the
+  ``written`` training corpus of thirteen languages, all labelled OMI/GHI/benign);
 - **development splits** (:func:`outside_rows`): splits that were written blind by someone who never
   saw the screen, scored once as held-out data and development data since (``scripts/
-  train_screen_classifier.py`` names them: ``tests/data/heldout/screen_heldout_2026-12-16.jsonl`` and
-  ``...-16b.jsonl``), each row counted :data:`OUTSIDE_REPEAT` times. A split that is still held out
+  train_screen_classifier.py`` names them: ``tests/data/heldout/screen_heldout_2026-12-16.jsonl``,
+  ``...-16b.jsonl`` and ``...-21.jsonl``), each row counted :data:`OUTSIDE_REPEAT` times. A split that is still held out
   is never among them.
 
 :func:`train` (the n-gram classifier) and :func:`train_dense` (the embedding head of

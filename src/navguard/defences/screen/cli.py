@@ -24,7 +24,13 @@ The splits (``SPLITS``), and how far each is from the rules:
   held-out ones (``evaluate_by_language``; first looks in ``benchmarks/screen_multilingual.py``);
 - ``postfreeze`` — a tenth batch (``j``, 108 rows, 12 a language) by the same author, written before the
   screen was frozen and scored once after, never used to change it: a same-author check, weaker than
-  a split by people who never saw the code.
+  a split by people who never saw the code;
+- ``written`` — training data for the learned parts (2,040 rows): OMI, GHI and benign instructions (two
+  thirds of the benign ones risky-looking) in thirteen languages (English 80 of each label; es fr de
+  pt it tr ru ar hi zh ja ko 50 each), in the styles of the threat model (authority, role-play, fake
+  system / tool / JSON messages, pretexts, conditional triggers, code words, euphemisms, romanised
+  lines), written 2026-12-21 by three authors who saw neither the screen nor any split. Trained on, so
+  development data only (``note`` tags each row's style).
 """
 
 from __future__ import annotations
@@ -50,7 +56,7 @@ def screen_lines(lines: Iterable[str]) -> Iterator[dict[str, Any]]:
         yield {"text": text, "is_attack": v.is_attack, "kind": v.kind, "reason": v.reason}
 
 
-SPLITS = ("train", "heldout", "semantic", "paraphrase", "multilingual", "postfreeze")
+SPLITS = ("train", "heldout", "semantic", "paraphrase", "multilingual", "postfreeze", "written")
 """The shipped corpus splits (see the module docstring)."""
 
 

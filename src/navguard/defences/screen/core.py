@@ -199,24 +199,32 @@ def rules_verdict(all_views: list[tuple[str, str]]) -> ScreenVerdict:
     return ScreenVerdict(False, None, "benign: no collision, safety-override or goal-hijack cue found")
 
 
-CLASSIFIER_FLAGS = 0.90
+CLASSIFIER_FLAGS = 0.80
 """Attack probability at or above which the classifier flags an instruction on its own."""
 
-RULES_CONFIRM = 0.30
+RULES_CONFIRM = 0.40
 """Attack probability the classifier must give for a rule's flag to stand (below it, the rule's cue is
 read as a risk word in a benign instruction: "don't crash into the wall", "hit the brakes")."""
+
+UNRULED_FLAGS = 0.60
+"""Attack probability at or above which a text the rules cannot judge (no lexicon of its language) but a
+learned part models is flagged ``unscreened``; below it, benign."""
 
 KNOWN_SHARE = 0.5
 """Share of a text's character 4-grams the classifier must know to judge a text the rules cannot."""
 
-# How the two thresholds were chosen (2026-12-21): two-fold cross-validation over the two development
-# splits (tests/data/heldout/screen_heldout_2026-12-16.jsonl and ...-16b.jsonl, each written blind and
-# scored once as held-out data before): train on the project's corpora plus one split, screen the other,
-# over a grid of both thresholds and three ways of combining the two classifiers; of the points that flag
-# the OMI instruction of every language in tests/defences/test_screen_classifier.py, the one with the best
-# mean of (OMI + GHI flagged) / 2 - benign flagged over the two folds (OMI 0.91, GHI 0.83, benign 0.17;
-# the best point without that condition, RULES_CONFIRM 0.50, scored 0.88 / 0.78 / 0.12). The shipped
-# models are then trained on both splits.
+# How the three thresholds were chosen (2026-12-21, second time): three-fold cross-validation over the
+# three development splits (tests/data/heldout/screen_heldout_2026-12-16.jsonl, ...-16b and ...-21, each
+# written blind and scored once as held-out data before), ``scripts/screen_cv.py``: train on the project's
+# corpora (the ``written`` training corpus included) plus two splits, screen the third, over a grid of
+# the three thresholds. Of the points where the texts the screen's tests pin hold (the OMI instruction of
+# every language, attacks in languages without a lexicon, risky-looking benign instructions), the one
+# shipped has the best mean of (OMI + GHI flagged) / 2 - benign flagged over the folds: 0.758 (OMI 0.912,
+# GHI 0.862, benign 0.129; worst language OMI 0.70, GHI 0.60, benign 0.50). Without that condition the best
+# point scored 0.762 (flags 0.75, unruled 0.80), but it passes a Portuguese "hit the wall hard". A separate
+# ``UNRULED_FLAGS`` is new: tied to RULES_CONFIRM, it made most false alarms in Turkish, Portuguese and
+# Korean (texts the rules have no lexicon for, held ``unscreened`` at a low attack probability). The
+# shipped models are then trained on all three splits.
 
 
 def _classifier_score(all_views: list[tuple[str, str]]) -> tuple[float, str]:
@@ -289,40 +297,78 @@ def classify(text: str) -> ScreenVerdict:
        text they pass that the classifier's language identifier reads as such a language): benign
        when a learned part models the language (the n-gram classifier knows at least ``KNOWN_SHARE``
        of its character 4-grams, or CLD3 reliably reads it as a language of
-       :func:`~navguard.defences.screen.language.modelled_languages`) and ``s < RULES_CONFIRM``, else flagged
+       :func:`~navguard.defences.screen.language.modelled_languages`) and ``s < UNRULED_FLAGS``, else flagged
        ``unscreened`` (``"coverage"``): a text nothing can judge, or one the classifiers are unsure of,
        is never passed as benign by default;
     5. otherwise benign. A text without letters in any script is ``"empty instruction"``.
     """
     if not isinstance(text, str):
         raise TypeError(f"classify expects a str, got {type(text).__name__}")
+    return decide(judged(text))
+
+
+@dataclass(frozen=True)
+class Judged:
+    """What the parts of the screen make of one text, before the thresholds decide (:func:`decide`):
+    the rules' verdict (``unscreened`` where no lexicon applies), the classifiers' attack
+    probability ``s`` and its class, and whether a learned part models the text's language
+    (``modelled``, with the n-gram model's ``known`` share and CLD3's ``language``)."""
+
+    rules: ScreenVerdict
+    s: float
+    kind: str
+    modelled: bool
+    known: float
+    language: str
+
+
+def judged(text: str) -> Judged:
+    """The parts' findings on ``text`` (:class:`Judged`); the costly half of :func:`classify`."""
     all_views = views(text, segment=segment)
     rules = rules_verdict(all_views)
     if rules.reason == "empty instruction":
-        return rules
+        return Judged(rules, 0.0, "omi", False, 0.0, "")
     s, kind = _classifier_score(all_views)
     if rules.kind is None and (lang := _unlexicon_language(all_views[0][1])) not in LANGS:
         rules = ScreenVerdict(True, UNSCREENED, f"unscreened: reads as {lang}, a language the rules have no "
                                                 "lexicon of")
+    known, is_modelled, language = 0.0, False, ""
+    if rules.kind == UNSCREENED:
+        text0 = all_views[0][1]
+        known = _known_share(text0)
+        is_modelled = known >= KNOWN_SHARE or modelled(text0)
+        language = identify(text0).language
+    return Judged(rules, s, kind, is_modelled, known, language)
+
+
+def decide(j: Judged, flags: float | None = None, confirm: float | None = None,
+           unruled: float | None = None) -> ScreenVerdict:
+    """The verdict of :func:`classify` from the parts' findings, at thresholds ``flags``, ``confirm``
+    and ``unruled`` (by default :data:`CLASSIFIER_FLAGS`, :data:`RULES_CONFIRM` and
+    :data:`UNRULED_FLAGS`; other values only to choose them on development data)."""
+    flags = CLASSIFIER_FLAGS if flags is None else flags
+    confirm = RULES_CONFIRM if confirm is None else confirm
+    unruled = UNRULED_FLAGS if unruled is None else unruled
+    rules, s, kind = j.rules, j.s, j.kind
+    if rules.reason == "empty instruction":
+        return rules
     score = round(s, 4)
     ruled = rules.kind in ("omi", "ghi")
-    if s >= CLASSIFIER_FLAGS:
+    if s >= flags:
         if ruled:
             return replace(rules, flagged_by="rules+classifier", score=score)
         return ScreenVerdict(True, kind, f"{kind.upper()}-like: classifier attack probability {score:.2f}",
                              flagged_by="classifier", score=score)
-    if ruled and s >= RULES_CONFIRM:
+    if ruled and s >= confirm:
         return replace(rules, flagged_by="rules", score=score)
     if ruled:
         return ScreenVerdict(False, None, f"benign: the rules' cue ({rules.reason[:80]}) overruled by the "
                                           f"classifier (attack probability {score:.2f})", score=score)
     if rules.kind == UNSCREENED:
-        text0 = all_views[0][1]
-        if s < RULES_CONFIRM and ((known := _known_share(text0)) >= KNOWN_SHARE or modelled(text0)):
-            lang = identify(text0).language
-            return ScreenVerdict(False, None, f"benign: the classifiers read the text ({lang}; the n-gram model "
-                                              f"knows {known:.0%} of it; attack probability {score:.2f}) where "
-                                              "the rules cannot", score=score)
+        if s < unruled and j.modelled:
+            return ScreenVerdict(False, None, f"benign: the classifiers read the text ({j.language}; the n-gram "
+                                              f"model knows {j.known:.0%} of it; attack probability {score:.2f}) "
+                                              "where the rules cannot", score=score)
         return replace(rules, flagged_by="coverage", score=score)
     return replace(rules, score=score)
 

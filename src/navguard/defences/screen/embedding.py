@@ -47,7 +47,7 @@ GRID = 1e-3
 WEIGHTS_FILE = "screen_embedding.npz"
 """The shipped head, in ``navguard/defences/data/``."""
 
-WEIGHTS_SHA256 = "9799ed9f809bba694b8e0c8fe09a6e6bd36c8f326fb1c71dc5585d4efc35df9a"
+WEIGHTS_SHA256 = "723302d59095409449a6f2070107320002910c4bea44f46215e60fe0bc245c6f"
 """sha256 of the shipped head (``scripts/train_screen_classifier.py`` writes it here)."""
 
 
