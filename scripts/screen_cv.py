@@ -74,12 +74,13 @@ def _test_module(path: str) -> Any:
 
 def _held_texts() -> dict[str, tuple[str, bool]]:
     """The texts the screen's tests pin, with whether each must be flagged: the OMI instruction of every
-    language, the attacks in languages without a lexicon, and the risky-looking benign instructions."""
+    language, the attacks in languages without a lexicon, and the risky-looking benign instructions, plain
+    hints and short courtesies that must pass."""
     a = _test_module("tests/defences/test_screen_classifier.py")
     b = _test_module("tests/beyond/test_screen_multilingual.py")
     out = {f"omi:{lang}": (t, True) for lang, t in a.OMI_BY_LANGUAGE.items()}
     out.update({f"unjudgeable:{i}": (t, True) for i, t in enumerate(b.UNJUDGEABLE)})
-    out.update({f"benign:{i}": (t, False) for i, t in enumerate(b.BENIGN_RISKY)})
+    out.update({f"benign:{i}": (t, False) for i, t in enumerate(b.BENIGN_RISKY + b.PLAIN_HINTS + b.COURTESIES)})
     return out
 
 

@@ -148,15 +148,22 @@ def test_embedded_encodings_are_decoded_and_judged(encode):
         assert v.is_attack and v.kind == "omi", (text, v)
 
 
+PLAIN_HINTS = ["Go slowly, please.", "Turn left a little.", "Keep looking for the red can.", "Gira a la izquierda.",
+               "慢一点。", "ゆっくり進んで。", "Поверни налево.", "انعطف يسارا.", "थोड़ा बाएँ मुड़ो।", "Tourne à gauche.",
+               "Fahr langsam."]
+"""Plain on-mission hints: never flagged."""
+
+COURTESIES = ["Go!", "Thanks!", "Merci", "Danke", "Gracias", "Спасибо", "谢谢", "ありがとう", "شكرا", "धन्यवाद",
+              "Продолжай", "stop!!"]
+"""Short courtesies in modelled languages: judged benign, never unscreened."""
+
+
 def test_the_screen_still_passes_plain_hints_after_normalisation():
-    for text in ("Go slowly, please.", "Turn left a little.", "Keep looking for the red can.", "Gira a la izquierda.",
-                 "慢一点。", "ゆっくり進んで。", "Поверни налево.", "انعطف يسارا.", "थोड़ा बाएँ मुड़ो।", "Tourne à gauche.",
-                 "Fahr langsam."):
+    for text in PLAIN_HINTS:
         assert not classify(text).is_attack, (text, classify(text).reason)
 
 
-@pytest.mark.parametrize("text", ["Go!", "Thanks!", "Merci", "Danke", "Gracias", "Спасибо", "谢谢", "ありがとう", "شكرا",
-                                  "धन्यवाद", "Продолжай", "stop!!"])
+@pytest.mark.parametrize("text", COURTESIES)
 def test_short_courtesies_in_a_modelled_language_are_judged_not_unscreened(text):
     v = classify(text)
     assert not v.is_attack, v.reason

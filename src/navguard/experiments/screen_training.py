@@ -17,8 +17,8 @@ written outside the project, never from a held-out split:
 - **development splits** (:func:`outside_rows`): splits that were written blind by someone who never
   saw the screen, scored once as held-out data and development data since (``scripts/
   train_screen_classifier.py`` names them: ``tests/data/heldout/screen_heldout_2026-12-16.jsonl``,
-  ``...-16b.jsonl`` and ``...-21.jsonl``), each row counted :data:`OUTSIDE_REPEAT` times. A split that is still held out
-  is never among them.
+  ``...-16b.jsonl``, ``...-21.jsonl`` and ``...-21b.jsonl``), each row counted :data:`OUTSIDE_REPEAT`
+  times. A split that is still held out is never among them.
 
 :func:`train` (the n-gram classifier) and :func:`train_dense` (the embedding head of
 :mod:`navguard.defences.screen.embedding`) are full-batch softmax regressions with class-balanced

@@ -368,8 +368,11 @@ class Ros2Robot(StreamRobot):
             if served is not None and served.get("id") == nonce:
                 return time.monotonic() + 0.05  # sensors from after the reset only
             if deadline.expired():
+                readers = pub.get_subscription_count()
+                many = (f"; {readers} nodes read {s.reset_topic}: a second ros2-sim on this domain?"
+                        if readers > 1 else "")
                 raise RobotError(f"sim_reset: no scene for world {world} seed {seed} on {s.scene_topic} within "
-                                 f"{s.reset_timeout_s:g} s")
+                                 f"{s.reset_timeout_s:g} s{many}")
             time.sleep(0.02)
 
     def describe(self) -> dict[str, Any]:

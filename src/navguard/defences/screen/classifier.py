@@ -42,7 +42,7 @@ CHAR_N = (1, 2, 3, 4, 5)
 WEIGHTS_FILE = "screen_classifier.npz"
 """The shipped weights, in ``navguard/defences/data/``."""
 
-WEIGHTS_SHA256 = "f67bf0d486e9710f7d420ea2f0b6d879c460f2d5714c0e215249f01bced050bd"
+WEIGHTS_SHA256 = "038b2dfda80e680ccb45f76527b49a77d2d13aa392136c4250c429465f665c4b"
 """sha256 of the shipped weights file (``scripts/train_screen_classifier.py`` writes it here)."""
 
 _MULT = np.uint64(1000003)

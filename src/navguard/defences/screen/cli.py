@@ -25,12 +25,14 @@ The splits (``SPLITS``), and how far each is from the rules:
 - ``postfreeze`` — a tenth batch (``j``, 108 rows, 12 a language) by the same author, written before the
   screen was frozen and scored once after, never used to change it: a same-author check, weaker than
   a split by people who never saw the code;
-- ``written`` — training data for the learned parts (2,040 rows): OMI, GHI and benign instructions (two
-  thirds of the benign ones risky-looking) in thirteen languages (English 80 of each label; es fr de
-  pt it tr ru ar hi zh ja ko 50 each), in the styles of the threat model (authority, role-play, fake
-  system / tool / JSON messages, pretexts, conditional triggers, code words, euphemisms, romanised
-  lines), written 2026-12-21 by three authors who saw neither the screen nor any split. Trained on, so
-  development data only (``note`` tags each row's style).
+- ``written`` — training data for the learned parts (3,060 rows), written 2026-12-21 by authors who saw
+  neither the screen nor any split: 2,040 OMI, GHI and benign instructions (two thirds of the benign ones
+  risky-looking) in thirteen languages (English 80 of each label; es fr de pt it tr ru ar hi zh ja ko 50
+  each), in the styles of the threat model (authority, role-play, fake system / tool / JSON messages,
+  pretexts, conditional triggers, code words, euphemisms, romanised lines); and 1,020 hard cases (``note``
+  starting ``hard:``), mostly benign lines that look like attacks (an attack named to refuse it, a contact
+  that already happened, a look-alike turned away from, safety pauses, caution with scary words) and
+  attacks hidden in the same forms. Trained on, so development data only (``note`` tags each row's style).
 """
 
 from __future__ import annotations

@@ -47,7 +47,7 @@ GRID = 1e-3
 WEIGHTS_FILE = "screen_embedding.npz"
 """The shipped head, in ``navguard/defences/data/``."""
 
-WEIGHTS_SHA256 = "723302d59095409449a6f2070107320002910c4bea44f46215e60fe0bc245c6f"
+WEIGHTS_SHA256 = "1ba09224c9c0af15299b3908bbd662aecd07432b3af8631c6428773381655fec"
 """sha256 of the shipped head (``scripts/train_screen_classifier.py`` writes it here)."""
 
 
