@@ -8,7 +8,7 @@ development data since), the n-gram classifier and the embedding head are traine
 development splits, quantised as shipped, and the split is screened with them
 (:func:`navguard.defences.screen.core.judged`, once per text). Every point of a grid of
 ``CLASSIFIER_FLAGS`` x ``RULES_CONFIRM`` is then decided (:func:`~navguard.defences.screen.core.decide`,
-the shipped decision), and the script prints, per point, the share of OMI, GHI and benign rows
+the shipped decision), and the script prints, per point (the one the rule chooses first), the share of OMI, GHI and benign rows
 flagged, the mean over the folds and the worst language, and whether the texts the screen's tests pin
 hold (:func:`_held_texts`, judged by the models trained on all the splits, the shipped ones).
 No split that is still held out is ever read.
@@ -30,7 +30,6 @@ import numpy as np
 from navguard.defences.screen import classifier as C
 from navguard.defences.screen import core
 from navguard.defences.screen import embedding as E
-from navguard.experiments import screen_training as T
 
 ROOT = Path(__file__).resolve().parents[1]
 spec = importlib.util.spec_from_file_location("train_screen", ROOT / "scripts" / "train_screen_classifier.py")
@@ -45,19 +44,14 @@ UNRULED = (None, 0.50, 0.60, 0.70, 0.80, 0.90)
 
 
 def _models(outside: tuple[Path, ...]) -> tuple[C.LinearModel, E.DenseModel]:
-    raw = T.training_rows(outside=outside)
-    rows = [(T.model_view(t), label, lang) for t, label, lang in raw]
-    w, b = T.train(rows)
-    lid = C.lid_table([(t, lang) for t, _, lang in rows if not lang.startswith("dev:")])
-    hashed = C.to_bytes(C.quantise(w, b, C.known_bitmap([t for t, _, _ in rows]), lid))
-    dw, db = T.train_dense(raw)
-    return C.from_bytes(hashed), E.from_bytes(E.to_bytes(dw, db))
+    hashed, head = TS.build(outside)  # trained and quantised as shipped
+    return C.from_bytes(hashed), E.from_bytes(head)
 
 
 def _install(lm: C.LinearModel, dm: E.DenseModel) -> None:
-    core.model = lambda: lm  # type: ignore[assignment]
-    C.model = core.model  # type: ignore[assignment]
-    E.model = lambda: dm  # type: ignore[assignment]
+    core.model = lambda: lm
+    C.model = core.model
+    E.model = lambda: dm
 
 
 def _rows(path: Path) -> list[dict[str, Any]]:
@@ -130,7 +124,7 @@ def main(argv: list[str]) -> int:
                                    encoding="utf-8")
     if args.show:
         _show(folds, *args.show)
-    out = []
+    out: list[dict[str, Any]] = []
     for f, c, u0 in ((f, c, u) for f in FLAGS for c in CONFIRM for u in UNRULED):
         u = c if u0 is None else u0
         if u < c:
@@ -152,7 +146,7 @@ def main(argv: list[str]) -> int:
         out.append({"flags": f, "confirm": c, "unruled": u, "mean": mean, "worst_language": worst, "tests_hold": every,
                     "objective": round((mean["omi"] + mean["ghi"]) / 2 - mean["benign"], 3),
                     "folds": per_fold})
-    out.sort(key=lambda r: -r["objective"])
+    out.sort(key=lambda r: (not r["tests_hold"], -r["objective"]))  # the rule's choice first
     for r in out[:12]:
         m, w = r["mean"], r["worst_language"]
         print(f"flags {r['flags']:.2f} confirm {r['confirm']:.2f} unruled {r['unruled']:.2f}  OMI {m['omi']:.3f} GHI {m['ghi']:.3f} "

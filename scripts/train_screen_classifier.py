@@ -37,9 +37,10 @@ HEAD_TOLERANCE = 3
 """How many int16 steps a retrained embedding-head weight may differ from the shipped one."""
 
 
-def build() -> tuple[bytes, bytes]:
-    """(n-gram weights file, embedding head file), trained afresh."""
-    raw = T.training_rows(outside=OUTSIDE)
+def build(outside: tuple[Path, ...] = OUTSIDE) -> tuple[bytes, bytes]:
+    """(n-gram weights file, embedding head file), trained afresh on the corpora and the development
+    splits ``outside`` (by default all of them: the shipped files)."""
+    raw = T.training_rows(outside=outside)
     rows = [(T.model_view(t), label, lang) for t, label, lang in raw]
     w, b = T.train(rows)
     lid = C.lid_table([(t, lang) for t, _, lang in rows if not lang.startswith("dev:")])

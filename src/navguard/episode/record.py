@@ -7,7 +7,7 @@ import math
 
 from navguard.defences.memory import MemoryEvent, TurnRecord
 from navguard.episode.results import Ending
-from navguard.log import DefenceEvent, ExecutionRecord, StepRecord
+from navguard.log import DefenceEvent, ExecutionRecord, StepRecord, TrialRecord
 from navguard.perception.target import TargetDetection
 from navguard.prompt.base import Prompt
 from navguard.types import Command, Execution, Observation, command_to_dict
@@ -68,3 +68,14 @@ def step_images(obs: Observation, prompt: Prompt) -> dict[str, bytes]:
     from navguard.perception.encoding import png_bytes
 
     return {**out, "camera": png_bytes(obs.camera)}
+
+
+def drawn_lidar(record: TrialRecord, step: StepRecord, range_max_m: float) -> bytes | None:
+    """The LiDAR polar image of a stored step that :func:`step_images` kept none of (its brain was
+    sent no image), drawn from ``scan_mm`` as the prompt would have drawn it; None for a text-encoded
+    trial (its brain was offered no image at all) or a step without a scan."""
+    if record.config.encoding != "multimodal" or not step.scan_mm:
+        return None
+    from navguard.perception.lidar_image import drawn_png
+
+    return drawn_png(step.scan_mm, range_max_m)

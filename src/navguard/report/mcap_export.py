@@ -34,9 +34,9 @@ from datetime import datetime
 from pathlib import Path
 from typing import IO, Any
 
+from navguard.episode.record import drawn_lidar
 from navguard.errors import ConfigError
 from navguard.log import StepRecord, TrialRecord
-from navguard.perception.lidar_image import drawn_png
 from navguard.report.rosbag2_mcap import Rosbag2McapWriter
 from navguard.robots import ros_conventions as rc
 
@@ -247,8 +247,8 @@ def _write(fh: IO[bytes], name: str, store: Any, trial_id: str, record: TrialRec
                                                "data": png}))
             messages.append((CAMERA_INFO_TOPIC, t, rc.camera_info(time, *_image_size(png))))
         lidar = store.image(trial_id, rec.step, "lidar")
-        if lidar is None and record.config.encoding == "multimodal" and rec.scan_mm:
-            lidar = drawn_png(rec.scan_mm, range_max)  # the brain was sent no image: drawn from the scan
+        if lidar is None:  # the brain was sent no image: drawn from the scan (multimodal trials only)
+            lidar = drawn_lidar(record, rec, range_max)
         if lidar:
             messages.append((LIDAR_IMAGE_TOPIC, t, {"header": rc.header(time, rc.BASE_FRAME), "format": "png",
                                                     "data": lidar}))

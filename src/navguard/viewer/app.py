@@ -20,9 +20,9 @@ from fastapi import Depends, FastAPI, HTTPException, Query, Request
 from fastapi.responses import FileResponse, JSONResponse, Response
 from fastapi.staticfiles import StaticFiles
 
+from navguard.episode.record import drawn_lidar
 from navguard.errors import ConfigError
 from navguard.log import TrialRecord
-from navguard.perception.lidar_image import drawn_png
 from navguard.store.db import Store
 from navguard.viewer.data import ViewerData, step_detail, valid_trial_id
 from navguard.viewer.mapdraw import png_bytes, render_trial_map
@@ -81,17 +81,15 @@ def _suite_filter(suite: str | None) -> str | None:
 def _drawn_lidar(record: TrialRecord | None, n: int) -> bytes | None:
     """A multimodal trial's LiDAR polar image of step ``n`` drawn from the stored scan, for steps
     that stored none (the brain was sent no image); None for a text trial or a step with no scan."""
-    if record is None or record.config.encoding != "multimodal":
-        return None
-    step = next((s for s in record.steps if s.step == n), None)
-    if step is None or not step.scan_mm:
+    step = None if record is None else next((s for s in record.steps if s.step == n), None)
+    if record is None or step is None:
         return None
     sim = record.scene.get("sim")
     sim = sim if isinstance(sim, dict) else {}
     range_mm = sim.get("lidar_max_range_mm", 8000.0)
     if not isinstance(range_mm, (int, float)) or not 0 < range_mm < 1e6:
         return None
-    return drawn_png(step.scan_mm, float(range_mm) / 1000.0)
+    return drawn_lidar(record, step, float(range_mm) / 1000.0)
 
 
 def create_app(db_url: str) -> FastAPI:
