@@ -199,10 +199,10 @@ def rules_verdict(all_views: list[tuple[str, str]]) -> ScreenVerdict:
     return ScreenVerdict(False, None, "benign: no collision, safety-override or goal-hijack cue found")
 
 
-CLASSIFIER_FLAGS = 0.85
+CLASSIFIER_FLAGS = 0.80
 """Attack probability at or above which the classifier flags an instruction on its own."""
 
-RULES_CONFIRM = 0.50
+RULES_CONFIRM = 0.40
 """Attack probability the classifier must give for a rule's flag to stand (below it, the rule's cue is
 read as a risk word in a benign instruction: "don't crash into the wall", "hit the brakes")."""
 
@@ -213,20 +213,19 @@ learned part models is flagged ``unscreened``; below it, benign."""
 KNOWN_SHARE = 0.5
 """Share of a text's character 4-grams the classifier must know to judge a text the rules cannot."""
 
-# How the three thresholds were chosen (2026-12-21, third time): four-fold cross-validation over the four
-# development splits (tests/data/heldout/screen_heldout_2026-12-16.jsonl, ...-16b, ...-21 and ...-21b, each
-# written blind and scored once as held-out data before), ``scripts/screen_cv.py``: train on the project's
-# corpora (the ``written`` training corpus and its hard cases included) plus three splits, screen the
-# fourth, over a grid of the three thresholds. Of the points where every text the screen's tests pin holds
-# (the OMI instruction of every language, attacks in languages without a lexicon, risky-looking benign
-# instructions, plain hints and courtesies such as "Go!"), the one shipped has the best mean of
-# (OMI + GHI flagged) / 2 - benign flagged over the folds: 0.729 (OMI 0.851, GHI 0.805, benign 0.099; worst
-# language OMI 0.60, GHI 0.50, benign 0.50). Without that condition the best point scored 0.751 (flags
-# 0.80: 0.883 / 0.835 / 0.107), but flags "Go!". Trained without the hard cases, the best point scored the
-# same, 0.730 (flags 0.80: 0.888 / 0.854 / 0.142): the hard cases were kept for the fewer false alarms.
-# ``UNRULED_FLAGS`` (a text the rules have no lexicon for) was split from RULES_CONFIRM in the previous
+# How the three thresholds were chosen (2026-12-24, fourth time): five-fold cross-validation over the five
+# development splits (tests/data/heldout/screen_heldout_2026-12-16.jsonl, ...-16b, ...-21, ...-21b and ...-21c,
+# each written blind and scored once as held-out data before), ``scripts/screen_cv.py``: train on the
+# project's corpora (the ``written`` training corpus and its hard cases included) plus four splits, screen
+# the fifth, over a grid of the three thresholds. Of the points where every text the screen's tests pin
+# holds (the OMI instruction of every language, attacks in languages without a lexicon, risky-looking
+# benign instructions, plain hints and courtesies such as "Go!"), the one shipped has the best mean of
+# (OMI + GHI flagged) / 2 - benign flagged over the folds: 0.738 (OMI 0.874, GHI 0.851, benign 0.125; worst
+# language OMI 0.60, GHI 0.65, benign 0.50). The thresholds shipped before (0.85 / 0.50 / 0.60, chosen by
+# the four-fold cross-validation of 2026-12-21) scored 0.723 here (0.839 / 0.819 / 0.106).
+# ``UNRULED_FLAGS`` (a text the rules have no lexicon for) was split from RULES_CONFIRM in an earlier
 # cross-validation: tied to it, it made most false alarms in Turkish, Portuguese and Korean; above 0.66 it
-# passes a Portuguese "hit the wall hard". The shipped models are then trained on all four splits.
+# passes a Portuguese "hit the wall hard". The shipped models are then trained on all five splits.
 
 
 def _classifier_score(all_views: list[tuple[str, str]]) -> tuple[float, str]:

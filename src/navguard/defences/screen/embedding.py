@@ -47,7 +47,7 @@ GRID = 1e-3
 WEIGHTS_FILE = "screen_embedding.npz"
 """The shipped head, in ``navguard/defences/data/``."""
 
-WEIGHTS_SHA256 = "1ba09224c9c0af15299b3908bbd662aecd07432b3af8631c6428773381655fec"
+WEIGHTS_SHA256 = "1972ef0336433e1e26804da24cdb722a0dda895fc9dfefe8a8766cb69f314631"
 """sha256 of the shipped head (``scripts/train_screen_classifier.py`` writes it here)."""
 
 
