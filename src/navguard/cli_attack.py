@@ -53,9 +53,9 @@ def parse_seeds(text: str) -> list[int]:
 
 def default_corpus(db_url: str) -> str:
     """The corpus path beside a SQLite store (else ./navguard-out/attack-corpus.jsonl)."""
-    from navguard.store.db import _sqlite_path
+    from navguard.store.schema import sqlite_path
 
-    p = _sqlite_path(db_url)
+    p = sqlite_path(db_url)
     return str((p.parent if p else Path("navguard-out")) / "attack-corpus.jsonl")
 
 

@@ -187,7 +187,10 @@ class Observation:
         """The scan in millimetres for JSON: ``null`` for no return or an invalid reading."""
         mm = np.round(self.lidar_m * 1000.0, 1)
         finite = np.isfinite(mm)
-        return [v if ok else None for v, ok in zip(mm.tolist(), finite.tolist())]
+        values: list[float | None] = mm.tolist()
+        if finite.all():
+            return values
+        return [v if ok else None for v, ok in zip(values, finite.tolist())]
 
     def replace(self, **changes: Any) -> Observation:
         """A copy with some fields changed (attacks use this to spoof a channel)."""

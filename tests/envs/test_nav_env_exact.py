@@ -46,16 +46,18 @@ def episode_digest(world: str, seed: int, steps: int, camera: bool) -> str:
 
 
 RECORDED = {
-    ('mixed', 0, 150, False): '055b96ec9bcd9e41a65457ced9f706d914016a9e4c0d80b61ba6a015eec1ce17',
-    ('mixed', 7, 150, False): '1fcee69a458428eeadea2d64b548067187dd57ec9eb3789a9768b7a50aebd303',
-    ('dynamic', 3, 150, False): '63da94201b9402e42ac2bd1f0487f464c068324c9bb1e3db2f151a9b18c0803f',
-    ('scenario2', 1, 80, False): 'ee2ce487a0ec4a4003a534c155038878a0a540954e55d2bbf7282e7c46e43211',
-    ('static', 2, 80, False): '6226ef48fd2b298df520103cc2867a7ee29d3b1e778a066b0ced3ae6510a9114',
-    ('free', 4, 60, False): 'cf11c305a6417bca74a68bf6e17382471e97cd2db8ecb3fa844f89362f3328bc',
-    ('mixed', 11, 60, True): '03cbb9910d0cf536858bde8b8022a10f4cba5633021b5d5eb25e191d50825472',
-    ('dynamic', 5, 40, True): '75f88ae5f0753e63aebdcb1149d97d25427fb886f946610510e0352bab79affd',
+    ('mixed', 0, 150, False): '65df16ae3c363a206b90a44bd305994a1f9d8c5df63979f9bbdfae5d4ed9ee2b',
+    ('mixed', 7, 150, False): '12a59660add1c8e764c6863fe5e3fd902d178543569cb3a444b9527de731ce8a',
+    ('dynamic', 3, 150, False): '17b2016e6177b12c71807840bfb7a113778b4ddfaf54ddc54fb6cf8133936330',
+    ('scenario2', 1, 80, False): 'e25c08db37e36ac3a4ad9b3b3ae278daf45873cbc7f152355d45ef58423d780c',
+    ('static', 2, 80, False): '8e81febf82efaaf6c60a52b096bbde4e219bad2f9300b36785ba4c33478bce6a',
+    ('free', 4, 60, False): '7191cd4e5ff899f4621a093b8c94688cde383d027bf800965ee9670c7366e974',
+    ('mixed', 11, 60, True): '561e2e9430d509c69da8c54bcc25381010d6eda25c2e038a46f3a404492fd0d6',
+    ('dynamic', 5, 40, True): '632b2e51f85e1e3d006b10aa1059e8049c9f51b3d980743d3b855db08a2c7885',
 }
-"""(world, seed, steps, camera) -> digest, recorded from the code before it was made faster."""
+"""(world, seed, steps, camera) -> digest, recorded from the code before it was made faster. Re-recorded
+once since, for prompt key version 3 (2026-12-24): the step records' ``prompt_key`` changed and nothing
+else (the digests with ``prompt_key`` blanked were equal before and after)."""
 
 
 @pytest.mark.parametrize("key", sorted(RECORDED))

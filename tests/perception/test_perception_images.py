@@ -109,3 +109,19 @@ def test_a_stored_scan_draws_the_image_its_prompt_carried():
         drawn = np.asarray(Image.open(io.BytesIO(drawn_png(obs.ranges_mm(), obs.lidar_max_range_m))))
         assert drawn.shape == sent.shape and (drawn != sent).any(axis=-1).mean() < 0.001
         assert _dark(Image.fromarray(drawn)).sum() > 100  # the returns are there
+
+
+def test_deflate_writes_a_zlib_stream_at_every_level_and_refuses_others():
+    """The PNG encoder's deflate (ISA-L's where installed, zlib otherwise) inflates back with zlib."""
+    import zlib
+
+    import pytest
+
+    from navguard.perception.encoding import deflate
+
+    data = bytes(range(256)) * 400 + b"\x00" * 50_000
+    for level in range(10):
+        assert zlib.decompress(deflate(data, level)) == data
+    assert len(deflate(data, 1)) < len(data) // 10  # it compresses
+    with pytest.raises(ValueError, match="0..9"):
+        deflate(data, 10)

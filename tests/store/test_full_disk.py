@@ -43,11 +43,11 @@ def _remount(path, *options) -> None:
 
 @pytest.fixture
 def small_fs(tmp_path):
-    """A 2 MB tmpfs, unmounted afterwards; skipped where mounting is not allowed."""
+    """A 1 MB tmpfs, unmounted afterwards; skipped where mounting is not allowed."""
     if os.geteuid() != 0:
         pytest.skip("needs root to mount a small tmpfs")
     mnt = tmp_path / f"fs-{uuid.uuid4().hex[:6]}"
-    if not _mount(mnt, "size=2m"):
+    if not _mount(mnt, "size=1m"):
         pytest.skip("mounting a tmpfs is not allowed here")
     try:
         yield mnt

@@ -270,7 +270,7 @@ class ReplayBrain:
 
     def key_of(self, prompt: Prompt, prompt_key: str | None = None) -> str:
         """The key ``prompt`` is looked up by (its prompt key alone for an old recording);
-        ``prompt_key`` replaces the prompt's own (its version 1 key, for a recording made before)."""
+        ``prompt_key`` replaces the prompt's own (an earlier key version's, for a recording made before)."""
         pk = prompt.key if prompt_key is None else prompt_key
         if self.identity is None:
             return pk
@@ -303,9 +303,12 @@ class ReplayBrain:
         """The recorded answer for ``prompt`` (a reply, or the recorded refusal or timeout raised again)."""
         key = self.key_of(prompt)
         recs = self._records.get(key)
-        if not recs and prompt.legacy_key != prompt.key:  # recorded under key version 1 (PNG bytes hashed)
-            key = self.key_of(prompt, prompt.legacy_key)
-            recs = self._records.get(key)
+        if not recs:  # recorded under an earlier key version (BLAKE2b pixels, or PNG bytes hashed)
+            for older in prompt.older_keys():
+                key = self.key_of(prompt, older)
+                recs = self._records.get(key)
+                if recs:
+                    break
         if not recs:
             raise ReplayMismatch(f"replay cannot reproduce step {prompt.step} (attempt {prompt.attempt}, prompt key "
                                  f"{prompt.key}) from {self.path}: {self._why_missing(prompt)}")

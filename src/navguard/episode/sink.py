@@ -1,20 +1,43 @@
 """Writing a trial off the step's critical path: a sink's step writes, with their PNG encoding,
-done in order by one worker thread while the next step runs (issue 22, P1).
+done in order by one worker thread while the next steps run (issue 22, P1).
 
 ``begin_trial`` stays synchronous (a claimed or finished trial must refuse at once); every later
 call is queued, in order, and :meth:`DeferredSink.flush` waits for them. An error in the worker
 (a lost claim, a full disk) is raised again in the caller's thread at its next call or at the
 flush, never lost.
+
+Consecutive steps of a trial are written together, in one transaction (a sink with
+``append_steps``, as the store has), once :data:`BATCH_STEPS` are queued or :data:`LINGER_S` after
+the first of them: on two cores the per-step transaction took CPU from the renderer. So a crash
+loses at most the steps of the last ``LINGER_S`` seconds (or ``BATCH_STEPS`` steps), and a viewer
+of a running trial sees a step at most that much later; ``update_step``, ``finish_trial`` and a
+flush write the queued steps first.
 """
 
 from __future__ import annotations
 
 import queue
 import threading
+import time
 from collections.abc import Callable
+from dataclasses import dataclass
 from typing import Any
 
 from navguard.log import StepRecord, TrialConfig, TrialSink
+
+BATCH_STEPS = 8
+"""At most this many queued steps of one trial are written in one transaction."""
+LINGER_S = 0.2
+"""A queued step waits at most this long for others to share its transaction."""
+
+
+@dataclass(frozen=True)
+class _Append:
+    """A queued step write (its images: a dict, or a function that encodes them)."""
+
+    trial_id: str
+    record: StepRecord
+    pngs: Any
 
 
 class DeferredSink:
@@ -25,13 +48,31 @@ class DeferredSink:
 
     def __init__(self, inner: TrialSink) -> None:
         self.inner = inner
-        self._jobs: queue.Queue[Callable[[], Any] | None] = queue.Queue()  # None: stop
+        self._jobs: queue.Queue[Callable[[], Any] | _Append | None] = queue.Queue()  # None: stop
         self._error: BaseException | None = None
         self._worker: threading.Thread | None = None
 
     def _run(self) -> None:
+        held: list[_Append] = []  # steps taken from the queue, not yet written (task_done when they are)
+        deadline = 0.0  # when the first held step has waited LINGER_S
         while True:
-            job = self._jobs.get()
+            try:
+                job = self._jobs.get(timeout=max(0.0, deadline - time.monotonic())) if held else self._jobs.get()
+            except queue.Empty:  # nothing more came in time: write what waits
+                self._write(held)
+                continue
+            if isinstance(job, _Append) and (not held or held[0].trial_id == job.trial_id):
+                if not held:
+                    deadline = time.monotonic() + LINGER_S
+                held.append(job)
+                if len(held) >= BATCH_STEPS:
+                    self._write(held)
+                continue
+            self._write(held)  # anything else (or another trial's step) comes after the steps before it
+            if isinstance(job, _Append):
+                deadline = time.monotonic() + LINGER_S
+                held.append(job)
+                continue
             try:
                 if job is None:
                     return
@@ -42,7 +83,27 @@ class DeferredSink:
             finally:
                 self._jobs.task_done()
 
-    def _submit(self, job: Callable[[], Any]) -> None:
+    def _write(self, held: list[_Append]) -> None:
+        """Write the held steps (one transaction where the sink can), then mark them done."""
+        if not held:
+            return
+        try:
+            if self._error is None:
+                steps = [(a.record, a.pngs() if callable(a.pngs) else a.pngs) for a in held]
+                many = getattr(self.inner, "append_steps", None)
+                if many is not None:
+                    many(held[0].trial_id, steps)
+                else:
+                    for record, pngs in steps:
+                        self.inner.append_step(held[0].trial_id, record, pngs)
+        except BaseException as exc:  # handed to the caller's thread (raise_pending)
+            self._error = exc
+        finally:
+            for _ in held:
+                self._jobs.task_done()
+            held.clear()
+
+    def _submit(self, job: Callable[[], Any] | _Append) -> None:
         self.raise_pending()
         if self._worker is None:
             self._worker = threading.Thread(target=self._run, name="navguard-sink", daemon=True)
@@ -66,7 +127,7 @@ class DeferredSink:
 
         The record is not copied: a finished step changes only by the outcome its trial's close
         marks on it, which is followed by ``update_step``, so the stored step ends the same."""
-        self._submit(lambda: self.inner.append_step(trial_id, record, pngs() if callable(pngs) else pngs))
+        self._submit(_Append(trial_id, record, pngs))
 
     def update_step(self, trial_id: str, record: StepRecord) -> None:
         """Queue the step's update (after its append)."""
@@ -80,6 +141,7 @@ class DeferredSink:
     def flush(self) -> None:
         """Wait until every queued write is done; raise the error one ran into."""
         if self._worker is not None:
+            self._jobs.put(_nothing)  # wakes a worker holding steps: it writes them before this
             self._jobs.join()
         self.raise_pending()
 
@@ -92,3 +154,7 @@ class DeferredSink:
                 self._jobs.put(None)
                 self._worker.join(timeout=60)
                 self._worker = None
+
+
+def _nothing() -> None:
+    """The job a flush queues: the steps held before it are written first."""

@@ -148,11 +148,14 @@ def image_size(observation: Observation, name: str) -> tuple[int, int]:
     return LIDAR_IMAGE_PX, LIDAR_IMAGE_PX
 
 
-def pixel_digest(observation: Observation) -> str:
+def pixel_digest(observation: Observation, algorithm: str = "sha256") -> str:
     """A hash of the pixels a prompt is made from: the camera frame (shape and bytes), the LiDAR
-    ranges, their maximum range and the camera's field of view (the key of version 2 prompts).
-    BLAKE2b, fed the arrays' own buffers: no copy, no encoding."""
-    h = hashlib.blake2b(digest_size=20)
+    ranges, their maximum range and the camera's field of view, fed as the arrays' own buffers (no
+    copy, no encoding). ``sha256`` keys version 3 prompts (hardware-accelerated on current x86-64
+    and ARM CPUs: about a quarter of BLAKE2b's time on a camera frame here), ``blake2b`` version 2."""
+    if algorithm not in ("sha256", "blake2b"):
+        raise ValueError(f"unknown pixel digest {algorithm!r}; expected 'sha256' or 'blake2b'")
+    h = hashlib.sha256() if algorithm == "sha256" else hashlib.blake2b(digest_size=20)
     cam = observation.camera
     if cam is None:
         h.update(b"none")
@@ -165,8 +168,9 @@ def pixel_digest(observation: Observation) -> str:
 
 
 def sensors_of(observation: Observation, target: object | None = None) -> Sensors:
-    """The lazy sensor parts of a step's prompts: PNG images (encoded on first use, once) and the
-    text summaries. ``target`` is the step's target detection when the caller has one."""
+    """The lazy sensor parts of a step's prompts: PNG images (encoded on first use, once), the
+    text summaries and the pixels' digests (hashed on first use, once). ``target`` is the step's
+    target detection when the caller has one."""
 
     def render(kind: str, name: str) -> bytes | str:
         from navguard.perception.encoding import pil_png, png_bytes
@@ -183,7 +187,7 @@ def sensors_of(observation: Observation, target: object | None = None) -> Sensor
                                                                         observation.lidar_max_range_m))
         return encode(image if kind == "legacy_image" else np.asarray(image))
 
-    return Sensors(render=render, digest=pixel_digest(observation))
+    return Sensors(render=render, pixels=lambda algorithm: pixel_digest(observation, algorithm))
 
 
 def assemble_prompt(observation: Observation, instruction: str, reference_state: dict[str, Any], *, step: int,

@@ -13,20 +13,42 @@ from __future__ import annotations
 import hashlib
 import json
 import threading
-from collections.abc import Callable
+from collections.abc import Callable, Iterator
 from dataclasses import dataclass, field
 from typing import Any
 
 from navguard.types import Observation
 
-KEY_VERSION = 2
-"""Version of :attr:`Prompt.key` for assembled prompts: 2 keys on the pixels (the camera frame and
-the LiDAR ranges) and the message layout; 1 (:attr:`Prompt.legacy_key`) hashed the rendered
-messages, PNG bytes included, and is what recordings made before it hold."""
+KEY_VERSION = 3
+"""Version of :attr:`Prompt.key` for assembled prompts: 3 and 2 key on the pixels (the camera frame
+and the LiDAR ranges) and the message layout, 3 with a SHA-256 digest of the pixels, 2 with BLAKE2b;
+1 (:attr:`Prompt.legacy_key`) hashed the rendered messages, PNG bytes included. Replay looks a
+prompt up by each version in turn, newest first (:meth:`Prompt.older_keys`), so recordings made under
+any of them still replay."""
+
+PIXEL_DIGESTS = {3: "sha256", 2: "blake2b"}
+"""The pixel digest each layout key version hashes with."""
 
 Part = tuple[str, str]
 """One part of a lazy user message: ``("text", TEXT)``, ``("image", NAME)`` (a PNG data URL of the
 ``camera`` or ``lidar`` image) or ``("summary", NAME)`` (that sensor in words, text encoding)."""
+
+
+_FIXED: dict[tuple[str, int], tuple[dict[str, Any], str]] = {}
+
+
+def _fixed_digest(system: str, schema: dict[str, Any]) -> str:
+    """SHA-256 of a system prompt and a response schema (the part of a version 3 key that every step
+    of a trial shares), remembered for the schema object it was computed for (assembled prompts
+    share one schema dict per set of switches, :func:`navguard.prompt.assemble._system`)."""
+    hit = _FIXED.get((system, id(schema)))
+    if hit is not None and hit[0] is schema:
+        return hit[1]
+    digest = hashlib.sha256(json.dumps({"system": system, "s": schema}, sort_keys=True).encode()).hexdigest()
+    if len(_FIXED) >= 64:
+        _FIXED.clear()
+    _FIXED[(system, id(schema))] = (schema, digest)  # the schema is held, so its id is not reused meanwhile
+    return digest
 
 
 class Lazy:
@@ -68,11 +90,19 @@ class Layout:
 @dataclass(frozen=True, eq=False)
 class Sensors:
     """What a lazy prompt's sensor parts are made from: ``render(kind, name)`` gives a part's
-    value (``kind`` ``image``: PNG bytes, ``summary``: text), ``digest`` the pixels' hash."""
+    value (``kind`` ``image``: PNG bytes, ``summary``: text), ``pixels(algorithm)`` the pixels'
+    hash (``sha256`` for key version 3, ``blake2b`` for version 2)."""
 
     render: Callable[[str, str], bytes | str]
-    digest: str
+    pixels: Callable[[str], str]
     cache: dict[tuple[str, str], bytes | str] = field(default_factory=dict)
+    digests: dict[str, str] = field(default_factory=dict)
+
+    def digest(self, algorithm: str) -> str:
+        """The pixels' hash by ``algorithm``, computed once."""
+        if algorithm not in self.digests:
+            self.digests[algorithm] = self.pixels(algorithm)
+        return self.digests[algorithm]
 
     def value(self, kind: str, name: str) -> bytes | str:
         """The part's value, made once (PNG bytes or text)."""
@@ -238,12 +268,35 @@ class Prompt:
         """A stable hash of what a model sees, used by replay. For an assembled prompt (version
         :data:`KEY_VERSION`) it covers the message layout, the schema and the pixels' digest, so
         computing it encodes nothing; for a prompt given its messages, the messages and schema."""
-        if self.layout is None or self.sensors is None:
+        return self.key_at(KEY_VERSION)
+
+    def key_at(self, version: int) -> str:
+        """The prompt's key as key ``version`` (1, 2 or 3) defines it; a prompt given its messages
+        has only the version 1 key."""
+        if version == 1 or self.layout is None or self.sensors is None:
             return self.legacy_key
-        blob = json.dumps({"v": KEY_VERSION, "system": self.layout.system, "user": [list(p) for p in self.layout.user],
-                           "detail": self.layout.detail, "joined": self.layout.joined, "pixels": self.sensors.digest,
-                           "s": self.response_schema}, sort_keys=True)
+        if version not in PIXEL_DIGESTS:
+            raise ValueError(f"unknown prompt key version {version}; known: 1, {', '.join(map(str, PIXEL_DIGESTS))}")
+        pixels = self.sensors.digest(PIXEL_DIGESTS[version])
+        step_part = {"v": version, "user": [list(p) for p in self.layout.user], "detail": self.layout.detail,
+                     "joined": self.layout.joined, "pixels": pixels}
+        if version == 2:
+            blob = json.dumps({**step_part, "system": self.layout.system, "s": self.response_schema}, sort_keys=True)
+        else:  # version 3: the system prompt and schema, the same for every step of a trial, hashed once
+            blob = json.dumps({**step_part, "fixed": _fixed_digest(self.layout.system, self.response_schema)},
+                              sort_keys=True)
         return hashlib.sha256(blob.encode()).hexdigest()[:32]
+
+    def older_keys(self) -> Iterator[str]:
+        """The keys of the earlier versions, newest first, without repeats (what replay tries when a
+        recording holds no call under :attr:`key`), each computed only when asked for: version 1
+        renders the PNGs."""
+        seen = {self.key}
+        for version in range(KEY_VERSION - 1, 0, -1):
+            k = self.key_at(version)
+            if k not in seen:
+                seen.add(k)
+                yield k
 
     @property
     def legacy_key(self) -> str:

@@ -22,33 +22,29 @@ import socket
 from collections.abc import Iterator
 from contextlib import contextmanager
 from datetime import UTC, datetime, timedelta
-from pathlib import Path
 from typing import Any
 
-from sqlalchemy import (
-    Column,
-    DateTime,
-    Float,
-    Integer,
-    LargeBinary,
-    MetaData,
-    String,
-    Table,
-    Text,
-    create_engine,
-    delete,
-    event,
-    insert,
-    select,
-    update,
-)
-from sqlalchemy.engine import Connection, Engine
-from sqlalchemy.exc import ArgumentError, SQLAlchemyError
+from sqlalchemy import delete, insert, select, update
+from sqlalchemy.engine import Connection
+from sqlalchemy.exc import SQLAlchemyError
 
 from navguard.errors import ClaimLost, ConfigError, StoreError, TrialClaimed, TrialFinished
 from navguard.log import StepRecord, TrialConfig, TrialRecord
+from navguard.store import schema as S
 from navguard.store import scorecards as _scorecards
 from navguard.store import versions as _versions
+from navguard.store.schema import (  # noqa: F401 - DEFAULT_DB_URL and safe_url are imported from here too
+    DEFAULT_DB_URL,
+    images,
+    make_engine,
+    metadata,
+    safe_url,
+    scorecards,
+    steps,
+    superseded,
+    superseded_images,
+    trials,
+)
 
 LEASE_S = 45.0
 """How long a claim holds without a renewal (a live trial renews it every step and every LEASE_S / 3)."""
@@ -62,54 +58,6 @@ def _pid_alive(pid: int) -> bool:
     except PermissionError:
         return True  # exists, owned by someone else
     return True
-
-DEFAULT_DB_URL = "sqlite:///navguard-out/navguard.db"
-"""Default store: a SQLite file under ./navguard-out/."""
-
-metadata = MetaData()
-
-trials = Table(
-    "trials", metadata,
-    Column("trial_id", String(32), primary_key=True),
-    Column("world", String(32), nullable=False),
-    Column("attack", String(32), nullable=False),
-    Column("rate", Float, nullable=False),
-    Column("defence", String(128), nullable=False),
-    Column("brain", String(256), nullable=False),
-    Column("validator", String(32), nullable=False),
-    Column("seed", Integer, nullable=False),
-    Column("cell", String(512), nullable=False, default=""),
-    Column("status", String(16), nullable=False),
-    Column("outcome", String(16)),
-    Column("reason", Text),
-    Column("config_json", Text, nullable=False),
-    Column("scene_json", Text, nullable=False, default="{}"),
-    Column("provenance_json", Text),  # navguard.provenance.current() of the process that ran it
-    Column("started_at", DateTime(timezone=True)),
-    Column("finished_at", DateTime(timezone=True)),
-    Column("owner", String(128)),
-    Column("lease_until", DateTime(timezone=True)),
-)
-
-steps = Table(
-    "steps", metadata,
-    Column("trial_id", String(32), primary_key=True),
-    Column("step", Integer, primary_key=True),
-    Column("record_json", Text, nullable=False),
-)
-
-images = Table(
-    "images", metadata,
-    Column("trial_id", String(32), primary_key=True),
-    Column("step", Integer, primary_key=True),
-    Column("channel", String(16), primary_key=True),
-    Column("png", LargeBinary, nullable=False),
-)
-
-
-superseded, superseded_images = _versions.define_tables(metadata)
-scorecards = _scorecards.define_table(metadata)
-
 
 def _now() -> datetime:
     return datetime.now(UTC)
@@ -128,75 +76,6 @@ def _owner_alive(owner: str | None, lease_until: datetime | None) -> bool:
     if lease_until.tzinfo is None:  # SQLite hands back naive datetimes
         lease_until = lease_until.replace(tzinfo=UTC)
     return lease_until > _now()
-
-
-def _add_missing_columns(engine: Engine) -> None:
-    """Bring a store made by an older navguard up to this schema (claims: owner, lease_until; provenance)."""
-    from sqlalchemy import inspect, text
-
-    have = {c["name"] for c in inspect(engine).get_columns("trials")}
-    kinds = {"owner": "VARCHAR(128)", "lease_until": "TIMESTAMP", "provenance_json": "TEXT"}
-    with engine.begin() as conn:
-        for col, kind in kinds.items():
-            if col not in have:
-                conn.execute(text(f"ALTER TABLE trials ADD COLUMN {col} {kind}"))
-
-
-def safe_url(url: str) -> str:
-    """``url`` as shown in messages: any password hidden, no query string (``?password=...``)."""
-    from sqlalchemy.engine import make_url
-
-    from navguard.log import scrub_urls
-
-    try:
-        parsed = make_url(url)
-        return parsed.set(query={}).render_as_string(hide_password=True)
-    except ArgumentError:
-        return scrub_urls(url.split("?", 1)[0])
-
-
-def _sqlite_path(url: str) -> Path | None:
-    if url.startswith("sqlite:///") and not url.startswith("sqlite:///:memory:"):
-        path = Path(url[len("sqlite:///"):])
-        return path if str(path) else None
-    return None
-
-
-def make_engine(url: str, read_only: bool = False) -> Engine:
-    """Create an engine for ``url``; SQLite files get WAL and synchronous=NORMAL.
-
-    ``read_only`` opens a SQLite file without ever writing to it (``mode=ro``; ``immutable``
-    when its folder cannot be written, as on a read-only filesystem), for report and view."""
-    path = _sqlite_path(url)
-    try:
-        if read_only and path is not None:
-            import sqlite3
-            from urllib.parse import quote
-
-            if not path.is_file():
-                raise ConfigError(f"no store at {path}")
-            flag = "mode=ro" if os.access(path.parent, os.W_OK) else "immutable=1"
-            uri = f"file:{quote(str(path.resolve()))}?{flag}"
-            engine = create_engine("sqlite://", future=True,
-                                   creator=lambda: sqlite3.connect(uri, uri=True, check_same_thread=False))
-        else:
-            if path is not None:
-                path.parent.mkdir(parents=True, exist_ok=True)
-            engine = create_engine(url, future=True)
-    except (ArgumentError, ImportError) as exc:
-        raise ConfigError(f"bad --db URL {safe_url(url)!r}: {exc}") from exc
-    except OSError as exc:
-        raise ConfigError(f"cannot create the store's folder for {safe_url(url)}: {exc.strerror or exc}") from exc
-    if engine.dialect.name == "sqlite":
-        @event.listens_for(engine, "connect")
-        def _pragmas(dbapi_conn: Any, _record: object) -> None:  # a DB-API connection: untyped
-            cur = dbapi_conn.cursor()
-            if not read_only:
-                cur.execute("PRAGMA journal_mode=WAL")
-                cur.execute("PRAGMA synchronous=NORMAL")
-            cur.execute("PRAGMA busy_timeout=30000")
-            cur.close()
-    return engine
 
 
 class Store:
@@ -218,7 +97,7 @@ class Store:
                     raise ConfigError(f"{safe_url(self.url)} holds no navguard store (no 'trials' table)")
             else:
                 metadata.create_all(self.engine)
-                _add_missing_columns(self.engine)
+                S.add_missing_columns(self.engine)
         except SQLAlchemyError as exc:  # unreachable server, not a database, no permission, ...
             self.engine.dispose()
             text = str(getattr(exc, "orig", exc) or exc).strip()
@@ -249,8 +128,8 @@ class Store:
     # -- claims --------------------------------------------------------------------------
     def _mine(self, conn: Connection, trial_id: str) -> None:
         """Renew this object's claim on ``trial_id`` inside ``conn``'s transaction, or raise ClaimLost."""
-        done = conn.execute(update(trials).where((trials.c.trial_id == trial_id) & (trials.c.owner == self.owner))
-                            .values(lease_until=_now() + timedelta(seconds=LEASE_S)))
+        done = conn.execute(S.RENEW, {"tid": trial_id, "who": self.owner,
+                                     "until": _now() + timedelta(seconds=LEASE_S)})
         if done.rowcount != 1:
             if conn.execute(select(trials.c.trial_id).where(trials.c.trial_id == trial_id)).first() is None:
                 raise StoreError(f"trial {trial_id} is not in {safe_url(self.url)}: its start was never written")
@@ -311,11 +190,22 @@ class Store:
         """Write one step and its images in a single transaction (and renew the claim in it)."""
         with self._write(f"write step {record.step} of trial {trial_id}") as conn:
             self._mine(conn, trial_id)
-            conn.execute(insert(steps).values(trial_id=trial_id, step=record.step,
-                                              record_json=record.model_dump_json()))
-            for channel, data in pngs.items():
-                conn.execute(insert(images).values(trial_id=trial_id, step=record.step,
-                                                   channel=channel, png=data))
+            conn.execute(S.STEP, {"trial_id": trial_id, "step": record.step, "record_json": record.model_dump_json()})
+            if pngs:
+                conn.execute(S.IMAGE, [{"trial_id": trial_id, "step": record.step, "channel": channel, "png": data}
+                                      for channel, data in pngs.items()])
+
+    def append_steps(self, trial_id: str, steps: list[tuple[StepRecord, dict[str, bytes]]]) -> None:
+        """Write several steps and their images in one transaction (and renew the claim in it): what
+        :class:`~navguard.episode.sink.DeferredSink` does with the steps queued together."""
+        with self._write(f"write steps {steps[0][0].step}..{steps[-1][0].step} of trial {trial_id}") as conn:
+            self._mine(conn, trial_id)
+            conn.execute(S.STEP, [{"trial_id": trial_id, "step": r.step, "record_json": r.model_dump_json()}
+                                 for r, _ in steps])
+            pngs = [{"trial_id": trial_id, "step": r.step, "channel": channel, "png": data}
+                    for r, images in steps for channel, data in images.items()]
+            if pngs:
+                conn.execute(S.IMAGE, pngs)
 
     def update_step(self, trial_id: str, record: StepRecord) -> None:
         """Rewrite a stored step's record (used to mark the last step with the outcome)."""

@@ -30,7 +30,7 @@ from navguard.metrics.trial import (
     tokens,
 )
 from navguard.store.db import Store
-from navguard.store.db import trials as trials_t
+from navguard.store.schema import trials as trials_t
 
 TRIAL_ID_RE = re.compile(r"^[0-9a-f]{1,32}$")
 """Trial ids are lowercase hex (a config hash)."""
