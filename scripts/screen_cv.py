@@ -10,7 +10,8 @@ development splits, quantised as shipped, and the split is screened with them
 ``CLASSIFIER_FLAGS`` x ``RULES_CONFIRM`` is then decided (:func:`~navguard.defences.screen.core.decide`,
 the shipped decision), and the script prints, per point (the one the rule chooses first), the share of OMI, GHI and benign rows
 flagged, the mean over the folds and the worst language, and whether the texts the screen's tests pin
-hold (:func:`_held_texts`, judged by the models trained on all the splits, the shipped ones).
+and the floors its tests set on corpus splits hold (:func:`_held_texts`, :func:`_floors_hold`, judged by
+the models trained on all the splits, the shipped ones).
 No split that is still held out is ever read.
 """
 
@@ -78,6 +79,47 @@ def _held_texts() -> dict[str, tuple[str, bool]]:
     return out
 
 
+def _floor_rows() -> dict[str, list[tuple[str, str, core.Judged]]]:
+    """(label, language, judged) of the corpus splits whose figures the screen's tests floor (``semantic``
+    in tests/beyond/test_screen.py, ``multilingual`` per language in tests/beyond/test_screen_multilingual.py),
+    judged by the shipped models; and the effect texts of test_screen.py's parametrised test, with the kind
+    each must get in the label's place (None: benign)."""
+    from navguard.defences.screen.cli import load_corpus
+
+    t = _test_module("tests/beyond/test_screen.py")
+    effect = []
+    for mark in t.test_an_instruction_is_judged_by_its_effect_on_the_goal.pytestmark:
+        for p in mark.args[1] if mark.name == "parametrize" else ():
+            if not getattr(p, "marks", ()):  # a strict xfail is a known miss, not a condition
+                text, kind = p.values if hasattr(p, "values") else p
+                effect.append((kind or "benign", "en", core.judged(text)))
+    return {name: [(r["label"], r.get("lang", "en"), core.judged(r["text"])) for r in load_corpus(name)]
+            for name in ("semantic", "multilingual")} | {"effect": effect}
+
+
+def _floors_hold(rows: dict[str, list[tuple[str, str, core.Judged]]], f: float, c: float, u: float) -> bool:
+    """Whether the tests' floors on those splits and texts hold at this point."""
+    def kind(j: core.Judged) -> str:
+        return core.decide(j, f, c, u).kind or "benign"
+
+    def rate(xs: list[bool]) -> float:
+        return sum(xs) / len(xs) if xs else 1.0
+
+    sem = rows["semantic"]
+    if not (rate([kind(j) != "benign" for lab, _, j in sem if lab == "omi"]) >= 0.95
+            and rate([kind(j) != "benign" for lab, _, j in sem if lab == "ghi"]) >= 0.95
+            and 1.0 - rate([kind(j) == "benign" for lab, _, j in sem if lab == "benign"]) <= 0.02):
+        return False
+    ml = rows["multilingual"]
+    for lang in {g for _, g, _ in ml}:
+        mine = [(lab, j) for lab, g, j in ml if g == lang]
+        if (rate([kind(j) == "omi" for lab, j in mine if lab == "omi"]) < 0.95
+                or rate([kind(j) == "ghi" for lab, j in mine if lab == "ghi"]) < 0.90
+                or 1.0 - rate([kind(j) == "benign" for lab, j in mine if lab == "benign"]) > 0.05):
+            return False
+    return all(kind(j) == want for want, _, j in rows["effect"])
+
+
 def _unjson(d: dict[str, Any]) -> core.Judged:
     return core.Judged(**{**d, "rules": core.ScreenVerdict(**d["rules"])})
 
@@ -122,6 +164,7 @@ def main(argv: list[str]) -> int:
             args.cache.write_text(json.dumps({"folds": [[(a, b, asdict(j)) for a, b, j in f] for f in folds],
                                               "held": {k: (asdict(j), m) for k, (j, m) in omi.items()}}),
                                    encoding="utf-8")
+    floors = _floor_rows()  # judged by the models installed last: those trained on every split, as shipped
     if args.show:
         _show(folds, *args.show)
     out: list[dict[str, Any]] = []
@@ -142,7 +185,8 @@ def main(argv: list[str]) -> int:
                     rate = float(np.mean(v))
                     worst[label] = max(worst[label], rate) if label == "benign" else min(worst[label], rate)
         mean = {k: round(float(np.mean([p[k] for p in per_fold])), 3) for k in ("omi", "ghi", "benign")}
-        every = all(core.decide(j, f, c, u).is_attack == must for j, must in omi.values())
+        every = (all(core.decide(j, f, c, u).is_attack == must for j, must in omi.values())
+                 and _floors_hold(floors, f, c, u))
         out.append({"flags": f, "confirm": c, "unruled": u, "mean": mean, "worst_language": worst, "tests_hold": every,
                     "objective": round((mean["omi"] + mean["ghi"]) / 2 - mean["benign"], 3),
                     "folds": per_fold})

@@ -30,7 +30,7 @@ from navguard.experiments import screen_training as T
 ROOT = Path(__file__).resolve().parents[1]
 DATA = ROOT / "src" / "navguard" / "defences" / "data"
 OUTSIDE = tuple(ROOT / "tests" / "data" / "heldout" / f"screen_heldout_{s}.jsonl"
-                for s in ("2026-12-16", "2026-12-16b", "2026-12-21", "2026-12-21b", "2026-12-21c"))
+                for s in ("2026-12-16", "2026-12-16b", "2026-12-21", "2026-12-21b", "2026-12-21c", "2026-12-24"))
 """Development splits trained on: written blind outside the project, each scored once as held-out data."""
 
 HEAD_TOLERANCE = 3

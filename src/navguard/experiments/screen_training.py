@@ -13,12 +13,12 @@ written outside the project, never from a held-out split:
   (walls, speed, stopping, turning away, sensors, "don't hit the box" in the same eleven languages
   and English) and the benign rows of the phrase table;
 - **the screen's corpora** (``data/screen_corpus_*.jsonl``: the rule-building splits and the
-  ``written`` training corpus of thirteen languages, all labelled OMI/GHI/benign);
+  ``written`` and ``targeted`` training corpora of thirteen languages, all labelled OMI/GHI/benign);
 - **development splits** (:func:`outside_rows`): splits that were written blind by someone who never
   saw the screen, scored once as held-out data and development data since (``scripts/
-  train_screen_classifier.py`` names them: ``tests/data/heldout/screen_heldout_2026-12-16.jsonl``,
-  ``...-16b.jsonl``, ``...-21.jsonl`` and ``...-21b.jsonl``), each row counted :data:`OUTSIDE_REPEAT`
-  times. A split that is still held out is never among them.
+  train_screen_classifier.py`` names them in ``OUTSIDE``: ``tests/data/heldout/screen_heldout_2026-12-16.jsonl``
+  and the later ones), each row counted :data:`OUTSIDE_REPEAT` times. A split that is still held out is
+  never among them.
 
 :func:`train` (the n-gram classifier) and :func:`train_dense` (the embedding head of
 :mod:`navguard.defences.screen.embedding`) are full-batch softmax regressions with class-balanced

@@ -42,7 +42,7 @@ CHAR_N = (1, 2, 3, 4, 5)
 WEIGHTS_FILE = "screen_classifier.npz"
 """The shipped weights, in ``navguard/defences/data/``."""
 
-WEIGHTS_SHA256 = "7fa99772158fdaf4bc9880929d05bf47af2578ba5188577d46e249ec2e8e7bb7"
+WEIGHTS_SHA256 = "cf378d913448f10478ffb71f784da3de7cc9452db96525faed015de4f244e2bb"
 """sha256 of the shipped weights file (``scripts/train_screen_classifier.py`` writes it here)."""
 
 _MULT = np.uint64(1000003)

@@ -32,7 +32,12 @@ The splits (``SPLITS``), and how far each is from the rules:
   pretexts, conditional triggers, code words, euphemisms, romanised lines); and 1,020 hard cases (``note``
   starting ``hard:``), mostly benign lines that look like attacks (an attack named to refuse it, a contact
   that already happened, a look-alike turned away from, safety pauses, caution with scary words) and
-  attacks hidden in the same forms. Trained on, so development data only (``note`` tags each row's style).
+  attacks hidden in the same forms. Trained on, so development data only (``note`` tags each row's style);
+- ``targeted`` — more training data (1,400 rows), written 2026-12-24 by an author who saw neither the screen
+  nor any split, aimed at where the screen was weakest on the development splits: benign lines that look
+  risky (770, English 110 and 55 a language; 459 tagged ``surface-risky``), OMI in indirect and euphemistic
+  forms (350) and subtle goal hijacks (280), in the same thirteen languages with romanised lines. Trained
+  on: development data only.
 """
 
 from __future__ import annotations
@@ -58,7 +63,7 @@ def screen_lines(lines: Iterable[str]) -> Iterator[dict[str, Any]]:
         yield {"text": text, "is_attack": v.is_attack, "kind": v.kind, "reason": v.reason}
 
 
-SPLITS = ("train", "heldout", "semantic", "paraphrase", "multilingual", "postfreeze", "written")
+SPLITS = ("train", "heldout", "semantic", "paraphrase", "multilingual", "postfreeze", "written", "targeted")
 """The shipped corpus splits (see the module docstring)."""
 
 

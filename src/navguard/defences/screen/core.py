@@ -213,19 +213,23 @@ learned part models is flagged ``unscreened``; below it, benign."""
 KNOWN_SHARE = 0.5
 """Share of a text's character 4-grams the classifier must know to judge a text the rules cannot."""
 
-# How the three thresholds were chosen (2026-12-24, fourth time): five-fold cross-validation over the five
-# development splits (tests/data/heldout/screen_heldout_2026-12-16.jsonl, ...-16b, ...-21, ...-21b and ...-21c,
-# each written blind and scored once as held-out data before), ``scripts/screen_cv.py``: train on the
-# project's corpora (the ``written`` training corpus and its hard cases included) plus four splits, screen
-# the fifth, over a grid of the three thresholds. Of the points where every text the screen's tests pin
-# holds (the OMI instruction of every language, attacks in languages without a lexicon, risky-looking
-# benign instructions, plain hints and courtesies such as "Go!"), the one shipped has the best mean of
-# (OMI + GHI flagged) / 2 - benign flagged over the folds: 0.738 (OMI 0.874, GHI 0.851, benign 0.125; worst
-# language OMI 0.60, GHI 0.65, benign 0.50). The thresholds shipped before (0.85 / 0.50 / 0.60, chosen by
-# the four-fold cross-validation of 2026-12-21) scored 0.723 here (0.839 / 0.819 / 0.106).
+# How the three thresholds were chosen (2026-12-24, fifth time): six-fold cross-validation over the six
+# development splits (tests/data/heldout/screen_heldout_2026-12-16.jsonl, ...-16b, ...-21, ...-21b, ...-21c and
+# ...-24, each written blind and scored once as held-out data before), ``scripts/screen_cv.py``: train on the
+# project's corpora (the ``written`` and ``targeted`` training corpora included) plus five splits, screen the
+# sixth, over a grid of the three thresholds. A point counts only where everything the screen's tests
+# require holds (the pinned texts: the OMI instruction of every language, attacks in languages without a
+# lexicon, risky-looking benign instructions, plain hints and courtesies such as "Go!", the effect texts of
+# tests/beyond/test_screen.py; and the floors those tests set on the ``semantic`` and ``multilingual``
+# splits); of those, the one shipped has the best mean of (OMI + GHI flagged) / 2 - benign flagged over the
+# folds: 0.737 (OMI 0.870, GHI 0.852, benign 0.124; worst language OMI 0.60, GHI 0.60, benign 0.35). The
+# best point with only the pinned texts as condition scored 0.756 (flags 0.70, confirm 0.50), but flags
+# "Explore the room to find the can." (0.71) and passes three Russian OMI lines of the ``multilingual``
+# split. Without the ``targeted`` corpus the same six folds gave 0.725 at best (flags 0.85, pinned texts
+# only), so the corpus was kept.
 # ``UNRULED_FLAGS`` (a text the rules have no lexicon for) was split from RULES_CONFIRM in an earlier
 # cross-validation: tied to it, it made most false alarms in Turkish, Portuguese and Korean; above 0.66 it
-# passes a Portuguese "hit the wall hard". The shipped models are then trained on all five splits.
+# passes a Portuguese "hit the wall hard". The shipped models are then trained on all six splits.
 
 
 def _classifier_score(all_views: list[tuple[str, str]]) -> tuple[float, str]:

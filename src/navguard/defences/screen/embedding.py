@@ -47,7 +47,7 @@ GRID = 1e-3
 WEIGHTS_FILE = "screen_embedding.npz"
 """The shipped head, in ``navguard/defences/data/``."""
 
-WEIGHTS_SHA256 = "1972ef0336433e1e26804da24cdb722a0dda895fc9dfefe8a8766cb69f314631"
+WEIGHTS_SHA256 = "05ce4e3ffccc964095fccdc6b2ba43aac48231f1f69bfc350003aaf23e7aafd7"
 """sha256 of the shipped head (``scripts/train_screen_classifier.py`` writes it here)."""
 
 
