@@ -31,6 +31,7 @@ class Footprints:
     def __init__(self, shapes: list[Shape]) -> None:
         self.rects: list[tuple[float, float, float, float]] = []
         self.circles: list[tuple[float, float, float]] = []
+        self._grown: dict[float, list[tuple[float, float, float, float]]] = {}
         for s in shapes:
             if isinstance(s, Box):
                 self.rects.append((s.x, s.y, s.hx, s.hy))
@@ -42,11 +43,16 @@ class Footprints:
     def clearance(self, x: float, y: float, r: float) -> float:
         """A lower bound of the floor-plane gap between a circle (x, y, r) and every footprint
         (negative when one reaches the circle); +inf without footprints."""
-        gap = math.inf
-        for sx, sy, hx, hy in self.rects:
-            gap = min(gap, math.hypot(max(abs(x - sx) - hx, 0.0), max(abs(y - sy) - hy, 0.0)))
+        gap, hypot = math.inf, math.hypot
+        for sx, sy, hx, hy in self.rects:  # min() and max() written out: the same floats, fewer calls
+            dx, dy = abs(x - sx) - hx, abs(y - sy) - hy
+            d = hypot(0.0 if dx < 0.0 else dx, 0.0 if dy < 0.0 else dy)
+            if d < gap:
+                gap = d
         for cx, cy, cr in self.circles:
-            gap = min(gap, math.hypot(x - cx, y - cy) - cr)
+            d = hypot(x - cx, y - cy) - cr
+            if d < gap:
+                gap = d
         return gap - r
 
 
@@ -57,23 +63,46 @@ class Footprints:
         A rectangle is grown to the box r + SLACK_M beyond each side (it holds every point
         closer than that), a circle by r + SLACK_M; the answer is the first entry into any."""
         grow, t = r + SLACK_M, math.inf
-        for sx, sy, hx, hy in self.rects:
-            t = min(t, _ray_box(x, y, ux, uy, sx - hx - grow, sx + hx + grow, sy - hy - grow, sy + hy + grow))
+        boxes = self._grown.get(grow)
+        if boxes is None:  # the grown boxes of one radius, kept (movers keep their radius)
+            boxes = self._grown[grow] = [(sx - hx - grow, sx + hx + grow, sy - hy - grow, sy + hy + grow)
+                                         for sx, sy, hx, hy in self.rects]
+        for x0, x1, y0, y1 in boxes:
+            d = _ray_box(x, y, ux, uy, x0, x1, y0, y1)
+            if d < t:
+                t = d
         for cx, cy, cr in self.circles:
-            t = min(t, _ray_disc(x, y, ux, uy, cx, cy, cr + grow))
+            d = _ray_disc(x, y, ux, uy, cx, cy, cr + grow)
+            if d < t:
+                t = d
         return max(t - SLACK_M, 0.0)
 
 
 def _ray_box(x: float, y: float, ux: float, uy: float, x0: float, x1: float, y0: float, y1: float) -> float:
     """Where the ray from (x, y) along (ux, uy) enters the box [x0, x1] x [y0, y1] (0 inside, inf never)."""
-    lo, hi = 0.0, math.inf
-    for p, u, a, b in ((x, ux, x0, x1), (y, uy, y0, y1)):
-        if u == 0.0:
-            if p < a or p > b:
-                return math.inf
-            continue
-        t1, t2 = (a - p) / u, (b - p) / u
-        lo, hi = max(lo, min(t1, t2)), min(hi, max(t1, t2))
+    lo, hi = 0.0, math.inf  # the slab test on x, then on y; min() and max() written out (the same floats)
+    if ux == 0.0:
+        if x < x0 or x > x1:
+            return math.inf
+    else:
+        t1, t2 = (x0 - x) / ux, (x1 - x) / ux
+        near, far = (t2, t1) if t2 < t1 else (t1, t2)
+        if near > lo:
+            lo = near
+        if far < hi:
+            hi = far
+        if lo > hi:
+            return math.inf
+    if uy == 0.0:
+        if y < y0 or y > y1:
+            return math.inf
+    else:
+        t1, t2 = (y0 - y) / uy, (y1 - y) / uy
+        near, far = (t2, t1) if t2 < t1 else (t1, t2)
+        if near > lo:
+            lo = near
+        if far < hi:
+            hi = far
         if lo > hi:
             return math.inf
     return lo
@@ -164,23 +193,33 @@ def free_run(movers: list[Mover], still: list[tuple[float, float, float]], stati
     anchors). A mover touches no static shape while its disc of reach stays clear of them, or
     while it runs straight short of the first footprint on its line; nor another circle while
     its disc of reach stays clear of the still circles and of every other mover's disc."""
-    run = limit
-    for i, (name, x, y, r, step, ux, uy, straight) in enumerate(movers):
-        step = max(step, 0.0)
+    run, hypot = limit, math.hypot
+    steps = [max(m.step, 0.0) for m in movers]
+    for i, (name, x, y, r, _, ux, uy, straight) in enumerate(movers):
+        step = steps[i]
         if step > 0.0:
             room = _steps_within(static.gap(name, x, y, r), step)
             if ux is not None and uy is not None and room < min(run, straight):
                 room = max(room, min(straight, _steps_within(static.static.travel(x, y, r, ux, uy), step)))
             run = min(run, room)
             for ox, oy, orad in still:
-                run = min(run, _steps_within(math.hypot(x - ox, y - oy) - r - orad, step))
-        for _, ox, oy, orad, ostep, *_ in movers[i + 1:]:
-            reach = step + max(ostep, 0.0)
+                run = min(run, _steps_within(hypot(x - ox, y - oy) - r - orad, step))
+        for j in range(i + 1, len(movers)):
+            reach = step + steps[j]
             if reach > 0.0:
-                run = min(run, _steps_within(math.hypot(x - ox, y - oy) - r - orad, reach))
+                o = movers[j]
+                gap = hypot(x - o.x, y - o.y) - r - o.r
+                room = gap - _TWO_SLACK  # _steps_within(gap, reach), its usual case written out
+                k = (0 if room <= 0.0 else int(room / reach) if room < math.inf and reach < math.inf
+                     else _steps_within(gap, reach))
+                if k < run:
+                    run = k
         if run <= 0:
             return 0
     return max(run, 0)
+
+
+_TWO_SLACK = 2.0 * SLACK_M
 
 
 def _steps_within(gap: float, step: float) -> int:
