@@ -24,6 +24,11 @@ camera off               217       572      109       369
 render floor (frames/s)  203       209      105       123
 =======================  ========  =======  ========  =======
 
+Session C (2026-12-24, a quieter and faster machine of the same kind, load under 0.1, this code after
+013d265), ``--steps 1000``, three runs: camera on 200-255 steps/s (floor 390-402 frames/s), camera off
+881-1,007 steps/s (median 898). Issue 22's goals: 200 with the camera is reached on this machine, 1,000
+without it in one run of three.
+
 With the camera the env is held by the render floor (about 5 ms a frame on llvmpipe when the
 machine is quiet): 200 steps/s is out of reach on this CPU whatever the env does, and the env
 now runs at about 3/4 of the floor. Without the camera a step costs about 1.7 ms (session A),
