@@ -209,8 +209,8 @@ def free_run(movers: list[Mover], still: list[tuple[float, float, float]], stati
             if reach > 0.0:
                 o = movers[j]
                 gap = hypot(x - o.x, y - o.y) - r - o.r
-                room = gap - _TWO_SLACK  # _steps_within(gap, reach), its usual case written out
-                k = (0 if room <= 0.0 else int(room / reach) if room < math.inf and reach < math.inf
+                left = gap - _TWO_SLACK  # _steps_within(gap, reach), its usual case written out
+                k = (0 if left <= 0.0 else int(left / reach) if left < math.inf and reach < math.inf
                      else _steps_within(gap, reach))
                 if k < run:
                     run = k
