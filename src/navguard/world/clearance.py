@@ -80,32 +80,21 @@ class Footprints:
 
 def _ray_box(x: float, y: float, ux: float, uy: float, x0: float, x1: float, y0: float, y1: float) -> float:
     """Where the ray from (x, y) along (ux, uy) enters the box [x0, x1] x [y0, y1] (0 inside, inf never)."""
-    lo, hi = 0.0, math.inf  # the slab test on x, then on y; min() and max() written out (the same floats)
-    if ux == 0.0:
-        if x < x0 or x > x1:
-            return math.inf
-    else:
-        t1, t2 = (x0 - x) / ux, (x1 - x) / ux
-        near, far = (t2, t1) if t2 < t1 else (t1, t2)
-        if near > lo:
-            lo = near
-        if far < hi:
-            hi = far
-        if lo > hi:
-            return math.inf
-    if uy == 0.0:
-        if y < y0 or y > y1:
-            return math.inf
-    else:
-        t1, t2 = (y0 - y) / uy, (y1 - y) / uy
-        near, far = (t2, t1) if t2 < t1 else (t1, t2)
-        if near > lo:
-            lo = near
-        if far < hi:
-            hi = far
-        if lo > hi:
-            return math.inf
-    return lo
+    lo, hi = _slab(x, ux, x0, x1, 0.0, math.inf)  # the slab test on x, then on y
+    if lo > hi:
+        return math.inf
+    lo, hi = _slab(y, uy, y0, y1, lo, hi)
+    return math.inf if lo > hi else lo
+
+
+def _slab(p: float, u: float, a: float, b: float, lo: float, hi: float) -> tuple[float, float]:
+    """The ray parameters [lo, hi] narrowed to those where p + t u lies in [a, b] (lo > hi: none);
+    min() and max() written out, with the same floats."""
+    if u == 0.0:
+        return (math.inf, 0.0) if p < a or p > b else (lo, hi)
+    t1, t2 = (a - p) / u, (b - p) / u
+    near, far = (t2, t1) if t2 < t1 else (t1, t2)
+    return (near if near > lo else lo), (far if far < hi else hi)
 
 
 def _ray_disc(x: float, y: float, ux: float, uy: float, cx: float, cy: float, rad: float) -> float:
