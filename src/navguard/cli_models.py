@@ -171,7 +171,7 @@ def serve_model(
                   highlight=False, soft_wrap=True)
     try:
         why = wait_until_ready(server.url, wait, stop)
-        if why is not None:
+        if why is not None and not stop.is_set():  # stopped while it loaded: a clean stop, not a failure
             fail(f"{name} at {server.url} was not ready after {wait:g}s ({why})", 1)
         if not stop.is_set():
             console.print(f"ready: {name} at {server.url} (loaded in {time.monotonic() - t0:.1f}s)",

@@ -202,3 +202,30 @@ def test_a_local_sweep_resumes_with_its_negotiated_encoding(tmp_path):
     again = CliRunner().invoke(app, [*args, "--resume"])
     assert again.exit_code == 0, again.output
     assert "1 finished (1 resumed)" in again.stderr
+
+
+def test_serve_model_stopped_while_the_model_loads_exits_cleanly():
+    """SIGTERM before the server is ready is a stop asked for, not a failed start: exit 0, no error line."""
+    import signal
+    import socket
+    import subprocess
+    import sys
+
+    bundled_gguf()
+    with socket.socket() as s:
+        s.bind(("127.0.0.1", 0))
+        port = s.getsockname()[1]
+    proc = subprocess.Popen([sys.executable, "-m", "navguard.cli", "serve-model", "--port", str(port), "--threads", "1"],
+                            stdout=subprocess.PIPE, stderr=subprocess.PIPE, text=True)
+    try:
+        assert proc.stderr is not None
+        first = proc.stderr.readline()  # printed once the handler is in place, before the wait for ready
+        assert first.startswith("serving "), first
+        proc.send_signal(signal.SIGTERM)
+        _, err = proc.communicate(timeout=60)
+    finally:
+        if proc.poll() is None:
+            proc.kill()
+            proc.communicate()
+    assert proc.returncode == 0, err
+    assert "error:" not in err and "ready:" not in err
